@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.22)
+project(amfce VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(AMFCE_BUILD_TESTS "Build the test suite" ON)
+option(AMFCE_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Layers, each a library depending only on the ones before it:
+# core -> model -> control -> sim -> io -> apps.
+function(amfce_layer name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/${name}/*.cpp)
+  add_library(amfce_${name} STATIC ${srcs})
+  target_include_directories(amfce_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(amfce_${name} PUBLIC ${ARGN})
+  set_target_properties(amfce_${name} PROPERTIES LINKER_LANGUAGE CXX)
+endfunction()
+
+amfce_layer(core Eigen3::Eigen)
+amfce_layer(model amfce_core)
+amfce_layer(control amfce_model)
+amfce_layer(sim amfce_control)
+amfce_layer(io amfce_sim yaml-cpp)
+
+file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
+add_executable(amfce ${app_srcs})
+target_link_libraries(amfce PRIVATE amfce_io CLI11::CLI11)
+
+if(AMFCE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(amfce_tests ${test_srcs})
+  target_link_libraries(amfce_tests PRIVATE amfce_io GTest::gtest GTest::gtest_main)
+  target_compile_definitions(amfce_tests PRIVATE
+    AMFCE_BINARY="$<TARGET_FILE:amfce>"
+    AMFCE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(amfce_tests amfce)
+  include(GoogleTest)
+  gtest_discover_tests(amfce_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(AMFCE_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  if(bench_srcs)
+    add_executable(amfce_bench ${bench_srcs})
+    target_link_libraries(amfce_bench PRIVATE amfce_io benchmark::benchmark benchmark::benchmark_main)
+  endif()
+endif()

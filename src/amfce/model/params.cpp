@@ -1,0 +1,43 @@
+#include "amfce/model/params.hpp"
+
+#include <Eigen/Eigenvalues>
+
+namespace amfce {
+
+void VehicleParams::check(ProblemList& p, const std::string& pre) const {
+  // A physical inertia tensor satisfies the triangle inequalities J_i + J_j >= J_k.
+  const Vec3& J = inertia;
+  p.require(J.x() + J.y() >= J.z(), pre + "inertia", J.z(), "J_z must be <= J_x + J_y (triangle inequality)");
+  p.require(J.y() + J.z() >= J.x(), pre + "inertia", J.x(), "J_x must be <= J_y + J_z (triangle inequality)");
+  p.require(J.x() + J.z() >= J.y(), pre + "inertia", J.y(), "J_y must be <= J_x + J_z (triangle inequality)");
+  Mat3 Jm;
+  Jm << J.x(), -inertia_products.x(), -inertia_products.y(), -inertia_products.x(), J.y(), -inertia_products.z(),
+      -inertia_products.y(), -inertia_products.z(), J.z();
+  Eigen::SelfAdjointEigenSolver<Mat3> es(Jm);
+  p.require(es.eigenvalues().minCoeff() > 0.0, pre + "inertia_products", inertia_products.norm(),
+            "the inertia tensor must be positive definite");
+}
+
+void RotorParams::check(ProblemList& p, const std::string& pre) const {
+  p.require(speed_min < speed_max, pre + "speed_min", speed_min, "must be < " + pre + "speed_max");
+}
+
+void SawParams::check(ProblemList& p, const std::string& pre) const {
+  p.require(tip_position.x() > blade_radius, pre + "tip_position", tip_position.x(),
+            "tip x must exceed saw.blade_radius (the blade is in front of the CoM)");
+  p.require(speed_ref * torque_max > cutting_power, pre + "cutting_power", cutting_power,
+            "must be < saw.speed_ref * saw.torque_max (the motor's power)");
+}
+
+void PlantParams::check(ProblemList& p) const {
+  vehicle.check(p, "vehicle.");
+  rotors.check(p, "rotors.");
+  ducts.check(p, "ducts.");
+  saw.check(p, "saw.");
+  // Hover must be possible: 4 C_T w_max^2 > m g.
+  const double max_lift = 4.0 * rotors.thrust_coefficient * rotors.speed_max * rotors.speed_max;
+  p.require(max_lift > vehicle.mass * environment.gravity, "rotors.speed_max", rotors.speed_max,
+            "4 C_T speed_max^2 must exceed m g (the vehicle must be able to hover)");
+}
+
+}  // namespace amfce

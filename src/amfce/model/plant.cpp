@@ -1,0 +1,337 @@
+#include "amfce/model/plant.hpp"
+
+#include <algorithm>
+
+namespace amfce {
+namespace {
+
+constexpr double kGroundFriction = 1.0;  // -, Coulomb cap of the gear's viscous friction
+
+/// Area of a circular segment of radius rho cut to depth c in [0, 2 rho] (m^2).
+double segmentArea(double rho, double c) {
+  c = clamp(c, 0.0, 2.0 * rho);
+  const double a = rho - c;
+  return rho * rho * std::acos(clamp(a / rho, -1.0, 1.0)) - a * std::sqrt(std::max(0.0, 2.0 * rho * c - c * c));
+}
+
+/// No-load torque T_0 (eq 24) opposing the blade's spin, smoothed through zero speed.
+double noLoadTorque(double T0, double speed) { return T0 * std::tanh(speed / 1.0); }
+
+}  // namespace
+
+Plant::Plant(const PlantParams& params) : p_(params), af_(makeAirframe(params)) {
+  dt_ = p_.integrator.dt;
+  h_ = dt_ / p_.integrator.substeps;
+  for (int k = 0; k < kRotors; ++k) {
+    decay_half_[k] = std::exp(-0.5 * h_ / af_.time_constant[k]);
+    decay_full_[k] = std::exp(-h_ / af_.time_constant[k]);
+  }
+  reset(RigidBodyState{}, RotorVec::Zero());
+}
+
+void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
+  x_ = PlantState{};
+  x_.body = s0;
+  x_.body.q_EB.normalize();
+  x_.w = w0;
+  t_ = t0;
+  forces_ = ForceBreakdown{};
+}
+
+double Plant::hoverSpeed() const {
+  return std::sqrt(af_.mass * p_.environment.gravity / (kMainRotors * p_.rotors.thrust_coefficient));
+}
+
+Vec3 Plant::sawTipE() const { return x_.body.p_EB_E + x_.body.q_EB.toRotationMatrix() * af_.saw_tip_B; }
+
+Plant::X Plant::pack() const {
+  X x;
+  x.segment<3>(0) = x_.body.p_EB_E;
+  x.segment<3>(3) = x_.body.v_EB_E;
+  x[6] = x_.body.q_EB.w();
+  x[7] = x_.body.q_EB.x();
+  x[8] = x_.body.q_EB.y();
+  x[9] = x_.body.q_EB.z();
+  x.segment<3>(10) = x_.body.omega_B;
+  x[13] = x_.saw_speed;
+  return x;
+}
+
+void Plant::unpack(const X& x) {
+  x_.body.p_EB_E = x.segment<3>(0);
+  x_.body.v_EB_E = x.segment<3>(3);
+  x_.body.q_EB = Quat(x[6], x[7], x[8], x[9]).normalized();
+  x_.body.omega_B = x.segment<3>(10);
+  x_.saw_speed = x[13];
+}
+
+Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBreakdown* out) const {
+  const Vec3 v_E = x.segment<3>(3);
+  const Quat q(x[6], x[7], x[8], x[9]);
+  const Vec3 omega_B = x.segment<3>(10);
+  const double saw_speed = x[13];
+  const Mat3 R_EB = q.normalized().toRotationMatrix();
+  const Mat3 R_BE = R_EB.transpose();
+  const double m = af_.mass;
+
+  // Rotor speeds inside the step from the exact first-order lag (T_r, Table 1).
+  const RotorVec& decay = tau <= 0.0 ? RotorVec::Ones().eval() : (tau < h_ ? decay_half_ : decay_full_);
+  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  const RotorVec w = w_cmd + (w_start_ - w_cmd).cwiseProduct(decay);
+  RotorVec w_dot;
+  for (int k = 0; k < kRotors; ++k) w_dot[k] = -(w[k] - w_cmd[k]) / af_.time_constant[k];
+
+  Wrench gravity, main, ducts, spin_up, gyro_r, gyro_d, gyro_s, saw_reac, cutting, contact, ground, aero, ext;
+  gravity.force_B = R_BE * Vec3(0.0, 0.0, m * p_.environment.gravity);
+
+  for (int k = 0; k < kRotors; ++k) {
+    const SpinningPart& r = af_.rotors[k];
+    const double w2 = w[k] * w[k];
+    Wrench& dst = k < kMainRotors ? main : ducts;
+    const Vec3 f = r.thrust_coefficient * w2 * r.thrust_dir_B;
+    dst.force_B += f;
+    dst.torque_B += r.position_B.cross(f) - r.drag_coefficient * w2 * r.spin_axis_B;
+    spin_up.torque_B -= r.spin_inertia * w_dot[k] * r.spin_axis_B;
+    // Gyroscopic torque of a part spinning at w about s: -omega x (J w s) (eq 20-23, M8).
+    (k < kMainRotors ? gyro_r : gyro_d).torque_B -= omega_B.cross(r.spin_inertia * w[k] * r.spin_axis_B);
+  }
+
+  // Saw blade (eq 24-25, M9): J_C Omega_dot = T_R - T_0 - T_cut, reaction -(J_C Omega_dot + T_0) s.
+  const SawParams& sp = p_.saw;
+  const double T0 = noLoadTorque(sp.no_load_torque, saw_speed);
+  const double T_R = u.saw_on ? clamp(sp.no_load_torque + sp.speed_gain * (sp.speed_ref - saw_speed), 0.0, sp.torque_max)
+                              : 0.0;
+  double F_x = 0.0, P_c = 0.0;
+  const Vec3 tip_B = af_.saw_tip_B;
+  const CutState& cs = x_.cut;
+  if (cs.engaged) {
+    // eq 28: F_x = P_c / v with v the rim speed; the power fades out if the blade bogs down.
+    const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+    P_c = sp.cutting_power * ratio;
+    const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
+    F_x = P_c / v_rim;
+    // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
+    const Vec3 dir_B = -(af_.saw.spin_axis_B.cross(tip_B - af_.saw_hub_B)).normalized();
+    cutting.force_B = F_x * dir_B;
+    cutting.torque_B = tip_B.cross(cutting.force_B);  // eq 26-27: F_x l_s about Z_B
+  }
+  const double T_cut = F_x * sp.blade_radius;
+  const double saw_acc = (T_R - T0 - T_cut) / sp.spin_inertia;
+  saw_reac.torque_B = -(sp.spin_inertia * saw_acc + T0) * af_.saw.spin_axis_B;
+  gyro_s.torque_B = -omega_B.cross(sp.spin_inertia * saw_speed * af_.saw.spin_axis_B);
+
+  // Saw-tip contact with the branch (Section 2.6, Figure 2).
+  Vec3 F_contact_E = Vec3::Zero();
+  if (cs.phase != ContactPhase::None) {
+    const Vec3 p_T = x.segment<3>(0) + R_EB * tip_B;
+    const Vec3 v_T = v_E + R_EB * omega_B.cross(tip_B);
+    const ContactParams& cp = p_.contact;
+    if (cs.phase == ContactPhase::InKerf) {
+      // The kerf holds the tip laterally and vertically; the kerf bottom pushes back along the feed.
+      const Vec3 anchor = cs.entry_point_E + cs.depth * cs.feed_dir_E;
+      const Vec3 e = p_T - anchor;
+      const Vec3& n = cs.feed_dir_E;
+      const double e_f = e.dot(n), v_f = v_T.dot(n);
+      const Vec3 e_perp = e - e_f * n, v_perp = v_T - v_f * n;
+      F_contact_E = -cp.stiffness * e_perp - cp.damping * v_perp;
+      if (e_f > 0.0) F_contact_E -= std::max(0.0, cp.stiffness * e_f + cp.damping * v_f) * n;
+    } else {
+      // Bark: unilateral normal force from the branch axis outwards.
+      const Vec3 axis(p_.branch.base.x(), p_.branch.base.y(), p_T.z());
+      Vec3 d = p_T - axis;
+      d.z() = 0.0;
+      const double rho = d.norm();
+      if (rho > 1e-9) {
+        const Vec3 n = d / rho;
+        const double pen = 0.5 * p_.branch.diameter - rho;
+        if (pen > 0.0) F_contact_E = std::max(0.0, cp.stiffness * pen - cp.damping * v_T.dot(n)) * n;
+      }
+    }
+    contact.force_B = R_BE * F_contact_E;
+    contact.torque_B = tip_B.cross(contact.force_B);
+  }
+
+  // Ground under the landing gear (z = 0 plane, NED).
+  if (p_.ground.enabled) {
+    const GroundParams& gp = p_.ground;
+    for (const Vec3& g_B : af_.gear_B) {
+      const Vec3 p_g = x.segment<3>(0) + R_EB * g_B;
+      if (p_g.z() <= 0.0) continue;
+      const Vec3 v_g = v_E + R_EB * omega_B.cross(g_B);
+      const double N = std::max(0.0, gp.stiffness * p_g.z() + gp.damping * v_g.z());
+      Vec3 F_E(-gp.friction * v_g.x(), -gp.friction * v_g.y(), -N);
+      const double ft = F_E.head<2>().norm(), cap = kGroundFriction * N;
+      if (ft > cap) F_E.head<2>() *= cap / ft;
+      const Vec3 F_B = R_BE * F_E;
+      ground.force_B += F_B;
+      ground.torque_B += g_B.cross(F_B);
+    }
+  }
+
+  // Quadratic drag along the body axes (assumption), relative to the steady wind.
+  const Vec3 v_rel_B = R_BE * (v_E - p_.environment.wind);
+  aero.force_B = -p_.environment.air_density_ratio *
+                 p_.vehicle.drag_coefficient.cwiseProduct(v_rel_B.cwiseProduct(v_rel_B.cwiseAbs()));
+
+  if (external_ != nullptr) {
+    RigidBodyState s;
+    s.p_EB_E = x.segment<3>(0);
+    s.v_EB_E = v_E;
+    s.q_EB = q.normalized();
+    s.omega_B = omega_B;
+    Vec3 f_E = Vec3::Zero(), t_B = Vec3::Zero();
+    external_->wrench(t_ + tau, s, f_E, t_B);
+    ext.force_B = R_BE * f_E;
+    ext.torque_B = t_B;
+  }
+
+  Wrench total = gravity;
+  total += main;
+  total += ducts;
+  total += spin_up;
+  total += gyro_r;
+  total += gyro_d;
+  total += gyro_s;
+  total += saw_reac;
+  total += cutting;
+  total += contact;
+  total += ground;
+  total += aero;
+  total += ext;
+
+  X dx;
+  dx.segment<3>(0) = v_E;
+  dx.segment<3>(3) = R_EB * total.force_B / m;  // eq 2 with M1, M2
+  // q_dot = 1/2 q (x) (0, omega_B)
+  const Quat qd = q * Quat(0.0, omega_B.x(), omega_B.y(), omega_B.z());
+  dx[6] = 0.5 * qd.w();
+  dx[7] = 0.5 * qd.x();
+  dx[8] = 0.5 * qd.y();
+  dx[9] = 0.5 * qd.z();
+  // Full Euler equation: J omega_dot = -omega x J omega + M (eq 7, 19).
+  dx.segment<3>(10) = af_.inertia_inv_B * (total.torque_B - omega_B.cross(af_.inertia_B * omega_B));
+  dx[13] = saw_acc;
+
+  if (out != nullptr) {
+    out->gravity = gravity;
+    out->main_rotors = main;
+    out->ducts = ducts;
+    out->spin_up = spin_up;
+    out->gyro_rotors = gyro_r;
+    out->gyro_ducts = gyro_d;
+    out->gyro_saw = gyro_s;
+    out->saw_reaction = saw_reac;
+    out->cutting = cutting;
+    out->contact = contact;
+    out->ground = ground;
+    out->aero = aero;
+    out->external = ext;
+    out->total = total;
+    out->contact_force_E = F_contact_E;
+    out->cutting_force = F_x;
+    out->cutting_power = P_c;
+    out->saw_motor_torque = T_R;
+  }
+  return dx;
+}
+
+double Plant::depthFromArea(double area, double guess) const {
+  const double rho = 0.5 * p_.branch.diameter;
+  double lo = 0.0, hi = 2.0 * rho;
+  double c = clamp(guess, lo, hi);
+  for (int i = 0; i < 30; ++i) {
+    const double f = segmentArea(rho, c) - area;
+    if (std::fabs(f) < 1e-12 * rho * rho) break;
+    if (f > 0.0) hi = c; else lo = c;
+    const double chord = 2.0 * std::sqrt(std::max(0.0, 2.0 * rho * c - c * c));  // dA/dc
+    double next = chord > 1e-12 ? c - f / chord : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // Newton left the bracket: bisect
+    c = next;
+  }
+  return c;
+}
+
+void Plant::updateCut(const PlantInput& u, double h) {
+  (void)u;
+  CutState& cs = x_.cut;
+  const BranchParams& br = p_.branch;
+  if (!br.present) return;
+  const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
+  const Vec3 p_T = x_.body.p_EB_E + R_EB * af_.saw_tip_B;
+  const double rho_b = 0.5 * br.diameter;
+  const double total_area = kPi * rho_b * rho_b;
+  const SawParams& sp = p_.saw;
+
+  // Cut progress (eq 28): the engaged blade removes V_0 = P_c / K per second, kerf wide.
+  if (cs.engaged) {
+    cs.cut_area += h * forces_.cutting_power / (br.wood_constant * sp.kerf);
+    if (cs.cut_area >= total_area) {
+      cs.cut_area = total_area;
+      cs.depth = br.diameter;
+      cs.branch_cut = true;
+      cs.t_release = t_;
+      cs.phase = ContactPhase::None;
+      cs.engaged = false;
+      return;
+    }
+    cs.depth = depthFromArea(cs.cut_area, cs.depth);
+  }
+
+  // The branch occupies z in [z_top, 0]; after the cut only the stump below the kerf remains.
+  const double z_top = cs.branch_cut ? cs.z_cut + sp.kerf : -br.height;
+  Vec3 d = p_T - Vec3(br.base.x(), br.base.y(), p_T.z());
+  d.z() = 0.0;
+  const double rho = d.norm();
+  const bool inside_height = p_T.z() >= z_top && p_T.z() <= 0.0;
+  const bool running = x_.saw_speed > 0.5 * sp.speed_ref;
+
+  if (cs.phase == ContactPhase::InKerf) {
+    const double behind = (p_T - cs.entry_point_E).dot(cs.feed_dir_E);
+    if (behind < -p_.contact.release_distance) cs.phase = ContactPhase::None;  // pulled out of the kerf
+  } else if (!cs.branch_cut && inside_height && rho < rho_b && rho > 1e-9) {
+    if (running) {
+      cs.phase = ContactPhase::InKerf;
+      if (cs.cut_area <= 0.0) {  // a new kerf; otherwise the blade re-enters the old one
+        cs.feed_dir_E = -d / rho;
+        cs.entry_point_E = Vec3(br.base.x(), br.base.y(), p_T.z()) + rho_b * (d / rho);
+        cs.z_cut = p_T.z();
+        cs.depth = 0.0;
+      }
+      if (cs.t_contact < 0.0) cs.t_contact = t_;
+    } else {
+      cs.phase = ContactPhase::Touching;
+    }
+  } else if (cs.phase == ContactPhase::Touching) {
+    cs.phase = ContactPhase::None;
+  }
+
+  // Engagement for the next step: the kerf bottom must push back and the blade must turn.
+  cs.engaged = false;
+  if (cs.phase == ContactPhase::InKerf) {
+    const Vec3 anchor = cs.entry_point_E + cs.depth * cs.feed_dir_E;
+    const double feed_force = p_.contact.stiffness * (p_T - anchor).dot(cs.feed_dir_E);
+    cs.engaged = feed_force > p_.contact.engage_force && x_.saw_speed > 0.1 * sp.speed_ref;
+  }
+}
+
+PlantStatus Plant::step(const PlantInput& u) {
+  const int n = p_.integrator.substeps;
+  for (int i = 0; i < n; ++i) {
+    w_start_ = x_.w;
+    const X x0 = pack();
+    const X k1 = derivative(x0, 0.0, u, i == 0 ? &forces_ : nullptr);
+    const X k2 = derivative(x0 + 0.5 * h_ * k1, 0.5 * h_, u, nullptr);
+    const X k3 = derivative(x0 + 0.5 * h_ * k2, 0.5 * h_, u, nullptr);
+    const X k4 = derivative(x0 + h_ * k3, h_, u, nullptr);
+    const X x1 = x0 + (h_ / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    if (!x1.allFinite()) return PlantStatus::NonFinite;
+    unpack(x1);
+    const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+    x_.w = w_cmd + (w_start_ - w_cmd).cwiseProduct(decay_full_);  // exact ZOH discretisation
+    t_ += h_;
+    updateCut(u, h_);
+  }
+  return PlantStatus::Ok;
+}
+
+}  // namespace amfce

@@ -1,0 +1,141 @@
+#include "amfce/control/gains.hpp"
+
+#include <utility>
+
+namespace amfce {
+
+namespace {
+
+ChannelGains make(double L, double k1, double k2, double k3, double k4, double mu, double eta, double lambda,
+                  double Delta, double delta, double alpha, double e1_max) {
+  ChannelGains g;
+  g.L = L;
+  g.k1 = k1;
+  g.k2 = k2;
+  g.k3 = k3;
+  g.k4 = k4;
+  g.mu = mu;
+  g.eta = eta;
+  g.lambda = lambda;
+  g.Delta = Delta;
+  g.delta = delta;
+  g.alpha = alpha;
+  g.e1_max = e1_max;
+  return g;
+}
+
+// The paper has no error clamp; 1e3 u never binds in a flight (1 km, 1000 rad) and only
+// keeps the printed law finite. Large steps with the printed k1 fail (PAPER_NOTES 6; measured:
+// x 3 m step diverges, pitch/yaw 1 rad steps stall, y never converges, z stalls 2 cm short).
+constexpr double kPaperE1Max = 1e3;
+
+}  // namespace
+
+ChannelGains paperChannelGains(ControlChannel c) {
+  //                               L    k1    k2    k3   k4   mu    eta  lambda Delta delta alpha
+  switch (c) {
+    case ControlChannel::roll:  return make(150, 20, 1.25, 5.0, 5.0, 0.15, 10.0, 0.1, 0.3, 0.1, 0.005, kPaperE1Max);
+    case ControlChannel::pitch: return make(125, 26, 1.25, 2.5, 2.5, 0.10, 10.0, 0.1, 0.3, 0.1, 0.005, kPaperE1Max);
+    case ControlChannel::yaw:   return make(125, 35, 1.25, 2.5, 2.5, 0.12, 10.0, 0.1, 0.3, 0.1, 0.005, kPaperE1Max);
+    case ControlChannel::x:     return make(75, 21, 1.5, 5.0, 5.0, 0.32, 4.2, 1.1, 0.5, 0.1, 0.005, kPaperE1Max);
+    case ControlChannel::y:     return make(75, 24, 2.1, 2.5, 2.5, 0.20, 44.0, 2.1, 0.5, 0.1, 0.005, kPaperE1Max);
+    case ControlChannel::z:     return make(75, 30, 1.8, 2.5, 2.5, 0.20, 3.5, 1.2, 0.5, 0.1, 0.005, kPaperE1Max);
+  }
+  return ChannelGains{};
+}
+
+ChannelGains defaultChannelGains(ControlChannel c) {
+  // Changes from Table 2, each measured on 1 ms double-integrator step responses (x_ddot = u,
+  // Euler NDO; a tuning study, the numbers are quoted below):
+  // e1_max everywhere: the largest multiple of 0.05 with eta k1 e1_max^(k1-1) <= 0.5, i.e. the
+  // printed surface is used up to where its power term starts to dominate (it is 4e10 at 3 m).
+  ChannelGains g = paperChannelGains(c);
+  switch (c) {
+    case ControlChannel::roll:
+      // lambda 0.1 -> 0.5: 0.1 makes k4 sig^0.1(s) a second sign() (total variation of the
+      // command 1.4e4 vs ~3 for a 0.2 rad pitch step, settling 0.7 s vs 1.5 s, lambda = 1
+      // leaves a slow tail: 2.8 s); 0.5 < 2 - k2 keeps the reaching finite-time
+      // inside msat's linear zone (s_dot ~ -|s|^(lambda/(2-k2)) there).
+      g.lambda = 0.5;
+      g.e1_max = 0.7;  // rad
+      break;
+    case ControlChannel::pitch:
+      g.lambda = 0.5;  // as roll
+      g.e1_max = 0.75;  // rad
+      break;
+    case ControlChannel::yaw:
+      g.lambda = 0.5;  // as roll
+      g.e1_max = 0.8;  // rad
+      break;
+    case ControlChannel::x:
+      g.e1_max = 0.75;  // m; the rest as printed
+      break;
+    case ControlChannel::y:
+      // k2 2.1 -> 1.25: 2.1 violates k2 < 2 (sig^(2-k2)(e2) is singular at e2 = 0 and the
+      // printed column never converges, even from 5 cm). 1.25 (the attitude value) rather than
+      // 1.5 (x): inside msat's linear zone s decays like t^(-(2-k2)/(k2-1)), so 1.5 leaves
+      // ~1 mm after 15 s from a 5 cm step and 1.25 leaves ~5 um.
+      g.k2 = 1.25;
+      g.e1_max = 0.7;  // m
+      break;
+    case ControlChannel::z:
+      // k2 1.8 -> 1.25: 1.8 crawls (a 5 cm step still 2 cm off after 15 s: N = R balances at
+      // |e2| = (mu k2 R)^(1/(2-k2)), tiny for k2 near 2). 1.25 as for y.
+      g.k2 = 1.25;
+      g.e1_max = 0.8;  // m
+      break;
+  }
+  return g;
+}
+
+void ChannelSet::check(ProblemList& p, const std::string& prefix) const {
+  roll.check(p, prefix + "roll.");
+  pitch.check(p, prefix + "pitch.");
+  yaw.check(p, prefix + "yaw.");
+  x.check(p, prefix + "x.");
+  y.check(p, prefix + "y.");
+  z.check(p, prefix + "z.");
+}
+
+ChannelSet paperGains() {
+  ChannelSet s;
+  s.roll = paperChannelGains(ControlChannel::roll);
+  s.pitch = paperChannelGains(ControlChannel::pitch);
+  s.yaw = paperChannelGains(ControlChannel::yaw);
+  s.x = paperChannelGains(ControlChannel::x);
+  s.y = paperChannelGains(ControlChannel::y);
+  s.z = paperChannelGains(ControlChannel::z);
+  return s;
+}
+
+ChannelSet defaultGains() { return ChannelSet{}; }
+
+std::vector<Problem> gainConditionViolations(const ChannelGains& g, const std::string& prefix, double dt) {
+  ProblemList p;
+  p.require(g.k2 > 1.0 && g.k2 < 2.0, prefix + "k2", g.k2,
+            "must be in (1, 2): finite-time convergence and no singularity of sig^(2-k2)(e2) at e2 = 0");
+  p.require(g.k1 > g.k2, prefix + "k1", g.k1, "must be > k2 = " + formatNumber(g.k2));
+  p.require(g.eta > 0.0, prefix + "eta", g.eta, "must be > 0");
+  p.require(g.mu > 0.0, prefix + "mu", g.mu, "must be > 0");
+  p.require(g.k4 > 0.0, prefix + "k4", g.k4, "must be > 0");
+  p.require(g.lambda > 0.0, prefix + "lambda", g.lambda, "must be > 0");
+  p.require(g.L * dt < 1.0, prefix + "L", g.L,
+            "L dt must be < 1 (dt = " + formatNumber(dt) + " s): explicit Euler observer, non-oscillatory");
+  p.require(g.delta > 0.0, prefix + "delta", g.delta, "must be > 0");
+  p.require(g.delta < g.Delta, prefix + "delta", g.delta, "must be < Delta = " + formatNumber(g.Delta));
+  p.require(g.alpha > 0.0 && g.alpha < 1.0, prefix + "alpha", g.alpha, "must be in (0, 1)");
+  return p.items();
+}
+
+std::vector<Problem> gainConditionViolations(const ChannelSet& g, const std::string& prefix, double dt) {
+  std::vector<Problem> all;
+  const std::pair<const char*, const ChannelGains*> channels[] = {
+      {"roll.", &g.roll}, {"pitch.", &g.pitch}, {"yaw.", &g.yaw}, {"x.", &g.x}, {"y.", &g.y}, {"z.", &g.z}};
+  for (const auto& [name, gains] : channels) {
+    auto v = gainConditionViolations(*gains, prefix + name, dt);
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  return all;
+}
+
+}  // namespace amfce

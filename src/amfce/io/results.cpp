@@ -1,0 +1,149 @@
+#include "amfce/io/results.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+namespace amfce {
+namespace {
+
+void appendNumber(std::string& s, double x) {
+  char buf[32];
+  if (!std::isfinite(x)) {
+    s += std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+    return;
+  }
+  // Shortest representation with at most 9 significant digits: small, stable files.
+  auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 9);
+  s.append(buf, res.ptr);
+}
+
+std::string jnum(double x) {
+  if (!std::isfinite(x)) return "null";
+  std::string s;
+  appendNumber(s, x);
+  return s;
+}
+
+std::string jstr(const std::string& x) {
+  std::string s = "\"";
+  for (char c : x) {
+    if (c == '"' || c == '\\') { s += '\\'; s += c; }
+    else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof b, "\\u%04x", c); s += b; }
+    else s += c;
+  }
+  return s + "\"";
+}
+
+std::string phaseJson(const PhaseMetrics& p, const std::string& ind) {
+  return "{\n" + ind + "  \"pos_rms_m\": " + jnum(p.pos_rms_m) + ",\n" + ind + "  \"pos_max_m\": " + jnum(p.pos_max_m) +
+         ",\n" + ind + "  \"att_rms_deg\": " + jnum(p.att_rms_deg) + ",\n" + ind + "  \"att_max_deg\": " +
+         jnum(p.att_max_deg) + ",\n" + ind + "  \"samples\": " + std::to_string(p.samples) + "\n" + ind + "}";
+}
+
+}  // namespace
+
+std::string CsvLog::text() const {
+  std::string s;
+  s.reserve(rows_.size() * kLogColumns * 10 + 1024);
+  const auto& cols = logColumns();
+  for (int i = 0; i < kLogColumns; ++i) {
+    if (i) s += ',';
+    s += cols[i];
+  }
+  s += '\n';
+  for (const LogRow& r : rows_) {
+    for (int i = 0; i < kLogColumns; ++i) {
+      if (i) s += ',';
+      appendNumber(s, r[i]);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
+  std::string s = "{\n";
+  s += "  \"scenario\": " + jstr(info.scenario) + ",\n";
+  s += "  \"controller\": " + jstr(info.controller) + ",\n";
+  s += "  \"preset\": " + jstr(info.preset) + ",\n";
+  s += "  \"engine\": " + jstr(info.engine) + ",\n";
+  s += "  \"seed\": " + std::to_string(info.seed) + ",\n";
+  s += "  \"status\": " + jstr(runStatusName(m.status)) + ",\n";
+  s += "  \"reason\": " + jstr(m.reason) + ",\n";
+  s += "  \"sim_time_s\": " + jnum(m.sim_time_s) + ",\n";
+  s += "  \"wall_time_s\": " + jnum(m.wall_time_s) + ",\n";
+  s += "  \"pos_rms_m\": " + jnum(m.overall.pos_rms_m) + ",\n";
+  s += "  \"pos_max_m\": " + jnum(m.overall.pos_max_m) + ",\n";
+  s += "  \"att_rms_deg\": " + jnum(m.overall.att_rms_deg) + ",\n";
+  s += "  \"att_max_deg\": " + jnum(m.overall.att_max_deg) + ",\n";
+  s += "  \"phases\": {\n";
+  s += "    \"free_flight\": " + phaseJson(m.free_flight, "    ") + ",\n";
+  s += "    \"cutting\": " + phaseJson(m.cutting, "    ") + ",\n";
+  s += "    \"recovery\": " + phaseJson(m.recovery, "    ") + "\n";
+  s += "  },\n";
+  s += "  \"cut\": {\n";
+  s += "    \"completed\": " + std::string(m.cut.completed ? "true" : "false") + ",\n";
+  s += "    \"t_contact_s\": " + jnum(m.cut.t_contact_s) + ",\n";
+  s += "    \"t_release_s\": " + jnum(m.cut.t_release_s) + ",\n";
+  s += "    \"duration_s\": " + jnum(m.cut.duration_s) + ",\n";
+  s += "    \"max_roll_pitch_dev_deg\": " + jnum(m.cut.max_roll_pitch_dev_deg) + ",\n";
+  s += "    \"max_yaw_dev_deg\": " + jnum(m.cut.max_yaw_dev_deg) + ",\n";
+  s += "    \"max_pos_dev_m\": " + jnum(m.cut.max_pos_dev_m) + "\n";
+  s += "  },\n";
+  s += "  \"recovery_time_s\": " + jnum(m.recovery_time_s) + ",\n";
+  s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";
+  s += "  \"effort_rms\": " + jnum(m.effort_rms) + ",\n";
+  s += "  \"max_rotor_speed\": " + jnum(m.max_rotor_speed) + ",\n";
+  s += "  \"control_steps\": " + std::to_string(m.control_steps) + "\n";
+  s += "}\n";
+  return s;
+}
+
+std::string writeFileAtomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) return "cannot create " + tmp + ": " + std::strerror(errno);
+    f.write(text.data(), static_cast<std::streamsize>(text.size()));
+    f.flush();
+    if (!f) {
+      std::remove(tmp.c_str());
+      return "cannot write " + tmp;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    return "cannot rename into " + path + ": " + ec.message();
+  }
+  return "";
+}
+
+std::string prepareOutputDir(const std::string& dir, bool force) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) return "output path '" + dir + "' exists and is not a directory";
+    if (!force && !fs::is_empty(dir, ec))
+      return "output directory '" + dir + "' is not empty (use --force to overwrite)";
+  } else {
+    fs::create_directories(dir, ec);
+    if (ec) return "cannot create output directory '" + dir + "': " + ec.message();
+  }
+  // Writable?
+  const std::string probe = (fs::path(dir) / (".write-test." + std::to_string(::getpid()))).string();
+  std::ofstream f(probe);
+  if (!f) return "output directory '" + dir + "' is not writable";
+  f.close();
+  fs::remove(probe, ec);
+  return "";
+}
+
+}  // namespace amfce

@@ -1,0 +1,91 @@
+#include "amfce/io/setup.hpp"
+
+#include <filesystem>
+
+#include "amfce/control/ndo_nftsm.hpp"
+#include "amfce/io/param_io.hpp"
+
+namespace amfce {
+namespace {
+
+bool sameGains(const ChannelSet& a, const ChannelSet& b) { return dumpYaml(a) == dumpYaml(b); }
+
+}  // namespace
+
+std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm"}; }
+
+std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg) {
+  if (name == "ndo_nftsm") return std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
+  if (name == "nftsm") {
+    ControllerParams p = cfg.controller;
+    p.observer = false;
+    return std::make_unique<NdoNftsmController>(p, cfg.plant);
+  }
+  return nullptr;
+}
+
+std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
+  std::vector<std::string> errors;
+  std::vector<Problem> problems;
+  Config& cfg = out.config;
+  cfg = Config{};
+  if (!applyPreset(req.preset, cfg)) {
+    std::string names;
+    for (const auto& n : presetNames()) names += (names.empty() ? "" : ", ") + n;
+    errors.push_back("error: --preset: key 'preset' = " + req.preset + ": must be one of: " + names);
+    return errors;
+  }
+  const ChannelSet preset_gains = cfg.controller.gains;
+
+  if (!req.scenario.empty()) {
+    if (builtinScenario(req.scenario, out.scenario)) {
+      out.scenario.configure(cfg);
+    } else if (std::filesystem::exists(req.scenario) || req.scenario.find('/') != std::string::npos ||
+               req.scenario.find(".yaml") != std::string::npos || req.scenario.find(".yml") != std::string::npos) {
+      ScenarioFile sf;
+      loadScenarioFile(req.scenario, sf, problems);
+      if (problems.empty() && sf.params && !sf.params.IsNull()) applyYaml(sf.params, cfg, req.scenario + ": params", problems);
+      for (const Problem& p : problems) errors.push_back(formatProblem(p, req.scenario));
+      if (!errors.empty()) return errors;
+      out.scenario = sf.scenario;
+      if (out.scenario.name.empty()) out.scenario.name = std::filesystem::path(req.scenario).stem().string();
+    } else {
+      std::string names;
+      for (const auto& n : builtinScenarioNames()) names += (names.empty() ? "" : ", ") + n;
+      errors.push_back("error: scenario: key 'scenario' = " + req.scenario + ": must be a built-in (" + names +
+                       ") or an existing YAML file");
+      return errors;
+    }
+  }
+  for (const std::string& f : req.config_files) {
+    problems.clear();
+    loadYamlFile(f, cfg, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, f));
+  }
+  for (const std::string& s : req.sets) {
+    problems.clear();
+    applySet(s, cfg, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--set"));
+  }
+  if (!errors.empty()) return errors;
+  problems.clear();
+  validate(cfg, problems);
+  for (const Problem& p : problems) errors.push_back(formatProblem(p, "config"));
+  if (!errors.empty()) return errors;
+
+  // NFTSM conditions (PAPER_NOTES 3): warnings for the unchanged paper preset, errors otherwise.
+  const std::vector<Problem> gv =
+      gainConditionViolations(cfg.controller.gains, "controller.gains.", 1.0 / cfg.controller.rate_inner);
+  const bool paper_as_printed = req.preset == "paper" && sameGains(cfg.controller.gains, preset_gains);
+  for (const Problem& p : gv) {
+    std::string line = formatProblem(p, "gains");
+    if (paper_as_printed || req.allow_unsafe_gains) {
+      out.warnings.push_back("warning" + line.substr(5));
+    } else {
+      errors.push_back(line + " (use --allow-unsafe-gains to run anyway)");
+    }
+  }
+  return errors;
+}
+
+}  // namespace amfce

@@ -1,0 +1,35 @@
+// Resolving a run's configuration: defaults -> preset -> scenario -> --config files -> --set.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "amfce/control/controller.hpp"
+#include "amfce/io/scenario_io.hpp"
+#include "amfce/sim/config.hpp"
+
+namespace amfce {
+
+struct SetupRequest {
+  std::string scenario;  // built-in name or a YAML file; empty: no scenario (params)
+  std::string preset = "default";
+  std::vector<std::string> config_files;
+  std::vector<std::string> sets;
+  bool allow_unsafe_gains = false;
+};
+
+struct Setup {
+  Config config;
+  Scenario scenario;
+  std::vector<std::string> warnings;  // one line each
+};
+
+/// Fills `out`; returns the one-line error messages (empty on success).
+std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out);
+
+std::vector<std::string> controllerNames();
+/// nullptr if the name is unknown.
+std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg);
+
+}  // namespace amfce

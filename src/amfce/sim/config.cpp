@@ -1,0 +1,30 @@
+#include "amfce/sim/config.hpp"
+
+#include <cmath>
+
+namespace amfce {
+
+void Config::check(ProblemList& p) const {
+  plant.check(p);
+  controller.check(p, "controller.");
+  // The control period must be a whole number of plant steps.
+  const double n = 1.0 / (controller.rate_inner * plant.integrator.dt);
+  p.require(n >= 1.0 - 1e-9 && std::fabs(n - std::round(n)) < 1e-6, "controller.rate_inner", controller.rate_inner,
+            "1 / (rate_inner * integrator.dt) must be a whole number >= 1");
+}
+
+std::vector<std::string> presetNames() { return {"default", "paper"}; }
+
+bool applyPreset(const std::string& name, Config& cfg) {
+  if (name == "default") {
+    cfg.controller.gains = defaultGains();
+    return true;
+  }
+  if (name == "paper") {
+    cfg.controller.gains = paperGains();
+    return true;
+  }
+  return false;
+}
+
+}  // namespace amfce

@@ -1,0 +1,49 @@
+// The one parameter tree: plant, controller and simulation (`amfce params` prints it).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "amfce/control/controller_params.hpp"
+#include "amfce/model/params.hpp"
+
+namespace amfce {
+
+struct SimulationParams {
+  double log_rate = 100.0;      // Hz, rows of log.csv
+  double duration_max = 0.0;    // s, 0: the mission's planned duration plus 30 s
+  double tilt_limit = 1.0472;   // rad, 60 deg: beyond it the run counts as crashed
+  double impact_speed = 2.0;    // m/s, vertical speed at ground contact that counts as a crash
+  double flight_radius = 500.0; // m, leaving this distance from the origin counts as diverged
+
+  template <class V>
+  void visit(V& v) {
+    v.field("log_rate", log_rate, {closed(1.0, 10000.0), "Hz", "default"});
+    v.field("duration_max", duration_max, {closed(0.0, 86400.0), "s", "default"});
+    v.field("tilt_limit", tilt_limit, {open(0.0, 1.5708), "rad", "default"});
+    v.field("impact_speed", impact_speed, {positive(), "m/s", "default"});
+    v.field("flight_radius", flight_radius, {positive(), "m", "default"});
+  }
+  void check(ProblemList&, const std::string&) const {}
+};
+
+struct Config {
+  PlantParams plant{};
+  ControllerParams controller{};
+  SimulationParams simulation{};
+
+  template <class V>
+  void visit(V& v) {
+    plant.visit(v);  // vehicle, rotors, ducts, saw, branch, contact, ground, environment, integrator
+    v.group("controller", controller);
+    v.group("simulation", simulation);
+  }
+  void check(ProblemList& p) const;
+};
+
+/// Names of the gain presets: "default" and "paper" (Table 2 as printed).
+std::vector<std::string> presetNames();
+/// Applies a preset to the controller gains; false if the name is unknown.
+bool applyPreset(const std::string& name, Config& cfg);
+
+}  // namespace amfce

@@ -1,0 +1,361 @@
+#include "amfce/sim/mission.hpp"
+
+#include <algorithm>
+
+namespace amfce {
+namespace {
+
+constexpr double kRecoveryWindow = 5.0;  // s after release counted as the recovery phase
+constexpr double kIntoBark = 0.003;      // m, the approach aims this far into the bark
+constexpr double kLandSink = 0.05;       // m, the landing reference ends below the resting height
+
+/// Smoothstep velocity ramp: s(x) = 3x^2 - 2x^3; position integral and derivative.
+double rampPos(double x) { return x * x * x - 0.5 * x * x * x * x; }
+double rampVel(double x) { return 3.0 * x * x - 2.0 * x * x * x; }
+double rampAcc(double x) { return 6.0 * x - 6.0 * x * x; }
+
+}  // namespace
+
+const char* segmentTypeName(SegmentType t) {
+  switch (t) {
+    case SegmentType::Takeoff: return "takeoff";
+    case SegmentType::Hold: return "hold";
+    case SegmentType::Goto: return "goto";
+    case SegmentType::Step: return "step";
+    case SegmentType::Circle: return "circle";
+    case SegmentType::Saw: return "saw";
+    case SegmentType::Cut: return "cut";
+    case SegmentType::Land: return "land";
+  }
+  return "?";
+}
+
+const char* missionPhaseName(MissionPhase p) {
+  switch (p) {
+    case MissionPhase::Takeoff: return "takeoff";
+    case MissionPhase::Flight: return "free_flight";
+    case MissionPhase::Approach: return "approach";
+    case MissionPhase::Cutting: return "cutting";
+    case MissionPhase::Recovery: return "recovery";
+    case MissionPhase::Landing: return "landing";
+    case MissionPhase::Done: return "done";
+  }
+  return "?";
+}
+
+Mission::Mission(const MissionSpec& spec, const PlantParams& nominal) : spec_(spec), nominal_(nominal) {}
+
+double Mission::plannedDuration() const {
+  double T = 0.0;
+  for (const Segment& s : spec_.segments) {
+    switch (s.type) {
+      case SegmentType::Circle:
+        T += 2.0 * kPi * s.laps * s.radius / s.speed + s.ramp;
+        break;
+      case SegmentType::Cut:
+        T += s.approach_duration + 2.0 * s.timeout + s.stop_duration;
+        break;
+      case SegmentType::Land:
+        T += s.duration + 1.0;
+        break;
+      case SegmentType::Saw:
+        break;
+      default:
+        T += s.duration;
+    }
+  }
+  return T;
+}
+
+void Mission::start(double t) {
+  index_ = 0;
+  out_ = MissionOutput{};
+  out_.ref.p_E = spec_.start_position;
+  out_.ref.psi = spec_.start_yaw;
+  saw_ = false;
+  t_contact_ = t_release_ = -1.0;
+  beginSegment(t);
+}
+
+void Mission::fail(const char* reason) {
+  out_.failed = true;
+  out_.done = true;
+  out_.reason = reason;
+}
+
+void Mission::setQuintic(double t, const Vec3& p1, double psi1, double T) {
+  const Reference& r = out_.ref;
+  q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, psi1, T);
+}
+
+void Mission::evalQuintic(double t) {
+  const double tau = t - q_.t0;
+  const Pva x = q_.x.at(tau), y = q_.y.at(tau), z = q_.z.at(tau), s = q_.psi.at(tau);
+  Reference& r = out_.ref;
+  r.p_E = Vec3(x.p, y.p, z.p);
+  r.v_E = Vec3(x.v, y.v, z.v);
+  r.a_E = Vec3(x.a, y.a, z.a);
+  r.psi = wrapAngle(s.p);
+  r.psi_dot = s.v;
+  r.psi_ddot = s.a;
+}
+
+void Mission::beginSegment(double t) {
+  t_seg_ = t;
+  if (index_ >= spec_.segments.size()) {
+    out_.done = true;
+    out_.phase = MissionPhase::Done;
+    return;
+  }
+  const Segment& s = spec_.segments[index_];
+  const Reference r = out_.ref;
+  switch (s.type) {
+    case SegmentType::Takeoff:
+      setQuintic(t, Vec3(r.p_E.x(), r.p_E.y(), -s.altitude), r.psi, s.duration);
+      break;
+    case SegmentType::Hold:
+    case SegmentType::Saw:
+      setQuintic(t, r.p_E, r.psi, s.duration);
+      if (s.type == SegmentType::Saw) saw_ = s.saw_on;
+      break;
+    case SegmentType::Goto:
+      setQuintic(t, s.position, s.yaw, s.duration);
+      break;
+    case SegmentType::Step: {
+      // A true step of the reference (for step-response metrics), then a hold.
+      out_.ref.p_E += s.offset;
+      out_.ref.psi = wrapAngle(out_.ref.psi + s.yaw);
+      out_.ref.v_E.setZero();
+      out_.ref.a_E.setZero();
+      out_.ref.psi_dot = out_.ref.psi_ddot = 0.0;
+      setQuintic(t, out_.ref.p_E, out_.ref.psi, s.duration);
+      break;
+    }
+    case SegmentType::Circle: {
+      const Vec3 d = r.p_E - s.center;
+      circle_angle0_ = std::atan2(d.y(), d.x());
+      circle_z_ = r.p_E.z();
+      circle_omega_ = s.speed / s.radius;
+      circle_T_ = 2.0 * kPi * s.laps / circle_omega_ + s.ramp;
+      break;
+    }
+    case SegmentType::Cut: {
+      // Approach along the current heading until the saw tip reaches the bark (Section 4.4).
+      heading_E_ = Vec3(std::cos(r.psi), std::sin(r.psi), 0.0);
+      const Mat3 R_yaw = Eigen::AngleAxisd(r.psi, Vec3::UnitZ()).toRotationMatrix();
+      const Vec3 tip_E = r.p_E + R_yaw * (nominal_.saw.tip_position - nominal_.vehicle.com_offset);
+      const Vec3 axis(nominal_.branch.base.x(), nominal_.branch.base.y(), tip_E.z());
+      const Vec3 to_axis = axis - tip_E;
+      const double along = to_axis.dot(heading_E_);
+      const double rho = 0.5 * nominal_.branch.diameter;
+      if (!nominal_.branch.present || along <= rho) {
+        fail("the branch is not ahead of the saw along the heading");
+        return;
+      }
+      // Aim the tip at the bark on the line through the axis along the heading (removes a
+      // lateral offset between the hover point and the branch).
+      const Vec3 tip_target = axis - (rho - kIntoBark) * heading_E_;
+      setQuintic(t, r.p_E + (tip_target - tip_E), r.psi, s.approach_duration);
+      cut_stage_ = CutStage::Approach;
+      // Planned feed: the expected cut time K kerf (pi D^2/4) / P_c (eq 28), shortened by feed_factor.
+      const double area = kPi * rho * rho;
+      const double t_cut = nominal_.branch.wood_constant * nominal_.saw.kerf * area / nominal_.saw.cutting_power;
+      feed_speed_ = nominal_.branch.diameter / (s.feed_factor * t_cut);
+      feed_max_ = nominal_.branch.diameter + 0.005;
+      break;
+    }
+    case SegmentType::Land:
+      setQuintic(t, Vec3(r.p_E.x(), r.p_E.y(), spec_.start_position.z() + kLandSink), r.psi, s.duration);
+      break;
+  }
+}
+
+const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
+  if (out_.done) return out_;
+  // Advance past finished segments (zero-length ones such as `saw` finish at once).
+  for (int guard = 0; guard < 64 && index_ < spec_.segments.size(); ++guard) {
+    const Segment& s = spec_.segments[index_];
+    double end = t_seg_ + s.duration;
+    if (s.type == SegmentType::Saw) end = t_seg_;
+    if (s.type == SegmentType::Circle) end = t_seg_ + circle_T_;
+    if (s.type == SegmentType::Land) end = t_seg_ + s.duration + 1.0;
+    if (s.type == SegmentType::Cut) end = (cut_stage_ == CutStage::Stop) ? q_.t0 + s.stop_duration : 1e300;
+    if (t < end) break;
+    ++index_;
+    beginSegment(end);
+    if (out_.done) return out_;
+  }
+  if (index_ >= spec_.segments.size()) {
+    out_.done = true;
+    out_.phase = MissionPhase::Done;
+    return out_;
+  }
+  const Segment& s = spec_.segments[index_];
+  out_.phase = MissionPhase::Flight;
+  switch (s.type) {
+    case SegmentType::Circle: {
+      const double tau = clamp(t - t_seg_, 0.0, circle_T_);
+      const double R = s.ramp, w = circle_omega_;
+      double ang, angd, angdd;
+      if (tau < R) {
+        ang = w * R * rampPos(tau / R);
+        angd = w * rampVel(tau / R);
+        angdd = w * rampAcc(tau / R) / R;
+      } else if (tau > circle_T_ - R) {
+        const double x = (circle_T_ - tau) / R;
+        ang = w * (circle_T_ - R) - w * R * rampPos(x);
+        angd = w * rampVel(x);
+        angdd = -w * rampAcc(x) / R;
+      } else {
+        ang = w * R * 0.5 + w * (tau - R);
+        angd = w;
+        angdd = 0.0;
+      }
+      const double th = circle_angle0_ + ang;
+      const Vec3 er(std::cos(th), std::sin(th), 0.0), et(-std::sin(th), std::cos(th), 0.0);
+      Reference& r = out_.ref;
+      r.p_E = s.center + s.radius * er;
+      r.p_E.z() = circle_z_;
+      r.v_E = s.radius * angd * et;
+      r.a_E = s.radius * angdd * et - s.radius * angd * angd * er;
+      r.psi = wrapAngle(th + kPi);  // nose at the tree
+      r.psi_dot = angd;
+      r.psi_ddot = angdd;
+      break;
+    }
+    case SegmentType::Cut: {
+      evalQuintic(t);
+      if (cut_stage_ == CutStage::Approach) {
+        out_.phase = MissionPhase::Approach;
+        if (sensors.contact) {
+          cut_stage_ = CutStage::Feed;
+          t_contact_ = t;
+          out_.mode = FlightMode::Cutting;
+        } else if (t - t_seg_ > s.approach_duration + s.timeout) {
+          fail("no contact with the branch");
+        }
+      }
+      if (cut_stage_ == CutStage::Feed) {
+        out_.phase = MissionPhase::Cutting;
+        // Feed along the heading at the planned speed, ramped in smoothly (continuous acceleration).
+        const double tau = t - t_contact_, R = std::max(s.ramp, 1e-3) * 0.25;
+        double f, fd, fdd;
+        if (tau < R) {
+          f = feed_speed_ * R * rampPos(tau / R);
+          fd = feed_speed_ * rampVel(tau / R);
+          fdd = feed_speed_ * rampAcc(tau / R) / R;
+        } else {
+          f = feed_speed_ * (tau - 0.5 * R);
+          fd = feed_speed_;
+          fdd = 0.0;
+        }
+        if (f > feed_max_) { f = feed_max_; fd = fdd = 0.0; }
+        out_.ref.p_E += f * heading_E_;
+        out_.ref.v_E += fd * heading_E_;
+        out_.ref.a_E += fdd * heading_E_;
+        if (sensors.released) {
+          t_release_ = t;
+          cut_stage_ = CutStage::Stop;
+          out_.mode = FlightMode::FreeFlight;
+          // Smooth stop from the current reference (Recovery).
+          const Reference r = out_.ref;
+          const Vec3 p1 = r.p_E + 0.5 * s.stop_duration * r.v_E;
+          q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
+          evalQuintic(t);
+        } else if (t - t_contact_ > s.timeout) {
+          fail("the cut did not finish");
+        }
+      }
+      break;
+    }
+    case SegmentType::Takeoff:
+      evalQuintic(t);
+      out_.phase = MissionPhase::Takeoff;
+      break;
+    case SegmentType::Land:
+      evalQuintic(t);
+      out_.phase = MissionPhase::Landing;
+      break;
+    default:
+      evalQuintic(t);
+  }
+  if (t_release_ >= 0.0 && t - t_release_ <= kRecoveryWindow && out_.phase != MissionPhase::Landing)
+    out_.phase = MissionPhase::Recovery;
+  out_.saw_on = saw_;
+  return out_;
+}
+
+// --- Built-in scenarios (the same missions as scenarios/*.yaml) ---
+
+MissionSpec hoverMission() {
+  MissionSpec m;
+  auto seg = [](SegmentType t, double d) { Segment s; s.type = t; s.duration = d; return s; };
+  Segment to = seg(SegmentType::Takeoff, 5.0);
+  to.altitude = 2.0;
+  m.segments.push_back(to);
+  m.segments.push_back(seg(SegmentType::Hold, 5.0));
+  for (const Vec3& d : {Vec3(0.5, 0, 0), Vec3(0, 0.5, 0), Vec3(0, 0, -0.5)}) {
+    Segment st = seg(SegmentType::Step, 6.0);
+    st.offset = d;
+    m.segments.push_back(st);
+  }
+  Segment yaw = seg(SegmentType::Step, 6.0);
+  yaw.yaw = 30.0 / kDegPerRad;
+  m.segments.push_back(yaw);
+  m.segments.push_back(seg(SegmentType::Land, 5.0));
+  return m;
+}
+
+MissionSpec circleMission() {
+  MissionSpec m;
+  m.start_position = Vec3(-4.0, 0.0, -0.35);
+  m.start_yaw = 0.0;  // nose at the tree at the origin
+  auto seg = [](SegmentType t, double d) { Segment s; s.type = t; s.duration = d; return s; };
+  Segment to = seg(SegmentType::Takeoff, 6.0);
+  to.altitude = 3.0;
+  m.segments.push_back(to);
+  m.segments.push_back(seg(SegmentType::Hold, 3.0));
+  Segment c = seg(SegmentType::Circle, 0.0);
+  c.center = Vec3::Zero();
+  c.radius = 4.0;
+  c.speed = 0.6;
+  c.laps = 1.0;
+  c.ramp = 4.0;
+  m.segments.push_back(c);
+  m.segments.push_back(seg(SegmentType::Hold, 3.0));
+  m.segments.push_back(seg(SegmentType::Land, 6.0));
+  return m;
+}
+
+MissionSpec cutMission() {
+  // Timeline of Section 4.4: free flight 0-29 s, contact near 30 s, cut ~4 s, recovery after 34 s.
+  MissionSpec m;
+  auto seg = [](SegmentType t, double d) { Segment s; s.type = t; s.duration = d; return s; };
+  Segment to = seg(SegmentType::Takeoff, 6.0);
+  to.altitude = 2.1;  // CoM 2.1 m, saw tip 2.0 m above the ground
+  m.segments.push_back(to);
+  m.segments.push_back(seg(SegmentType::Hold, 2.0));
+  Segment go = seg(SegmentType::Goto, 14.0);
+  go.position = Vec3(3.6, 0.0, -2.1);  // 0.385 m between the saw tip and the bark
+  m.segments.push_back(go);
+  m.segments.push_back(seg(SegmentType::Hold, 1.0));
+  Segment saw = seg(SegmentType::Saw, 0.0);
+  saw.saw_on = true;
+  m.segments.push_back(saw);
+  m.segments.push_back(seg(SegmentType::Hold, 2.0));  // blade spin-up
+  Segment cut = seg(SegmentType::Cut, 0.0);
+  cut.approach_duration = 5.0;
+  m.segments.push_back(cut);
+  m.segments.push_back(seg(SegmentType::Hold, 2.0));
+  Segment off = seg(SegmentType::Saw, 0.0);
+  off.saw_on = false;
+  m.segments.push_back(off);
+  Segment back = seg(SegmentType::Goto, 4.0);
+  back.position = Vec3(2.6, 0.0, -2.1);
+  m.segments.push_back(back);
+  m.segments.push_back(seg(SegmentType::Hold, 2.0));
+  m.segments.push_back(seg(SegmentType::Land, 6.0));
+  return m;
+}
+
+}  // namespace amfce

@@ -1,0 +1,106 @@
+// Missions: a list of segments (take-off, go-to, steps, circle, cut, land) that produce the
+// smooth reference, the operating mode and the saw command, driven by time and by the
+// contact and release events of the saw.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "amfce/control/controller.hpp"
+#include "amfce/model/params.hpp"
+#include "amfce/sim/trajectory.hpp"
+
+namespace amfce {
+
+enum class SegmentType : std::uint8_t { Takeoff, Hold, Goto, Step, Circle, Saw, Cut, Land };
+
+const char* segmentTypeName(SegmentType t);
+
+/// One mission segment; which fields matter depends on the type (docs/scenarios.md).
+struct Segment {
+  SegmentType type = SegmentType::Hold;
+  double duration = 1.0;            // s: takeoff, hold, goto, land, step (hold after the step)
+  double altitude = 2.0;            // m above ground: takeoff
+  Vec3 position = Vec3::Zero();     // m, E: goto
+  double yaw = 0.0;                 // rad: goto (absolute), step (offset)
+  Vec3 offset = Vec3::Zero();       // m, E: step
+  Vec3 center = Vec3::Zero();       // m, E (x, y used): circle
+  double radius = 4.0;              // m: circle
+  double speed = 0.6;               // m/s: circle
+  double laps = 1.0;                // -: circle
+  double ramp = 4.0;                // s: circle speed ramp; cut feed ramp
+  bool saw_on = false;              // saw
+  double approach_duration = 5.0;   // s: cut, creep from the current reference to the bark
+  double feed_factor = 0.8;         // -: cut, planned feed time / expected cut time (< 1 keeps contact)
+  double timeout = 20.0;            // s: cut, give up if contact or release does not come
+  double stop_duration = 0.5;       // s: cut, smooth stop after release
+};
+
+struct MissionSpec {
+  Vec3 start_position{0.0, 0.0, -0.35};  // m, E: CoM on the ground (landing gear 0.35 m)
+  double start_yaw = 0.0;                 // rad
+  std::vector<Segment> segments;
+};
+
+/// Phase of the mission, for logs and per-phase metrics.
+enum class MissionPhase : std::uint8_t { Takeoff, Flight, Approach, Cutting, Recovery, Landing, Done };
+const char* missionPhaseName(MissionPhase p);
+
+struct MissionSensors {
+  bool contact = false;   // the saw is in the kerf (contact / saw-current sensor)
+  bool released = false;  // the branch has fallen away
+};
+
+struct MissionOutput {
+  Reference ref{};
+  FlightMode mode = FlightMode::FreeFlight;
+  bool saw_on = false;
+  MissionPhase phase = MissionPhase::Takeoff;
+  bool done = false;
+  bool failed = false;
+  const char* reason = "";
+};
+
+class Mission {
+ public:
+  /// `nominal` gives the saw geometry and the expected cut time (for the planned feed).
+  Mission(const MissionSpec& spec, const PlantParams& nominal);
+
+  void start(double t);
+  /// Called once per control period, in time order.
+  const MissionOutput& update(double t, const MissionSensors& sensors);
+  const MissionOutput& output() const { return out_; }
+  /// Total planned duration without event waits (s), an upper bound for the run time budget.
+  double plannedDuration() const;
+  double contactTime() const { return t_contact_; }
+  double releaseTime() const { return t_release_; }
+
+ private:
+  void beginSegment(double t);
+  void setQuintic(double t, const Vec3& p1, double psi1, double T);
+  void evalQuintic(double t);
+  void fail(const char* reason);
+
+  MissionSpec spec_;
+  PlantParams nominal_;
+  std::size_t index_ = 0;
+  double t_seg_ = 0.0;          // s, start of the current segment
+  PoseQuintic q_{};
+  MissionOutput out_{};
+  // Circle state.
+  double circle_angle0_ = 0.0, circle_z_ = 0.0, circle_T_ = 0.0, circle_omega_ = 0.0;
+  // Cut state.
+  enum class CutStage : std::uint8_t { Approach, Feed, Stop } cut_stage_ = CutStage::Approach;
+  Vec3 heading_E_ = Vec3::UnitX();
+  double feed_speed_ = 0.0, feed_max_ = 0.0;
+  double t_contact_ = -1.0, t_release_ = -1.0;
+  bool saw_ = false;
+};
+
+/// The built-in scenarios' missions (also as YAML files under scenarios/).
+MissionSpec hoverMission();
+MissionSpec circleMission();
+MissionSpec cutMission();
+
+}  // namespace amfce

@@ -74,7 +74,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
-  Simulation sim(s.config, s.config.plant, s.scenario.mission, *controller);
+  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
   CsvLog log;
   sim.setLogSink(&log);
   const RunMetrics m = sim.run();

@@ -155,7 +155,7 @@ TEST(Gains, ConditionViolationsFlagPaperYk2AndPassDefaults) {
   g.k2 = 1.0;
   only(g, "k2");
   g = ok;
-  g.k1 = 1.4;
+  g.k1 = 1.02;
   only(g, "k1");
   g = ok;
   g.eta = 0.0;

@@ -9,7 +9,10 @@
 namespace amfce {
 
 struct ControllerParams {
-  double gamma = 0.72;                // -, main-rotor share of U_z (eq 17, Table 1)
+  // -, main-rotor share of U_z (eq 17). Table 1 gives 0.72 (the paper preset); the default is
+  // 0.3 because the main rotors' yaw authority is only ~2.5 N m (C_M of Table 1) against
+  // +-10 N m of the ducts at the cutting feed force (docs/control.md).
+  double gamma = 0.3;
   double rate_inner = 1000.0;         // Hz, attitude loop (must divide into the plant rate)
   double rate_outer = 500.0;          // Hz, position loop
   bool observer = true;               // NDO on (false: the `nftsm` controller)
@@ -18,12 +21,13 @@ struct ControllerParams {
   double cut_pitch_max = 0.035;       // rad, pitch allowed while cutting to back off (C5)
   double feed_force = 6.0;            // N, duct push held against the kerf while cutting (not in the paper)
   double feed_force_max = 15.0;       // N, limit of the duct push while cutting (not in the paper)
+  double switch_blend = 0.3;          // s, outer-loop outputs blend into the new mode (bumpless)
   double attitude_filter = 40.0;      // rad/s, 2nd-order prefilter of the attitude reference
   ChannelSet gains{};                 // Table 2 layout
 
   template <class V>
   void visit(V& v) {
-    v.field("gamma", gamma, {closed(0.0, 1.0), "-", "Table 1"});
+    v.field("gamma", gamma, {closed(0.0, 1.0), "-", "Table 1: 0.72 (paper preset); default 0.3"});
     v.field("rate_inner", rate_inner, {closed(10.0, 100000.0), "Hz", "assumption"});
     v.field("rate_outer", rate_outer, {closed(1.0, 100000.0), "Hz", "assumption"});
     v.field("observer", observer, {});
@@ -32,6 +36,7 @@ struct ControllerParams {
     v.field("cut_pitch_max", cut_pitch_max, {closed(0.0, 0.5), "rad", "assumption"});
     v.field("feed_force", feed_force, {nonNegative(), "N", "assumption"});
     v.field("feed_force_max", feed_force_max, {nonNegative(), "N", "assumption"});
+    v.field("switch_blend", switch_blend, {closed(0.0, 10.0), "s", "assumption"});
     v.field("attitude_filter", attitude_filter, {closed(1.0, 1000.0), "rad/s", "assumption"});
     v.group("gains", gains);
   }

@@ -45,43 +45,38 @@ ChannelGains paperChannelGains(ControlChannel c) {
 }
 
 ChannelGains defaultChannelGains(ControlChannel c) {
-  // Changes from Table 2, each measured on 1 ms double-integrator step responses (x_ddot = u,
-  // Euler NDO; a tuning study, the numbers are quoted below):
-  // e1_max everywhere: the largest multiple of 0.05 with eta k1 e1_max^(k1-1) <= 0.5, i.e. the
-  // printed surface is used up to where its power term starts to dominate (it is 4e10 at 3 m).
+  // Changes from Table 2, tuned on the vehicle (docs/control.md, "The default gains"), each
+  // for a reason measured on the closed loop:
+  // - k2 -> 1.05 and lambda -> 1 in every channel. With the rotor lag T_r = 0.064 s in the
+  //   loop, the printed fractional powers (sig^(2-k2)(e2) with k2 = 1.25..1.8, sig^0.1(s))
+  //   have unbounded gain at zero error and the cascade limit-cycles: with Table 2's shapes
+  //   the cut scenario goes unstable 2 s into the approach (pitch +-0.15 rad at 3 Hz).
+  //   k2 = 1.05 keeps 1 < k2 < 2 (the law stays a nonsingular terminal sliding mode) while the
+  //   equivalent term is almost linear in e2 near zero.
+  // - x, y, z: k3, k4, mu lowered so the outer loop (omega_n ~ 2 rad/s, critically damped:
+  //   msat's linear slope ~9.9/Delta.. gives K = 9.9 k3 + k4 ~ 4 s^-2, 1/mu + K mu ~ 4 s^-1)
+  //   stays below the attitude loop (Table 2's attitude gains give ~5-7 rad/s). With Table 2's
+  //   x column (K ~ 55 s^-2) the outer loop is faster than the inner one.
+  // - e1_max everywhere: the largest multiple of 0.05 with eta k1 e1_max^(k1-1) <= 0.5, i.e.
+  //   the printed surface is used up to where its power term starts to dominate.
   ChannelGains g = paperChannelGains(c);
+  g.k2 = 1.05;
+  g.lambda = 1.0;
   switch (c) {
-    case ControlChannel::roll:
-      // lambda 0.1 -> 0.5: 0.1 makes k4 sig^0.1(s) a second sign() (total variation of the
-      // command 1.4e4 vs ~3 for a 0.2 rad pitch step, settling 0.7 s vs 1.5 s, lambda = 1
-      // leaves a slow tail: 2.8 s); 0.5 < 2 - k2 keeps the reaching finite-time
-      // inside msat's linear zone (s_dot ~ -|s|^(lambda/(2-k2)) there).
-      g.lambda = 0.5;
-      g.e1_max = 0.7;  // rad
-      break;
-    case ControlChannel::pitch:
-      g.lambda = 0.5;  // as roll
-      g.e1_max = 0.75;  // rad
-      break;
-    case ControlChannel::yaw:
-      g.lambda = 0.5;  // as roll
-      g.e1_max = 0.8;  // rad
-      break;
+    case ControlChannel::roll: g.e1_max = 0.7; break;     // rad
+    case ControlChannel::pitch: g.e1_max = 0.75; break;   // rad
+    case ControlChannel::yaw: g.e1_max = 0.8; break;      // rad
     case ControlChannel::x:
-      g.e1_max = 0.75;  // m; the rest as printed
-      break;
     case ControlChannel::y:
-      // k2 2.1 -> 1.25: 2.1 violates k2 < 2 (sig^(2-k2)(e2) is singular at e2 = 0 and the
-      // printed column never converges, even from 5 cm). 1.25 (the attitude value) rather than
-      // 1.5 (x): inside msat's linear zone s decays like t^(-(2-k2)/(k2-1)), so 1.5 leaves
-      // ~1 mm after 15 s from a 5 cm step and 1.25 leaves ~5 um.
-      g.k2 = 1.25;
-      g.e1_max = 0.7;  // m
+      g.k3 = 0.2;
+      g.k4 = 2.0;
+      g.mu = 0.5;
+      g.e1_max = c == ControlChannel::x ? 0.75 : 0.7;  // m
       break;
     case ControlChannel::z:
-      // k2 1.8 -> 1.25: 1.8 crawls (a 5 cm step still 2 cm off after 15 s: N = R balances at
-      // |e2| = (mu k2 R)^(1/(2-k2)), tiny for k2 near 2). 1.25 as for y.
-      g.k2 = 1.25;
+      g.k3 = 0.3;
+      g.k4 = 1.5;
+      g.mu = 0.5;
       g.e1_max = 0.8;  // m
       break;
   }

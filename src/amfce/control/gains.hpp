@@ -22,12 +22,12 @@ namespace amfce {
 struct ChannelGains {
   double L = 75.0;        // 1/s, observer bandwidth
   double k1 = 21.0;       // -, exponent of the e1 power term
-  double k2 = 1.5;        // -, exponent of the e2 term (1 < k2 < 2)
-  double k3 = 5.0;        // u/s^2, msat reaching gain (> sup |d - d_hat| / M)
-  double k4 = 5.0;        // u/s^2, power reaching gain
-  double mu = 0.32;       // u (s/u)^k2, weight of sig^k2(e2)
+  double k2 = 1.05;       // -, exponent of the e2 term (1 < k2 < 2)
+  double k3 = 0.2;        // u/s^2, msat reaching gain (> sup |d - d_hat| / M)
+  double k4 = 2.0;        // u/s^2, power reaching gain
+  double mu = 0.5;        // u (s/u)^k2, weight of sig^k2(e2)
   double eta = 4.2;       // u^(1-k1), weight of sig^k1(e1)
-  double lambda = 1.1;    // -, power reaching exponent
+  double lambda = 1.0;    // -, power reaching exponent
   double Delta = 0.5;     // u, msat saturates at |s| >= Delta
   double delta = 0.1;     // u, msat is linear for |s| <= delta
   double alpha = 0.005;   // -, fal exponent between delta and Delta

@@ -23,11 +23,11 @@ NdoNftsmController::NdoNftsmController(const ControllerParams& params, const Pla
   J_cut_ = parallelAxis(airframe_.inertia_B, mass_, r_C_B_).diagonal();
   const ChannelSet& g = params_.gains;
   const std::array<const ChannelGains*, kChannels> gs{&g.roll, &g.pitch, &g.yaw, &g.x, &g.y, &g.z};
-  const NdoDiscretisation disc =
-      params_.observer_discretisation == "zoh" ? NdoDiscretisation::zoh : NdoDiscretisation::euler;
+  disc_ = params_.observer_discretisation == "zoh" ? NdoDiscretisation::zoh : NdoDiscretisation::euler;
   for (int i = 0; i < kChannels; ++i) {
     law_[i].setGains(*gs[i]);
-    ndo_[i].configure(gs[i]->L, dt_, disc);
+    base_L_[i] = gs[i]->L;
+    ndo_[i].configure(gs[i]->L, dt_, disc_);
   }
   for (int k = 0; k < kRotors; ++k) {
     lag_half_[k] = std::exp(-0.5 * dt_ / airframe_.time_constant[k]);
@@ -42,6 +42,7 @@ void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
   switch_pending_ = false;
   step_ = 0;
   w_model_ = w;
+  for (int i = 0; i < kChannels; ++i) ndo_[i].configure(base_L_[i], dt_, disc_);
   for (int i = 0; i < 3; ++i) ndo_[i].reset(J_free_[i], rate[i]);
   for (int i = 0; i < 3; ++i) ndo_[kX + i].reset(mass_, s.v_EB_E[i]);
   phi_f_.reset(e.phi);
@@ -59,6 +60,15 @@ void NdoNftsmController::setMode(FlightMode mode) {
   if (mode == mode_) return;
   mode_ = mode;
   switch_pending_ = true;
+}
+
+double NdoNftsmController::cuttingBandwidth(int i) const {
+  // The discrete loop "rotor spin-up torque -> body rate -> L M v in d_hat -> command" has a
+  // per-step gain ~ L dt (J'/J - 1) with the body's free inertia J: it must stay well below 1.
+  // L J / J' keeps the free-flight velocity gain; kCutObserverGain times it is the largest
+  // multiple that kept the cut scenario's attitude within 1 deg (docs/control.md).
+  constexpr double kCutObserverGain = 4.0;
+  return std::min(base_L_[i], kCutObserverGain * base_L_[i] * J_free_[i] / J_cut_[i]);
 }
 
 double NdoNftsmController::translationalEstimate(int axis, double v_E) const {
@@ -149,7 +159,23 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
       }
     }
   }
-  if (step_ % outer_every_ == 0 || switch_pending_) outerLoop(s, e, ref);
+  if (switch_pending_) {
+    // Bumpless transfer of the outer loop: blend from the last outputs to the new mode's.
+    blend_from_ = {phi_des_, theta_des_, F_t_, F_h_};
+    blend_elapsed_ = 0.0;
+  }
+  if (step_ % outer_every_ == 0 || switch_pending_) {
+    outerLoop(s, e, ref);
+    const double T_b = params_.switch_blend;
+    if (T_b > 0.0 && blend_elapsed_ < T_b) {
+      const double x = blend_elapsed_ / T_b, w = 1.0 - x * x * (3.0 - 2.0 * x);  // smoothstep
+      phi_des_ += w * (blend_from_[0] - phi_des_);
+      theta_des_ += w * (blend_from_[1] - theta_des_);
+      F_t_ += w * (blend_from_[2] - F_t_);
+      F_h_ += w * (blend_from_[3] - F_h_);
+    }
+  }
+  blend_elapsed_ += dt_;
   ++step_;
   phi_f_.update(phi_des_, params_.attitude_filter, dt_);
   theta_f_.update(theta_des_, params_.attitude_filter, dt_);
@@ -177,13 +203,20 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
       const Vec3 U_target = out_.demand.U_B - r_C_B_.cross(F_thr_B);
       for (int i = 0; i < 3; ++i) {
         const double d_new = params_.observer ? G[i] + J[i] * a_cmd[i] - tau_g[i] - U_target[i] : 0.0;
+        // Bound the observer's velocity gain L M: at high frequency the body still turns with J
+        // (the kerf's hold is compliant), and L J' would make the loop through the rotors'
+        // instant spin-up torque unstable at the sampling rate (see cuttingBandwidth).
+        ndo_[i].configure(cuttingBandwidth(i), dt_, disc_);
         ndo_[i].setEstimate(d_new, J[i], rate[i]);
       }
     } else {
       // Out of cutting (the branch has fallen away, the kerf forces are gone): restore the
       // free-flight estimates saved at contact, so the torque on the body, not the command,
       // stays continuous across the release.
-      for (int i = 0; i < 3; ++i) ndo_[i].setEstimate(saved_dhat_[i], J[i], rate[i]);
+      for (int i = 0; i < 3; ++i) {
+        ndo_[i].configure(base_L_[i], dt_, disc_);
+        ndo_[i].setEstimate(saved_dhat_[i], J[i], rate[i]);
+      }
     }
     switch_pending_ = false;
   }
@@ -202,7 +235,15 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
 
   // What the rotors will actually give over this step: the rotor-lag model at mid-step.
   const RotorVec w_mid = out_.w_cmd + (w_model_ - out_.w_cmd).cwiseProduct(lag_half_);
-  const AllocationInput applied = allocator_.wrenchOf(w_mid.cwiseProduct(w_mid), amode);
+  AllocationInput applied = allocator_.wrenchOf(w_mid.cwiseProduct(w_mid), amode);
+  // The rotors' spin-up reaction -J_k w_dot_k s_k acts at once, without the lag: with the small
+  // C_M of Table 1 it is as large as the yaw torque a speed change is for. Known, so modelled
+  // (otherwise the observer's velocity feedthrough closes a loop on it at the sampling rate).
+  const RotorVec w_next = out_.w_cmd + (w_model_ - out_.w_cmd).cwiseProduct(lag_full_);
+  for (int k = 0; k < kRotors; ++k) {
+    const SpinningPart& r = airframe_.rotors[k];
+    applied.U_B -= r.spin_inertia * (w_next[k] - w_model_[k]) / dt_ * r.spin_axis_B;
+  }
   const Vec3 F_app_E = R_EB * Vec3(applied.F_h, 0.0, -applied.F_t);
   const double m = mass_;
   for (int i = 0; i < 3; ++i) {
@@ -210,19 +251,20 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     c = ChannelModel{J[i], G[i], applied.U_B[i] + tau_g[i], rate[i]};
     ChannelModel& t = out_.channel[kX + i];
     t = ChannelModel{m, i == 2 ? -m * nominal_.environment.gravity : 0.0, F_app_E[i], s.v_EB_E[i]};
-    out_.d_hat[kX + i] = translationalEstimate(i, s.v_EB_E[i]);
+    // Logged: the live estimate (the observers keep observing the contact while cutting).
+    out_.d_hat[kX + i] = params_.observer ? ndo_[kX + i].estimate(m, s.v_EB_E[i]) : 0.0;
   }
   if (params_.observer) {
-    // While cutting, the kerf holds the saw tip: the translation is constrained, and an
-    // integrating translational observer would fight the constraint (the thrust drifts until
-    // the kerf carries part of the weight). Their estimates are held at the pre-contact values.
-    const int n_updated = cutting ? 3 : kChannels;
-    for (int i = 0; i < n_updated; ++i) {
+    // While cutting, the translational estimates keep tracking the contact forces (logged), but
+    // the position law uses the values held from the contact instant: the kerf constrains the
+    // translation, and a law that integrated the contact force would fight the constraint (the
+    // lift drifts until the kerf carries part of the weight).
+    for (int i = 0; i < kChannels; ++i) {
       const ChannelModel& c = out_.channel[i];
       ndo_[i].update(c.M, c.v, c.G, c.T, dt_);
     }
   }
-  w_model_ = out_.w_cmd + (w_model_ - out_.w_cmd).cwiseProduct(lag_full_);
+  w_model_ = w_next;
   return out_;
 }
 

@@ -42,6 +42,8 @@ class NdoNftsmController final : public Controller {
   Vec3 gravityMomentAboutContact(const Mat3& R_EB) const;
   /// Observer estimate of a translational channel (N, E axes); held while cutting.
   double translationalEstimate(int axis, double v_E) const;
+  /// Observer bandwidth of attitude channel i while cutting (1/s).
+  double cuttingBandwidth(int i) const;
 
   ControllerParams params_;
   PlantParams nominal_;
@@ -56,6 +58,8 @@ class NdoNftsmController final : public Controller {
   Vec3 r_C_B_ = Vec3::Zero();   // m, contact point from the CoM
   std::array<Nftsm, kChannels> law_{};
   std::array<Ndo, kChannels> ndo_{};
+  ChannelVec base_L_{};  // 1/s, observer bandwidths of Table 2 layout (free flight)
+  NdoDiscretisation disc_ = NdoDiscretisation::euler;
   RefFilter phi_f_, theta_f_;
   RotorVec w_model_ = RotorVec::Zero();   // rad/s, the controller's model of the rotor speeds
   RotorVec lag_half_ = RotorVec::Zero();  // exp(-dt / 2 T_r)
@@ -65,6 +69,8 @@ class NdoNftsmController final : public Controller {
   ChannelVec saved_dhat_{};  // estimates saved at contact (attitude: free flight; translation: held)
   // Outer-loop outputs held between outer steps.
   double F_t_ = 0.0, F_h_ = 0.0, phi_des_ = 0.0, theta_des_ = 0.0;
+  std::array<double, 4> blend_from_{};  // phi_des, theta_des, F_t, F_h at the last mode switch
+  double blend_elapsed_ = 1e9;           // s since the last mode switch
   bool hold_valid_ = false;  // cutting: lift and roll held from the contact instant
   double hold_F_t_ = 0.0, hold_phi_ = 0.0;
   ControlOutput out_{};

@@ -70,9 +70,10 @@ Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_
   Mat<4, 4> main_map;
   main_map.row(0) = map_free_.block<1, kMainRotors>(0, 0);
   main_map.bottomRows<3>() = map_free_.block<3, kMainRotors>(2, 0);
-  const Eigen::FullPivLU<Mat<4, 4>> main_lu(main_map);
-  if (!main_lu.isInvertible()) throw std::invalid_argument("Allocator: main-rotor map (eq 16) is singular");
-  main_inv_ = main_lu.inverse();
+  bool invertible = false;
+  main_map.computeInverseWithCheck(main_inv_, invertible, 1e-30);
+  if (!invertible || !main_inv_.allFinite())
+    throw std::invalid_argument("Allocator: main-rotor map (eq 16) is singular");
   if ((main_inv_.col(0).array() <= 0.0).any())
     throw std::invalid_argument("Allocator: CoM outside the main-rotor square (no torque-free lift)");
 
@@ -80,9 +81,8 @@ Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_
   Mat<2, 2> duct_map;
   duct_map.row(0) = map_free_.block<1, kDucts>(1, kMainRotors);
   duct_map.row(1) = map_free_.block<1, kDucts>(4, kMainRotors);
-  const Eigen::FullPivLU<Mat<2, 2>> duct_lu(duct_map);
-  if (!duct_lu.isInvertible()) throw std::invalid_argument("Allocator: duct map (eq 12) is singular");
-  duct_inv_ = duct_lu.inverse();
+  duct_map.computeInverseWithCheck(duct_inv_, invertible, 1e-30);
+  if (!invertible || !duct_inv_.allFinite()) throw std::invalid_argument("Allocator: duct map (eq 12) is singular");
   duct_force_row_ = duct_map.row(0).transpose();
   duct_torque_B_ = E.block<3, kDucts>(3, kMainRotors);
   // Moving U_hz by 1 N m at fixed F_h changes the duct torque by this (z = 1; x: duct drag, M15);

@@ -119,7 +119,7 @@ struct BranchParams {
 struct ContactParams {
   double stiffness = 2.0e4;        // N/m (0.5 mm per 10 N)
   double damping = 200.0;          // N s/m (damping ratio ~0.6 for the 1.3 kg effective tip mass)
-  double engage_force = 0.5;       // N, feed force above which the blade removes wood
+  double engage_force = 2.0;       // N, feed force at which the blade cuts at full power (linear below)
   double release_distance = 0.01;  // m, the tip leaves the kerf when pulled back this far
 
   template <class V>

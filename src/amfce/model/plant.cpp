@@ -107,7 +107,7 @@ Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBre
   if (cs.engaged) {
     // eq 28: F_x = P_c / v with v the rim speed; the power fades out if the blade bogs down.
     const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
-    P_c = sp.cutting_power * ratio;
+    P_c = sp.cutting_power * ratio * cs.feed_ratio;  // the power the cut takes this step
     const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
     F_x = P_c / v_rim;
     // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
@@ -262,21 +262,6 @@ void Plant::updateCut(const PlantInput& u, double h) {
   const double total_area = kPi * rho_b * rho_b;
   const SawParams& sp = p_.saw;
 
-  // Cut progress (eq 28): the engaged blade removes V_0 = P_c / K per second, kerf wide.
-  if (cs.engaged) {
-    cs.cut_area += h * forces_.cutting_power / (br.wood_constant * sp.kerf);
-    if (cs.cut_area >= total_area) {
-      cs.cut_area = total_area;
-      cs.depth = br.diameter;
-      cs.branch_cut = true;
-      cs.t_release = t_;
-      cs.phase = ContactPhase::None;
-      cs.engaged = false;
-      return;
-    }
-    cs.depth = depthFromArea(cs.cut_area, cs.depth);
-  }
-
   // The branch occupies z in [z_top, 0]; after the cut only the stump below the kerf remains.
   const double z_top = cs.branch_cut ? cs.z_cut + sp.kerf : -br.height;
   Vec3 d = p_T - Vec3(br.base.x(), br.base.y(), p_T.z());
@@ -305,12 +290,39 @@ void Plant::updateCut(const PlantInput& u, double h) {
     cs.phase = ContactPhase::None;
   }
 
-  // Engagement for the next step: the kerf bottom must push back and the blade must turn.
+  // Cut progress (eq 28-29): the blade turning in the kerf removes V_0 = P_c / K per second,
+  // kerf wide, in proportion to the feed force up to contact.engage_force (full power above).
+  // Solved implicitly in the advance dc of the kerf bottom, so the kerf never passes the tip
+  // and the update is stable for any chord (the chord, hence dA/dc, vanishes at the bark).
   cs.engaged = false;
+  cs.feed_ratio = 0.0;
   if (cs.phase == ContactPhase::InKerf) {
     const Vec3 anchor = cs.entry_point_E + cs.depth * cs.feed_dir_E;
-    const double feed_force = p_.contact.stiffness * (p_T - anchor).dot(cs.feed_dir_E);
-    cs.engaged = feed_force > p_.contact.engage_force && x_.saw_speed > 0.1 * sp.speed_ref;
+    const double e_f = (p_T - anchor).dot(cs.feed_dir_E);  // m, tip beyond the kerf bottom
+    const double speed_ratio = clamp((x_.saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+    if (e_f > 0.0 && speed_ratio > 0.0) {
+      const double dA_max = h * speed_ratio * sp.cutting_power / (br.wood_constant * sp.kerf);  // m^2
+      const double c = cs.depth;
+      const double chord = std::max(2.0 * std::sqrt(std::max(0.0, c * (br.diameter - c))), sp.kerf);  // m
+      const double k_over_F = p_.contact.stiffness / std::max(p_.contact.engage_force, 1e-9);
+      const double g = dA_max / chord * k_over_F;
+      const double dc = std::min(dA_max / chord, g * e_f / (1.0 + g));
+      const double ratio = clamp(k_over_F * (e_f - dc), 0.0, 1.0);
+      cs.feed_ratio = ratio;
+      cs.engaged = ratio > 0.0;
+      cs.cut_area += ratio * dA_max;
+      if (cs.cut_area >= total_area) {
+        cs.cut_area = total_area;
+        cs.depth = br.diameter;
+        cs.branch_cut = true;
+        cs.t_release = t_;
+        cs.phase = ContactPhase::None;
+        cs.engaged = false;
+        cs.feed_ratio = 0.0;
+        return;
+      }
+      cs.depth = depthFromArea(cs.cut_area, cs.depth);
+    }
   }
 }
 

@@ -33,7 +33,8 @@ enum class ContactPhase : std::uint8_t {
 /// Hybrid (discrete) state of the saw-branch interaction.
 struct CutState {
   ContactPhase phase = ContactPhase::None;
-  bool engaged = false;          // blade removing wood this step (feed force and blade speed high enough)
+  bool engaged = false;          // blade removing wood this step (fed against the kerf bottom, turning)
+  double feed_ratio = 0.0;       // [0, 1], share of P_c the feed force allows (contact.engage_force)
   bool branch_cut = false;       // the cut is through; the upper part has fallen away
   double cut_area = 0.0;         // m^2, removed cross-section
   double depth = 0.0;            // m, kerf depth along the feed direction

@@ -13,15 +13,25 @@ void Config::check(ProblemList& p) const {
             "1 / (rate_inner * integrator.dt) must be a whole number >= 1");
 }
 
+PlantParams Config::truth() const {
+  PlantParams t = plant;
+  t.vehicle.mass *= uncertainty.mass_scale;
+  t.vehicle.inertia = t.vehicle.inertia.cwiseProduct(uncertainty.inertia_scale);
+  t.vehicle.com_offset += uncertainty.com_shift;
+  return t;
+}
+
 std::vector<std::string> presetNames() { return {"default", "paper"}; }
 
 bool applyPreset(const std::string& name, Config& cfg) {
   if (name == "default") {
     cfg.controller.gains = defaultGains();
+    cfg.controller.gamma = ControllerParams{}.gamma;
     return true;
   }
   if (name == "paper") {
     cfg.controller.gains = paperGains();
+    cfg.controller.gamma = 0.72;  // Table 1
     return true;
   }
   return false;

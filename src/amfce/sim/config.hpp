@@ -27,18 +27,39 @@ struct SimulationParams {
   void check(ProblemList&, const std::string&) const {}
 };
 
+/// How the simulated vehicle differs from the controller's model (the plant is built from the
+/// parameters with these applied; the controller keeps the nominal values). Section 3.2 (1):
+/// a different saw changes mass, inertia and CoM.
+struct UncertaintyParams {
+  double mass_scale = 1.0;               // -, true mass / nominal mass
+  Vec3 inertia_scale{1.0, 1.0, 1.0};     // -, per axis
+  Vec3 com_shift{0.0, 0.0, 0.0};         // m, true CoM minus nominal CoM, in B
+
+  template <class V>
+  void visit(V& v) {
+    v.field("mass_scale", mass_scale, {closed(0.5, 2.0), "-", "scenario"});
+    v.field("inertia_scale", inertia_scale, {closed(0.5, 2.0), "-", "scenario"});
+    v.field("com_shift", com_shift, {closed(-0.2, 0.2), "m", "scenario"});
+  }
+  void check(ProblemList&, const std::string&) const {}
+};
+
 struct Config {
   PlantParams plant{};
   ControllerParams controller{};
   SimulationParams simulation{};
+  UncertaintyParams uncertainty{};
 
   template <class V>
   void visit(V& v) {
     plant.visit(v);  // vehicle, rotors, ducts, saw, branch, contact, ground, environment, integrator
     v.group("controller", controller);
     v.group("simulation", simulation);
+    v.group("uncertainty", uncertainty);
   }
   void check(ProblemList& p) const;
+  /// The simulated vehicle: the parameters with `uncertainty` applied.
+  PlantParams truth() const;
 };
 
 /// Names of the gain presets: "default" and "paper" (Table 2 as printed).

@@ -6,7 +6,7 @@ namespace amfce {
 namespace {
 
 constexpr double kRecoveryWindow = 5.0;  // s after release counted as the recovery phase
-constexpr double kIntoBark = 0.003;      // m, the approach aims this far into the bark
+constexpr double kIntoBark = 0.03;       // m, the approach aims this far into the bark (stopped at contact)
 constexpr double kLandSink = 0.05;       // m, the landing reference ends below the resting height
 
 /// Smoothstep velocity ramp: s(x) = 3x^2 - 2x^3; position integral and derivative.
@@ -231,6 +231,11 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
           cut_stage_ = CutStage::Feed;
           t_contact_ = t;
           out_.mode = FlightMode::Cutting;
+          // Stop the approach smoothly where the saw met the bark; the feed adds to it.
+          const Reference r = out_.ref;
+          const Vec3 p1 = r.p_E + 0.5 * s.stop_duration * r.v_E;
+          q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
+          evalQuintic(t);
         } else if (t - t_seg_ > s.approach_duration + s.timeout) {
           fail("no contact with the branch");
         }

@@ -12,7 +12,13 @@ void configureCircle(Config& c) {
   c.plant.branch.height = 6.0;
 }
 
-void configureCut(Config&) {}
+void configureCut(Config& c) {
+  // A saw the controller's model does not include (Section 3.2, problem 1): +4 % mass,
+  // +8 % inertia, CoM 2 cm forward and 1 cm down. The observer has to find it.
+  c.uncertainty.mass_scale = 1.04;
+  c.uncertainty.inertia_scale = Vec3(1.08, 1.08, 1.08);
+  c.uncertainty.com_shift = Vec3(0.02, 0.0, 0.01);
+}
 
 }  // namespace
 

@@ -86,7 +86,6 @@ Vec3 NdoNftsmController::gravityMomentAboutContact(const Mat3& R_EB) const {
 void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
   const double m = mass_, g = nominal_.environment.gravity;
   const double cf = std::cos(e.phi), ct = std::cos(e.theta), st = std::sin(e.theta);
-  const double s_tilt = std::sin(params_.tilt_max);
 
   // Altitude, mass form (C3): m z_ddot = m g + T_z + d_z, T_z = -c(phi)c(theta) F_t - s(theta) F_h.
   const NftsmTerms tz = law_[kZ].evaluate(s.p_EB_E.z() - ref.p_E.z(), s.v_EB_E.z() - ref.v_E.z());
@@ -123,20 +122,47 @@ void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, cons
   const double F_t = std::max(F_t_, 1e-3 * m * g);  // guards the divisions below (C5)
 
   if (mode_ == FlightMode::FreeFlight) {
-    // eq 47 (free flight per C4): pitch and roll, no forward thrust.
-    phi_des_ = std::asin(clamp(m * u2 / F_t, -s_tilt, s_tilt));
-    theta_des_ = -std::asin(clamp(m * u1 / (F_t * std::cos(phi_des_)), -s_tilt, s_tilt));
-    F_h_ = 0.0;
+    const HorizontalCommand c = freeFlightMap(u1, u2, F_t, m, params_.tilt_max);
+    phi_des_ = c.phi_des;
+    theta_des_ = c.theta_des;
+    F_h_ = c.F_h;
   } else {
-    // eq 46 (cutting per C4, M13): theta_des = 0, the ducts push; F_h >= 0 and limited (C5).
-    // A constant feed force is held against the kerf on top of the x_K law.
+    // A constant feed force is held against the kerf on top of the x_K law; the roll is held
+    // from the contact instant (the kerf constrains the lateral position, see above).
+    const HorizontalCommand c = cuttingMap(u1, u2, F_t, m, e.phi, e.theta, params_.feed_force,
+                                           params_.feed_force_max, params_.cut_pitch_max, params_.tilt_max);
     phi_des_ = hold_phi_;
-    const double F_h_dem = params_.feed_force + (m * u1 + cf * st * F_t) / std::max(ct, 1e-3);
-    F_h_ = clamp(F_h_dem, 0.0, params_.feed_force_max);
-    const double s_cut = std::sin(params_.cut_pitch_max);
-    const double backward = std::min(F_h_dem, 0.0);  // what the ducts cannot give
-    theta_des_ = -std::asin(clamp(backward / (F_t * std::cos(phi_des_)), -s_cut, s_cut));
+    theta_des_ = c.theta_des;
+    F_h_ = c.F_h;
   }
+}
+
+HorizontalCommand freeFlightMap(double u1, double u2, double F_t, double m, double tilt_max) {
+  // eq 47 (free flight per C4): roll and pitch, no forward thrust; asin arguments clamped (C5).
+  const double s_tilt = std::sin(tilt_max);
+  const double F = std::max(F_t, 1e-9);
+  HorizontalCommand c;
+  c.phi_des = std::asin(clamp(m * u2 / F, -s_tilt, s_tilt));
+  c.theta_des = -std::asin(clamp(m * u1 / (F * std::cos(c.phi_des)), -s_tilt, s_tilt));
+  c.F_h = 0.0;
+  return c;
+}
+
+HorizontalCommand cuttingMap(double u1, double u2, double F_t, double m, double phi, double theta, double feed_force,
+                             double F_h_max, double cut_pitch_max, double tilt_max) {
+  // eq 46 (cutting per C4, M13: F_h there is a force / m): theta_des = 0 and the ducts give
+  // u1; F_h >= 0 and limited (C5); a backward demand the ducts cannot give is met by a small
+  // pitch, at most cut_pitch_max.
+  const double s_tilt = std::sin(tilt_max);
+  const double F = std::max(F_t, 1e-9);
+  HorizontalCommand c;
+  c.phi_des = std::asin(clamp(m * u2 / F, -s_tilt, s_tilt));
+  const double F_h_dem = feed_force + (m * u1 + std::cos(phi) * std::sin(theta) * F) / std::max(std::cos(theta), 1e-3);
+  c.F_h = clamp(F_h_dem, 0.0, F_h_max);
+  const double s_cut = std::sin(cut_pitch_max);
+  const double backward = std::min(F_h_dem, 0.0);
+  c.theta_des = -std::asin(clamp(backward / (F * std::cos(c.phi_des)), -s_cut, s_cut));
+  return c;
 }
 
 const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const Reference& ref) {

@@ -18,6 +18,20 @@
 
 namespace amfce {
 
+/// Outputs of the horizontal channels (eq 46, 47): attitude reference and duct thrust.
+struct HorizontalCommand {
+  double phi_des = 0.0;    // rad
+  double theta_des = 0.0;  // rad
+  double F_h = 0.0;        // N, front duct thrust along +X_B
+};
+
+/// eq 47 (free flight, labels per PAPER_NOTES C4): (u1, u2) in K (m/s^2) -> roll, pitch, F_h = 0.
+HorizontalCommand freeFlightMap(double u1, double u2, double F_t, double m, double tilt_max);
+/// eq 46 (cutting): theta_des = 0 and F_h = m (u1 + c(phi) s(theta) F_t / m) / c(theta) + feed_force,
+/// clamped to [0, F_h_max]; (phi, theta) the current attitude (rad).
+HorizontalCommand cuttingMap(double u1, double u2, double F_t, double m, double phi, double theta, double feed_force,
+                             double F_h_max, double cut_pitch_max, double tilt_max);
+
 /// Second-order critically damped prefilter: gives x, x_dot, x_ddot of a step-wise input.
 struct RefFilter {
   double x = 0.0, xd = 0.0, xdd = 0.0;

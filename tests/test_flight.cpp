@@ -1,0 +1,201 @@
+// Closed-loop behaviour of the paper's controller on the built-in scenarios (issue: control),
+// the output maps of eq 46/47, and reproducibility. Whole missions, default preset.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "amfce/control/ndo_nftsm.hpp"
+#include "amfce/io/results.hpp"
+#include "amfce/io/setup.hpp"
+#include "amfce/sim/simulation.hpp"
+
+using namespace amfce;
+
+namespace {
+
+struct Flight {
+  RunMetrics metrics;
+  CsvLog log;
+  std::map<std::string, int> col;
+  double at(std::size_t row, const char* name) const { return log.rows()[row][col.at(name)]; }
+};
+
+Flight fly(const std::string& scenario, const std::string& controller = "ndo_nftsm", const std::string& preset = "default",
+           double log_rate = 1000.0) {
+  SetupRequest req;
+  req.scenario = scenario;
+  req.preset = preset;
+  req.sets = {"simulation.log_rate=" + std::to_string(log_rate)};
+  Setup s;
+  const auto errors = resolveSetup(req, s);
+  EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
+  auto ctl = makeController(controller, s.config);
+  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+  Flight f;
+  sim.setLogSink(&f.log);
+  f.metrics = sim.run();
+  for (int i = 0; i < kLogColumns; ++i) f.col[logColumns()[i]] = i;
+  return f;
+}
+
+double rad2deg(double r) { return r * kDegPerRad; }
+
+}  // namespace
+
+// hover: after settling the position error is under 1 cm and the attitude error under
+// 0.1 deg; the 0.5 m steps in x, y, z and the 30 deg yaw step settle without overshoot > 10 %.
+TEST(Flight, HoverSettlesAndStepsDoNotOvershoot) {
+  const Flight f = fly("hover");
+  ASSERT_EQ(f.metrics.status, RunStatus::Completed) << f.metrics.reason;
+  const auto& rows = f.log.rows();
+  struct Axis { const char* v; const char* ref; };
+  const Axis axes[] = {{"x", "x_ref"}, {"y", "y_ref"}, {"z", "z_ref"}, {"psi", "psi_ref"}};
+  int steps = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    for (const Axis& a : axes) {
+      const double r0 = f.at(i - 1, a.ref), r1 = f.at(i, a.ref);
+      if (std::fabs(r1 - r0) < 0.2) continue;  // a reference step (0.5 m or 0.52 rad)
+      ++steps;
+      const double size = r1 - r0;
+      double overshoot = 0.0, max_pos = 0.0, max_att = 0.0;
+      // The step is held 6 s; it must be settled from 4 s on (until just before the next step).
+      for (std::size_t j = i; j < rows.size() && f.at(j, "t") < f.at(i, "t") + 5.9; ++j) {
+        overshoot = std::max(overshoot, (f.at(j, a.v) - r1) / size);
+        if (f.at(j, "t") < f.at(i, "t") + 4.0) continue;
+        const double dp = std::hypot(std::hypot(f.at(j, "x") - f.at(j, "x_ref"), f.at(j, "y") - f.at(j, "y_ref")),
+                                     f.at(j, "z") - f.at(j, "z_ref"));
+        const double da = std::max({std::fabs(f.at(j, "phi") - f.at(j, "phi_ref")),
+                                    std::fabs(f.at(j, "theta") - f.at(j, "theta_ref")),
+                                    std::fabs(wrapAngle(f.at(j, "psi") - f.at(j, "psi_ref")))});
+        max_pos = std::max(max_pos, dp);
+        max_att = std::max(max_att, da);
+      }
+      EXPECT_LT(overshoot, 0.10) << a.v << " step at t = " << f.at(i, "t");
+      EXPECT_LT(max_pos, 0.01) << a.v << " step at t = " << f.at(i, "t");
+      EXPECT_LT(rad2deg(max_att), 0.1) << a.v << " step at t = " << f.at(i, "t");
+    }
+  }
+  EXPECT_EQ(steps, 4);
+}
+
+// circle (Section 4.3): RMS position error over the lap at most 5 cm, attitude tracking error
+// at most 1 deg; the nose points at the tree all the way round.
+TEST(Flight, CircleTracksTheLap) {
+  const Flight f = fly("circle", "ndo_nftsm", "default", 100.0);
+  ASSERT_EQ(f.metrics.status, RunStatus::Completed) << f.metrics.reason;
+  EXPECT_LE(f.metrics.free_flight.pos_rms_m, 0.05);
+  EXPECT_LE(f.metrics.free_flight.att_max_deg, 1.0);
+  // One full lap: the yaw reference sweeps 360 deg.
+  double swept = 0.0;
+  for (std::size_t i = 1; i < f.log.rows().size(); ++i)
+    swept += std::fabs(wrapAngle(f.at(i, "psi_ref") - f.at(i - 1, "psi_ref")));
+  EXPECT_NEAR(rad2deg(swept), 360.0, 1.0);
+  for (std::size_t i = 0; i < f.log.rows().size(); ++i) {
+    if (f.at(i, "phase") != static_cast<double>(MissionPhase::Flight)) continue;
+    const double bearing = std::atan2(-f.at(i, "y"), -f.at(i, "x"));  // towards the tree at the origin
+    if (std::hypot(f.at(i, "x"), f.at(i, "y")) > 3.9) {
+      EXPECT_LT(std::fabs(wrapAngle(f.at(i, "psi") - bearing)), 0.02);
+    }
+  }
+}
+
+// cut (Section 4.4): the branch is cut through; during cutting roll and pitch stay within
+// 1 deg of their pre-contact values and yaw within 1 deg of its reference; after the release
+// the vehicle is back within 2 cm of its reference within 2 s. Contact near 30 s, cut ~4 s.
+TEST(Flight, CutScenarioCutsAndRecovers) {
+  const Flight f = fly("cut", "ndo_nftsm", "default", 100.0);
+  const RunMetrics& m = f.metrics;
+  ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
+  ASSERT_TRUE(m.cut.completed);
+  EXPECT_NEAR(m.cut.t_contact_s, 30.0, 1.5);
+  EXPECT_NEAR(m.cut.duration_s, 4.0, 1.0);
+  EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 1.0);
+  EXPECT_LT(m.cut.max_yaw_dev_deg, 1.0);
+  EXPECT_LT(m.recovery_time_s, 2.0);
+  EXPECT_GT(m.cutting.samples, 300);
+}
+
+// The observer earns its place: without it (the `nftsm` controller) the cutting phase is
+// measurably worse, here with the unmodelled saw payload of the cut scenario.
+TEST(Flight, ObserverImprovesTheCuttingPhase) {
+  const Flight with = fly("cut", "ndo_nftsm", "default", 100.0);
+  const Flight without = fly("cut", "nftsm", "default", 100.0);
+  ASSERT_EQ(with.metrics.status, RunStatus::Completed);
+  ASSERT_TRUE(without.metrics.cut.t_contact_s > 0.0);
+  EXPECT_GT(without.metrics.cutting.pos_rms_m, 2.0 * with.metrics.cutting.pos_rms_m);
+  EXPECT_GT(without.metrics.cut.max_roll_pitch_dev_deg, 2.0 * with.metrics.cut.max_roll_pitch_dev_deg);
+  EXPECT_GT(without.metrics.free_flight.pos_rms_m, 10.0 * with.metrics.free_flight.pos_rms_m);
+}
+
+// The observer's estimate tracks the true lumped disturbance during cutting (PAPER_NOTES 4):
+// RMS error under 20 % of the disturbance's RMS in roll, pitch, x, y, z over the whole cut.
+// Yaw does not meet it (0.45 measured): its observer bandwidth is bounded in cutting and a
+// 1.7 Hz yaw-roll mode excited at contact is faster than it (docs/control.md).
+TEST(Flight, ObserverTracksTheDisturbanceWhileCutting) {
+  const Flight f = fly("cut");
+  ASSERT_TRUE(f.metrics.cut.completed);
+  const double t_rel = f.metrics.cut.t_release_s;
+  auto ratio = [&](const char* ch, double t_from) {
+    const std::string d = std::string("d_") + ch, dh = std::string("dhat_") + ch;
+    double sd = 0.0, se = 0.0;
+    for (std::size_t i = 0; i < f.log.rows().size(); ++i) {
+      if (f.at(i, "mode") != 1.0 || f.at(i, "t") < t_from) continue;
+      sd += f.at(i, d.c_str()) * f.at(i, d.c_str());
+      se += std::pow(f.at(i, d.c_str()) - f.at(i, dh.c_str()), 2);
+    }
+    return std::sqrt(se / sd);
+  };
+  for (const char* ch : {"phi", "theta", "x", "y", "z"}) EXPECT_LT(ratio(ch, 0.0), 0.20) << ch;
+  (void)t_rel;
+}
+
+// eq 46/47 put back into eq 40 (with M13, F_h / m) give back (u1, u2).
+TEST(Flight, OutputMapsInvertEq40) {
+  const double m = 19.12, F_t = 190.0;
+  for (double u1 : {-1.5, -0.2, 0.0, 0.3, 1.2}) {
+    for (double u2 : {-1.0, 0.0, 0.7}) {
+      const HorizontalCommand c = freeFlightMap(u1, u2, F_t, m, 0.5236);
+      const double x_dd = std::cos(c.phi_des) * std::sin(c.theta_des) * (-F_t / m) + std::cos(c.theta_des) * c.F_h / m;
+      const double y_dd = std::sin(c.phi_des) * F_t / m;
+      EXPECT_NEAR(x_dd, u1, 1e-12);
+      EXPECT_NEAR(y_dd, u2, 1e-12);
+      EXPECT_EQ(c.F_h, 0.0);
+      if (u1 < 0.0) continue;  // the ducts push forward only (C5)
+      // eq 46 at the attitude it asks for (theta = 0, phi = phi_des), no feed force:
+      const HorizontalCommand k = cuttingMap(u1, u2, F_t, m, c.phi_des, 0.0, 0.0, 1e3, 0.035, 0.5236);
+      EXPECT_EQ(k.theta_des, 0.0);
+      const double xk = std::cos(k.phi_des) * std::sin(0.0) * (-F_t / m) + std::cos(0.0) * k.F_h / m;
+      EXPECT_NEAR(xk, u1, 1e-12);
+      EXPECT_NEAR(std::sin(k.phi_des) * F_t / m, u2, 1e-12);
+    }
+  }
+  // Safe mathematics: extreme demands stay finite and within the tilt limit (C5).
+  const HorizontalCommand x = freeFlightMap(1e300, -1e300, 0.0, m, 0.5236);
+  EXPECT_TRUE(std::isfinite(x.phi_des) && std::isfinite(x.theta_des));
+  EXPECT_LE(std::fabs(x.phi_des), 0.5236 + 1e-12);
+}
+
+// Same inputs give the same log and metrics (the wall-clock time aside).
+TEST(Flight, RunsAreReproducible) {
+  const Flight a = fly("cut", "ndo_nftsm", "default", 100.0), b = fly("cut", "ndo_nftsm", "default", 100.0);
+  EXPECT_EQ(a.log.text(), b.log.text());
+  RunInfo info{"cut", "ndo_nftsm", "default", "native", 0};
+  RunMetrics ma = a.metrics, mb = b.metrics;
+  ma.wall_time_s = mb.wall_time_s = 0.0;
+  EXPECT_EQ(metricsJson(info, ma), metricsJson(info, mb));
+}
+
+// The paper preset (Table 2 as printed) runs every scenario to a clean end: completed, or
+// stopped with a reason; never NaN.
+TEST(Flight, PaperPresetEndsCleanly) {
+  for (const char* sc : {"hover", "circle", "cut"}) {
+    const Flight f = fly(sc, "ndo_nftsm", "paper", 100.0);
+    if (f.metrics.status != RunStatus::Completed) {
+      EXPECT_FALSE(f.metrics.reason.empty()) << sc;
+    }
+    for (const LogRow& r : f.log.rows())
+      for (double v : r) ASSERT_TRUE(std::isfinite(v)) << sc;
+    EXPECT_TRUE(std::isfinite(f.metrics.overall.pos_rms_m)) << sc;
+  }
+}

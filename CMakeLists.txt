@@ -11,12 +11,21 @@ endif()
 
 option(AMFCE_BUILD_TESTS "Build the test suite" ON)
 option(AMFCE_BUILD_BENCH "Build the benchmarks" ON)
+option(AMFCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(AMFCE_FUZZ "Build the libFuzzer target (clang)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(AMFCE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(AMFCE_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Layers, each a library depending only on the ones before it:
 # core -> model -> control -> sim -> io -> apps.
@@ -59,4 +68,10 @@ if(AMFCE_BUILD_BENCH)
     add_executable(amfce_bench ${bench_srcs})
     target_link_libraries(amfce_bench PRIVATE amfce_io benchmark::benchmark benchmark::benchmark_main)
   endif()
+endif()
+
+if(AMFCE_FUZZ)
+  add_executable(amfce_fuzz ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_loaders.cpp)
+  target_link_libraries(amfce_fuzz PRIVATE amfce_io)
+  target_link_options(amfce_fuzz PRIVATE -fsanitize=fuzzer)
 endif()

@@ -5,6 +5,7 @@ set -euo pipefail
 pkgs=(cmake make g++ pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev
       libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
       python3 python3-numpy python3-matplotlib)
+if [ "${1:-}" = "fuzz" ]; then pkgs+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

@@ -575,6 +575,8 @@ YAML::Node readYamlFile(const std::string& path, std::vector<Problem>& problems)
   if (fs::is_directory(st)) return fail("is a directory, not a file");
   if (!fs::is_regular_file(st)) return fail("is not a regular file");
 
+  if (fs::file_size(path, ec) > (std::uintmax_t{16} << 20) && !ec)
+    return fail("is larger than 16 MiB; parameter and scenario files are a few kB");
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) return fail(std::string("cannot open the file: ") + std::strerror(errno));
   std::string content;
@@ -584,7 +586,17 @@ YAML::Node readYamlFile(const std::string& path, std::vector<Problem>& problems)
   const bool read_error = std::ferror(f) != 0;
   std::fclose(f);
   if (read_error) return fail("cannot read the file");
+  return parseYamlText(content, path, problems);
+}
 
+YAML::Node parseYamlText(const std::string& content, const std::string& path, std::vector<Problem>& problems) {
+  auto fail = [&](const std::string& rule) {
+    problems.push_back({"", path, rule});
+    return YAML::Node();
+  };
+  constexpr std::size_t kMaxBytes = std::size_t{16} << 20;  // a parameter or scenario file is a few kB
+  if (content.size() > kMaxBytes)
+    return fail("is " + std::to_string(content.size()) + " bytes; files larger than 16 MiB are refused");
   const std::size_t bad = firstBinaryByte(content);
   if (bad != std::string::npos) {
     char hex[8];

@@ -295,6 +295,9 @@ void applyYaml(const YAML::Node& root, T& params, const std::string& source_name
 /// are problems whose value is `path`.
 /// Returns the file's single document (null when empty or unreadable); non-template part.
 YAML::Node readYamlFile(const std::string& path, std::vector<Problem>& problems);
+/// The text part of readYamlFile: binary data, syntax errors, several documents; `source`
+/// names the text in problems.
+YAML::Node parseYamlText(const std::string& text, const std::string& source, std::vector<Problem>& problems);
 
 template <class T>
 void loadYamlFile(const std::string& path, T& params, std::vector<Problem>& problems) {

@@ -17,9 +17,10 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# The paper's outdoor cutting experiment (Section 4.4).
+# The paper's outdoor cutting experiment (Section 4.4), its log and its figures in results/cut.
 run: build
 	./$(BUILD_DIR)/amfce run cut --force
+	/usr/bin/python3 tools/plot_results.py results/cut
 
 # The whole suite, then the same suite built with AddressSanitizer + UndefinedBehaviorSanitizer.
 test: build

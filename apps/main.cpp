@@ -2,9 +2,11 @@
 // 2 bad input (one line naming the key, the value and the rule; nothing written).
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
@@ -52,42 +54,90 @@ int cmdList() {
 struct RunOptions {
   std::string controller = "ndo_nftsm";
   std::string out;
+  bool out_given = false;  // --out was on the command line (an empty value is then an error)
+  std::string seed_text = "0";
   unsigned long seed = 0;
   double log_rate = 0.0;
   bool force = false;
   bool quiet = false;
 };
 
+/// The top-most missing directory on the way to `dir` (what creating it adds), or empty.
+std::filesystem::path firstMissing(const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::path created;
+  std::error_code ec;
+  for (fs::path p = fs::path(dir).lexically_normal();
+       !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
+    created = p;
+    if (p == p.parent_path()) break;
+  }
+  return created;
+}
+
 int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (req.scenario.empty()) req.scenario = "cut";
-  if (opt.log_rate != 0.0) req.sets.insert(req.sets.begin(), "simulation.log_rate=" + std::to_string(opt.log_rate));
+  std::vector<std::string> errors;
+  // --seed: a whole number in [0, 2^64 - 1]; CLI11 would wrap "-1" and saturate large values.
+  {
+    const std::string& t = opt.seed_text;
+    const auto res = std::from_chars(t.data(), t.data() + t.size(), opt.seed);
+    if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size())
+      errors.push_back("error: --seed: key 'seed' = " + t + ": must be a whole number in [0, " +
+                       std::to_string(std::numeric_limits<unsigned long>::max()) + "]");
+  }
+  if (opt.out_given && opt.out.empty())
+    errors.push_back("error: --out: key 'out' = \"\": must name a directory (omit --out for results/SCENARIO)");
+  // formatNumber: the exact value (std::to_string would print 1e-7 as 0.000000).
+  if (opt.log_rate != 0.0) req.sets.insert(req.sets.begin(), "simulation.log_rate=" + formatNumber(opt.log_rate));
+  std::string controller_names;
+  bool controller_known = false;
+  for (const auto& n : controllerNames()) {
+    controller_names += (controller_names.empty() ? "" : ", ") + n;
+    controller_known = controller_known || n == opt.controller;
+  }
+  const std::string controller_error =
+      "error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + controller_names;
+  if (!controller_known) errors.push_back(controller_error);
   Setup s;
-  auto errors = resolveSetup(req, s);
+  const auto setup_errors = resolveSetup(req, s);
+  errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
   if (!errors.empty()) return printErrors(errors);
   auto controller = makeController(opt.controller, s.config);
-  if (!controller) {
-    std::string names;
-    for (const auto& n : controllerNames()) names += (names.empty() ? "" : ", ") + n;
-    return printErrors({"error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + names});
-  }
+  if (!controller) return printErrors({controller_error});
   const std::string dir = opt.out.empty() ? "results/" + s.scenario.name : opt.out;
+  namespace fs = std::filesystem;
+  const fs::path created = firstMissing(dir);  // removed again if the run cannot write its results
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  std::vector<fs::path> written;
+  auto cleanUp = [&] {
+    std::error_code ec;
+    for (const auto& f : written) fs::remove(f, ec);
+    if (!created.empty()) fs::remove_all(created, ec);
+  };
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
-  CsvLog log;
-  sim.setLogSink(&log);
-  const RunMetrics m = sim.run();
+  RunMetrics m;
+  try {
+    Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
+    CsvLog log;
+    sim.setLogSink(&log);
+    m = sim.run();
 
-  RunInfo info{s.scenario.name, opt.controller, req.preset, "native", opt.seed};
-  namespace fs = std::filesystem;
-  for (const auto& [name, text] : {std::pair<std::string, std::string>{"config.yaml", dumpYaml(s.config)},
-                                   {"log.csv", log.text()},
-                                   {"metrics.json", metricsJson(info, m)}}) {
-    if (const std::string e = writeFileAtomic((fs::path(dir) / name).string(), text); !e.empty()) {
-      std::cerr << "error: " << e << "\n";
-      return 2;
+    RunInfo info{s.scenario.name, opt.controller, req.preset, "native", opt.seed};
+    for (const auto& [name, text] : {std::pair<std::string, std::string>{"config.yaml", dumpYaml(s.config)},
+                                     {"log.csv", log.text()},
+                                     {"metrics.json", metricsJson(info, m)}}) {
+      const fs::path path = fs::path(dir) / name;
+      if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
+        cleanUp();  // no partial result set: all three files or none
+        return printErrors({"error: --out: " + e});
+      }
+      written.push_back(path);
     }
+  } catch (...) {
+    cleanUp();
+    throw;
   }
   if (!opt.quiet) {
     std::printf("%-10s %-10s %-8s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(), opt.controller.c_str(),
@@ -129,8 +179,8 @@ int main(int argc, char** argv) {
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
   run->add_option("--controller", run_opt.controller, "ndo_nftsm | nftsm");
-  run->add_option("--seed", run_opt.seed, "random seed (recorded; noise sources use it)");
-  run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
+  run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
+  CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
   run->add_option("--log-rate", run_opt.log_rate, "log rows per second (default 100)");
   run->add_flag("--force", run_opt.force, "overwrite a non-empty output directory");
   run->add_flag("--quiet", run_opt.quiet, "no summary table");
@@ -148,7 +198,10 @@ int main(int argc, char** argv) {
   try {
     if (params->parsed()) return cmdParams(params_req);
     if (app.got_subcommand("list")) return cmdList();
-    if (run->parsed()) return cmdRun(run_req, run_opt);
+    if (run->parsed()) {
+      run_opt.out_given = out_opt->count() > 0;
+      return cmdRun(run_req, run_opt);
+    }
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -129,18 +129,32 @@ std::string writeFileAtomic(const std::string& path, const std::string& text) {
 std::string prepareOutputDir(const std::string& dir, bool force) {
   namespace fs = std::filesystem;
   std::error_code ec;
+  fs::path created;  // the top-most directory this call creates (removed again on failure)
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec)) return "output path '" + dir + "' exists and is not a directory";
     if (!force && !fs::is_empty(dir, ec))
       return "output directory '" + dir + "' is not empty (use --force to overwrite)";
   } else {
+    // Only paths known not to exist (not those we cannot look at) count as ours to remove.
+    for (fs::path p = fs::path(dir).lexically_normal();
+         !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
+      created = p;
+      if (p == p.parent_path()) break;
+    }
     fs::create_directories(dir, ec);
-    if (ec) return "cannot create output directory '" + dir + "': " + ec.message();
+    if (ec) {
+      const std::string reason = ec.message();
+      if (!created.empty()) fs::remove_all(created, ec);  // a partly created chain
+      return "cannot create output directory '" + dir + "': " + reason;
+    }
   }
   // Writable?
   const std::string probe = (fs::path(dir) / (".write-test." + std::to_string(::getpid()))).string();
   std::ofstream f(probe);
-  if (!f) return "output directory '" + dir + "' is not writable";
+  if (!f) {
+    if (!created.empty()) fs::remove_all(created, ec);  // leave nothing behind on a refusal
+    return "output directory '" + dir + "' is not writable";
+  }
   f.close();
   fs::remove(probe, ec);
   return "";

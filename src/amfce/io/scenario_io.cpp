@@ -1,6 +1,8 @@
 #include "amfce/io/scenario_io.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <limits>
 
 #include "amfce/io/param_io.hpp"
@@ -10,7 +12,8 @@ namespace {
 
 using param_io_detail::readLeaf;
 
-constexpr double kMaxDuration = 1e5;  // s, longest segment accepted (a day and more is a typo)
+constexpr double kMaxDuration = 1e5;  // s, longest segment and longest whole mission (a day and more is a typo)
+constexpr const char* kMissing = "(missing)";  // the value shown for a required key that is absent
 
 struct Ctx {
   std::vector<Problem>& problems;
@@ -35,13 +38,27 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
+/// Reports every key of `map` not in `allowed` (with the closest allowed spelling), keys that
+/// are not plain names, and keys given twice (yaml-cpp would silently use one of them).
 void checkKeys(const YAML::Node& map, const std::string& prefix, const std::vector<std::string>& allowed, Ctx& c) {
+  std::vector<std::string> seen;
   for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) {
+      c.add(prefix + param_io_detail::nodeText(kv.first), param_io_detail::nodeText(kv.second),
+            "keys must be plain names; allowed: " + joined(allowed));
+      continue;
+    }
     const std::string k = kv.first.Scalar();
+    if (std::find(seen.begin(), seen.end(), k) != seen.end()) {
+      c.add(prefix + k, param_io_detail::nodeText(kv.second), "duplicate key (given more than once in this map)");
+      continue;
+    }
+    seen.push_back(k);
     if (std::find(allowed.begin(), allowed.end(), k) != allowed.end()) continue;
     const std::string near = closest(k, allowed);
-    c.add(prefix + k, "", near.empty() ? "unknown key; allowed: " + joined(allowed)
-                                       : "unknown key; did you mean '" + prefix + near + "'?");
+    c.add(prefix + k, param_io_detail::nodeText(kv.second),
+          near.empty() ? "unknown key; allowed: " + joined(allowed)
+                       : "unknown key; did you mean '" + prefix + near + "'?");
   }
 }
 
@@ -66,12 +83,18 @@ bool segmentType(const std::string& s, SegmentType& t) {
 
 void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ctx& c) {
   if (!n.IsMap()) {
-    c.add(prefix, param_io_detail::nodeText(n), "each mission entry must be a map with a 'type'");
+    c.add(prefix.substr(0, prefix.size() - 1), param_io_detail::nodeText(n),
+          "each mission entry must be a map with a 'type'");
     return;
   }
   const YAML::Node tn = n["type"];
-  if (!tn || !tn.IsScalar()) {
-    c.add(prefix + "type", "", "missing; one of: takeoff, hold, goto, step, circle, saw, cut, land");
+  if (!tn) {
+    c.add(prefix + "type", kMissing, "required; one of: takeoff, hold, goto, step, circle, saw, cut, land");
+    return;
+  }
+  if (!tn.IsScalar()) {
+    c.add(prefix + "type", param_io_detail::nodeText(tn),
+          "expected a segment type name: takeoff, hold, goto, step, circle, saw, cut, land");
     return;
   }
   const std::vector<std::string> types{"takeoff", "hold", "goto", "step", "circle", "saw", "cut", "land"};
@@ -99,7 +122,7 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
       break;
     case SegmentType::Goto:
       checkKeys(n, prefix, {"type", "position", "yaw_deg", "duration"}, c);
-      if (!n["position"]) c.add(prefix + "position", "", "missing; a goto needs [x, y, z] in m (NED)");
+      if (!n["position"]) c.add(prefix + "position", kMissing, "required; a goto needs [x, y, z] in m (NED)");
       readVec(n, "position", prefix, closed(-1e4, 1e4), s.position, c);
       readNumber(n, "yaw_deg", prefix, closed(-360.0, 360.0), yaw_deg, c);
       readNumber(n, "duration", prefix, pos_dur, s.duration, c);
@@ -120,11 +143,12 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
       readNumber(n, "speed", prefix, open(0.0, 20.0), s.speed, c);
       readNumber(n, "laps", prefix, open(0.0, 100.0), s.laps, c);
       readNumber(n, "ramp", prefix, open(0.0, 600.0), s.ramp, c);
+      s.duration = 0.0;  // not used: the circle's length follows from laps, radius, speed and ramp
       break;
     case SegmentType::Saw: {
       checkKeys(n, prefix, {"type", "on"}, c);
       const YAML::Node on = n["on"];
-      if (!on) c.add(prefix + "on", "", "missing; true or false");
+      if (!on) c.add(prefix + "on", kMissing, "required; true or false");
       else readLeaf(on, prefix + "on", FieldInfo{}, s.saw_on, c.problems);
       s.duration = 0.0;
       break;
@@ -136,6 +160,7 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
       readNumber(n, "timeout", prefix, open(0.0, 3600.0), s.timeout, c);
       readNumber(n, "stop_duration", prefix, open(0.0, 60.0), s.stop_duration, c);
       readNumber(n, "ramp", prefix, open(0.0, 60.0), s.ramp, c);
+      s.duration = 0.0;  // not used: the cut ends on the release event (or its timeout)
       break;
   }
 }
@@ -144,13 +169,23 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
 
 void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFile& out, std::vector<Problem>& problems) {
   Ctx c{problems};
-  (void)source;
+  const std::size_t before = problems.size();
   if (!root.IsMap()) {
     c.add("", source, "a scenario file must be a map with 'mission' (and optionally name, description, start, params)");
     return;
   }
   checkKeys(root, "", {"name", "description", "start", "params", "mission"}, c);
-  if (root["name"]) readLeaf(root["name"], "name", FieldInfo{}, out.scenario.name, problems);
+  if (root["name"]) {
+    readLeaf(root["name"], "name", FieldInfo{}, out.scenario.name, problems);
+    // The name becomes the default output directory results/NAME: a plain name, no path.
+    const std::string& nm = out.scenario.name;
+    const bool plain = std::all_of(nm.begin(), nm.end(), [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.';
+    });
+    if (!plain || nm == "." || nm == "..")
+      c.add("name", param_io_detail::nodeText(root["name"]),
+            "must be a plain name (letters, digits, '_', '-', '.'): it names the output directory results/NAME");
+  }
   if (root["description"]) readLeaf(root["description"], "description", FieldInfo{}, out.scenario.description, problems);
   if (const YAML::Node st = root["start"]) {
     if (!st.IsMap()) {
@@ -169,7 +204,7 @@ void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFi
   }
   const YAML::Node m = root["mission"];
   if (!m) {
-    c.add("mission", "", "missing; a list of segments");
+    c.add("mission", kMissing, "required; a non-empty list of segments");
     return;
   }
   if (!m.IsSequence() || m.size() == 0) {
@@ -186,6 +221,13 @@ void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFi
     parseSegment(m[i], "mission[" + std::to_string(i) + "].", s, c);
     out.scenario.mission.segments.push_back(s);
   }
+  if (problems.size() != before) return;
+  // The whole mission too: many long segments (or a circle at a crawl) would run for days of
+  // simulated time and fill memory with log rows (a 64-column row every 10 ms).
+  const double planned = Mission(out.scenario.mission, PlantParams{}).plannedDuration();
+  if (!std::isfinite(planned) || planned > kMaxDuration)
+    c.add("mission", formatNumber(planned) + " s planned",
+          "the whole mission must be at most " + formatNumber(kMaxDuration) + " s");
 }
 
 void loadScenarioFile(const std::string& path, ScenarioFile& out, std::vector<Problem>& problems) {

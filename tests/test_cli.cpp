@@ -1,0 +1,460 @@
+// The command line as a user meets it: the real `amfce` binary (AMFCE_BINARY) run through the
+// shell in a fresh temporary directory per test. Bad input of any kind (config files, scenario
+// files, command-line values) must exit with 2, print exactly one `error:` line per problem
+// naming the key (or the file) and the value, and leave no output behind. Runs use a 2.5 s
+// scenario file (takeoff 1 s, hold 0.5 s, land 1 s) to keep the whole file fast.
+#include <gtest/gtest.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "amfce/control/gains.hpp"
+#include "amfce/io/param_io.hpp"
+#include "amfce/sim/config.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Takeoff to 1 m in 1 s, hold 0.5 s, land in 1 s (+1 s settling): 3.5 s simulated.
+const char* const kShortScenario =
+    "# short test flight\n"
+    "mission:\n"
+    "  - {type: takeoff, altitude: 1.0, duration: 1.0}\n"
+    "  - {type: hold, duration: 0.5}\n"
+    "  - {type: land, duration: 1.0}\n";
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string readAll(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+std::string joinLines(const std::vector<std::string>& ls) {
+  std::string s;
+  for (const auto& l : ls) s += "  | " + l + "\n";
+  return s;
+}
+
+struct RunResult {
+  int code = -1;  // exit code; -1 if the process did not exit normally (signal)
+  std::string out, err;
+  std::vector<std::string> err_lines;
+};
+
+/// Every entry under `dir` (relative path -> size, -1 for directories).
+std::map<std::string, long long> snapshot(const fs::path& dir) {
+  std::map<std::string, long long> m;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = fs::relative(e.path(), dir).string();
+    m[rel] = e.is_directory() ? -1 : static_cast<long long>(e.file_size());
+  }
+  return m;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name();
+    name += "_";
+    name += ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    for (char& c : name)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    base_ = fs::temp_directory_path() / ("amfce_cli_" + std::to_string(::getpid()) + "_" + name);
+    fs::remove_all(base_);
+    work_ = base_ / "work";  // the binary's working directory: everything it writes lands here
+    cap_ = base_ / "cap";    // captured stdout and stderr, outside work_
+    fs::create_directories(work_);
+    fs::create_directories(cap_);
+    write("short.yaml", kShortScenario);
+  }
+  void TearDown() override { fs::remove_all(base_); }
+
+  /// Writes a file in the working directory; a name ending in '/' makes a directory.
+  void write(const std::string& name, const std::string& text) {
+    if (!name.empty() && name.back() == '/') {
+      fs::create_directories(work_ / name);
+      return;
+    }
+    std::ofstream(work_ / name, std::ios::binary) << text;
+  }
+
+  RunResult amfce(const std::vector<std::string>& args) {
+    std::string cmd = "cd " + quote(work_.string()) + " && " + quote(AMFCE_BINARY);
+    for (const auto& a : args) cmd += " " + quote(a);
+    cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
+    const int status = std::system(cmd.c_str());
+    RunResult r;
+    r.code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+    r.out = readAll(cap_ / "stdout");
+    r.err = readAll(cap_ / "stderr");
+    r.err_lines = lines(r.err);
+    return r;
+  }
+
+  fs::path base_, work_, cap_;
+};
+
+// --- the battery of bad inputs ----------------------------------------------------------------
+
+struct BadCase {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> files;  // written into the working directory
+  std::vector<std::string> args;
+  std::vector<std::string> expect;  // substrings of the one error line (key or file, value, rule)
+};
+
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+
+std::string binaryGarbage() {
+  std::string s = "vehicle:\n  mass: ";
+  for (int i = 0; i < 64; ++i) s += static_cast<char>((i * 37 + 11) & 0xff);  // NUL, 0xff, ... bytes
+  return s;
+}
+
+std::vector<BadCase> badCases() {
+  using F = std::vector<std::pair<std::string, std::string>>;
+  const std::vector<std::string> run_cfg{"run", "short.yaml", "--config", "c.yaml", "--out", "out"};
+  const std::vector<std::string> run_bad{"run", "bad.yaml", "--out", "out"};
+  auto runWith = [](std::vector<std::string> extra) {
+    std::vector<std::string> a{"run", "short.yaml", "--out", "out"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  return {
+      // Config files (--config).
+      {"cfg_yaml_syntax", F{{"c.yaml", "vehicle:\n  mass: [1\n"}}, run_cfg,
+       {"error: c.yaml: ", "YAML syntax error at line"}},
+      {"cfg_wrong_type_number", F{{"c.yaml", "vehicle:\n  mass: abc\n"}}, run_cfg,
+       {"error: c.yaml: key 'vehicle.mass' = abc", "expected a number"}},
+      {"cfg_wrong_type_vec3", F{{"c.yaml", "vehicle:\n  inertia: [1, 2]\n"}}, run_cfg,
+       {"key 'vehicle.inertia' = [1, 2]", "sequence of 3 numbers"}},
+      {"cfg_group_not_a_map", F{{"c.yaml", "vehicle: 3\n"}}, run_cfg, {"key 'vehicle' = 3", "map"}},
+      {"cfg_wrong_type_bool", F{{"c.yaml", "branch:\n  present: maybe\n"}}, run_cfg,
+       {"key 'branch.present' = maybe", "true or false"}},
+      {"cfg_quoted_number", F{{"c.yaml", "vehicle:\n  mass: \"20\"\n"}}, run_cfg,
+       {"key 'vehicle.mass' = \"20\"", "quoted string"}},
+      {"cfg_misspelt_key", F{{"c.yaml", "vehicle:\n  mas: 20\n"}}, run_cfg,
+       {"key 'vehicle.mas' = 20", "did you mean 'vehicle.mass'?"}},
+      {"cfg_misplaced_key", F{{"c.yaml", "mass: 20\n"}}, run_cfg, {"key 'mass' = 20", "did you mean 'vehicle.mass'?"}},
+      {"cfg_misspelt_group", F{{"c.yaml", "vehicel:\n  mass: 20\n"}}, run_cfg,
+       {"key 'vehicel' = {mass: 20}", "did you mean 'vehicle'?"}},
+      {"cfg_dotted_key", F{{"c.yaml", "vehicle.mass: 20\n"}}, run_cfg,
+       {"key 'vehicle.mass' = 20", "dotted keys work with --set only"}},
+      {"cfg_nan", F{{"c.yaml", "vehicle:\n  mass: .nan\n"}}, run_cfg, {"key 'vehicle.mass' = .nan", "finite"}},
+      {"cfg_inf", F{{"c.yaml", "rotors:\n  speed_max: .inf\n"}}, run_cfg, {"key 'rotors.speed_max' = .inf", "finite"}},
+      {"cfg_negative_mass", F{{"c.yaml", "vehicle:\n  mass: -19.12\n"}}, run_cfg,
+       {"key 'vehicle.mass' = -19.12", "must be > 0"}},
+      {"cfg_speed_min_above_max", F{{"c.yaml", "rotors:\n  speed_min: 2500\n"}}, run_cfg,
+       {"key 'rotors.speed_min' = 2500", "must be < rotors.speed_max"}},
+      {"cfg_unsafe_gain_k1", F{{"c.yaml", "controller:\n  gains:\n    roll:\n      k1: 0.5\n"}}, run_cfg,
+       {"key 'controller.gains.roll.k1' = 0.5", "must be > k2", "--allow-unsafe-gains"}},
+      {"cfg_binary_garbage", F{{"c.yaml", binaryGarbage()}}, run_cfg, {"error: c.yaml: ", "binary data"}},
+      {"cfg_missing_file", F{}, {"run", "short.yaml", "--config", "nofile.yaml", "--out", "out"},
+       {"error: nofile.yaml: ", "file not found"}},
+      {"cfg_is_a_directory", F{{"adir/", ""}}, {"run", "short.yaml", "--config", "adir", "--out", "out"},
+       {"error: adir: ", "is a directory"}},
+      {"cfg_two_documents", F{{"c.yaml", "vehicle: {mass: 20}\n---\nvehicle: {mass: 21}\n"}}, run_cfg,
+       {"error: c.yaml: ", "2 YAML documents"}},
+      {"cfg_top_level_list", F{{"c.yaml", "- 1\n- 2\n"}}, run_cfg, {"error: c.yaml: ", "top level must be a map"}},
+      {"cfg_duplicate_key", F{{"c.yaml", "vehicle:\n  mass: 20\n  mass: 21\n"}}, run_cfg,
+       {"key 'vehicle.mass' = 21", "duplicate key"}},
+      {"cfg_beyond_double", F{{"c.yaml", "vehicle:\n  mass: 1e400\n"}}, run_cfg,
+       {"key 'vehicle.mass' = 1e400", "range of a double"}},
+      // Scenario files.
+      {"scn_unknown_segment_type", F{{"bad.yaml", "mission:\n  - {type: hovr, duration: 1}\n"}}, run_bad,
+       {"error: bad.yaml: key 'mission[0].type' = hovr", "did you mean 'hold'?"}},
+      {"scn_unknown_segment_key", F{{"bad.yaml", "mission:\n  - {type: hold, duraton: 1}\n"}}, run_bad,
+       {"key 'mission[0].duraton' = 1", "did you mean 'mission[0].duration'?"}},
+      {"scn_missing_mission", F{{"bad.yaml", "name: x\n"}}, run_bad, {"key 'mission' = (missing)"}},
+      {"scn_wrong_type", F{{"bad.yaml", "mission:\n  - {type: goto, position: [1, 2]}\n"}}, run_bad,
+       {"key 'mission[0].position' = [1, 2]", "sequence of 3 numbers"}},
+      {"scn_huge_segment_duration", F{{"bad.yaml", "mission:\n  - {type: hold, duration: 1e12}\n"}}, run_bad,
+       {"key 'mission[0].duration' = 1e12", "1e+05"}},
+      {"scn_huge_mission_duration",
+       F{{"bad.yaml", "mission:\n  - {type: hold, duration: 99999}\n  - {type: hold, duration: 99999}\n"}}, run_bad,
+       {"key 'mission' = 199998.0 s planned", "at most 1e+05 s"}},
+      {"scn_empty_file", F{{"bad.yaml", ""}}, run_bad, {"error: bad.yaml: ", "empty"}},
+      {"scn_not_a_map", F{{"bad.yaml", "[1, 2]\n"}}, run_bad, {"error: bad.yaml: ", "must be a map with 'mission'"}},
+      {"scn_yaml_syntax", F{{"bad.yaml", "mission:\n  - {type: hold\n"}}, run_bad,
+       {"error: bad.yaml: ", "YAML syntax error"}},
+      {"scn_params_misspelt", F{{"bad.yaml", "params:\n  vehicle: {mas: 3}\nmission:\n  - {type: hold}\n"}}, run_bad,
+       {"error: bad.yaml: key 'vehicle.mas' = 3", "did you mean 'vehicle.mass'?"}},
+      {"scn_params_out_of_bounds",
+       F{{"bad.yaml", "params:\n  uncertainty: {mass_scale: 5}\nmission:\n  - {type: hold}\n"}}, run_bad,
+       {"key 'uncertainty.mass_scale' = 5", "[0.5, 2.0]"}},
+      {"scn_missing_file", F{}, {"run", "gone.yaml", "--out", "out"}, {"error: gone.yaml: ", "file not found"}},
+      // Command lines.
+      {"cli_unknown_preset", F{}, runWith({"--preset", "foo"}), {"key 'preset' = foo", "default, paper"}},
+      {"cli_unknown_controller", F{}, runWith({"--controller", "lqr9"}),
+       {"key 'controller' = lqr9", "must be one of: ndo_nftsm, nftsm"}},
+      {"cli_unknown_scenario", F{}, {"run", "nosuch", "--out", "out"},
+       {"key 'scenario' = nosuch", "hover, circle, cut"}},
+      {"cli_set_without_equals", F{}, runWith({"--set", "foo"}), {"error: --set: foo: ", "KEY=VALUE"}},
+      {"cli_set_not_a_number", F{}, runWith({"--set", "vehicle.mass=abc"}),
+       {"error: --set: key 'vehicle.mass' = abc", "expected a number"}},
+      {"cli_set_unknown_key", F{}, runWith({"--set", "vehicle.mas=20"}),
+       {"key 'vehicle.mas' = 20", "did you mean 'vehicle.mass'?"}},
+      {"cli_set_zero_mass", F{}, runWith({"--set", "vehicle.mass=0"}), {"key 'vehicle.mass' = 0", "must be > 0"}},
+      {"cli_set_zero_inertia", F{}, runWith({"--set", "vehicle.inertia=[0, 0, 0]"}),
+       {"key 'vehicle.inertia' = [0, 0, 0]", "must be > 0"}},
+      {"cli_set_unsafe_gain_k2", F{}, runWith({"--set", "controller.gains.x.k2=2.5"}),
+       {"key 'controller.gains.x.k2' = 2.5", "must be in (1, 2)", "--allow-unsafe-gains"}},
+      {"cli_set_huge_duration", F{}, runWith({"--set", "simulation.duration_max=1e12"}),
+       {"key 'simulation.duration_max' = 1e12", "86400"}},
+      {"cli_out_under_a_file", F{{"afile", "x"}}, {"run", "short.yaml", "--out", "afile/sub"},
+       {"error: --out: ", "'afile/sub'"}},
+      {"cli_out_is_a_file", F{{"afile", "x"}}, {"run", "short.yaml", "--out", "afile"},
+       {"error: --out: ", "'afile' exists and is not a directory"}},
+      {"cli_out_empty", F{}, {"run", "short.yaml", "--out", ""}, {"error: --out: key 'out' = \"\""}},
+      {"cli_log_rate_not_a_number", F{}, runWith({"--log-rate", "abc"}), {"--log-rate", "abc"}},
+      {"cli_log_rate_out_of_bounds", F{}, runWith({"--log-rate", "1e9"}),
+       {"key 'simulation.log_rate' = 1e+09", "[1.0, 10000.0]"}},
+      {"cli_seed_negative", F{}, runWith({"--seed", "-1"}), {"error: --seed: key 'seed' = -1", "whole number"}},
+      {"cli_unknown_option", F{}, runWith({"--bogus"}), {"error: command line: ", "--bogus"}},
+      {"cli_no_subcommand", F{}, {}, {"error: command line: ", "subcommand"}},
+      {"params_unknown_preset", F{}, {"params", "--preset", "foo"}, {"key 'preset' = foo"}},
+      {"params_misspelt_config", F{{"c.yaml", "vehicle:\n  mas: 20\n"}}, {"params", "--config", "c.yaml"},
+       {"error: c.yaml: key 'vehicle.mas' = 20", "did you mean 'vehicle.mass'?"}},
+      {"params_unknown_scenario", F{}, {"params", "--scenario", "nosuch"}, {"key 'scenario' = nosuch"}},
+  };
+}
+
+class BadInput : public CliTest, public ::testing::WithParamInterface<BadCase> {};
+
+TEST_P(BadInput, ExitsTwoWithOneErrorLineAndWritesNothing) {
+  const BadCase& c = GetParam();
+  for (const auto& [name, text] : c.files) write(name, text);
+  const auto before = snapshot(work_);
+  const RunResult r = amfce(c.args);
+  EXPECT_EQ(r.code, 2) << "stderr:\n" << r.err;
+  ASSERT_EQ(r.err_lines.size(), 1u) << "stderr:\n" << joinLines(r.err_lines);
+  const std::string& line = r.err_lines[0];
+  EXPECT_EQ(line.rfind("error: ", 0), 0u) << line;
+  for (const auto& e : c.expect) EXPECT_NE(line.find(e), std::string::npos) << "missing '" << e << "' in:\n" << line;
+  EXPECT_EQ(r.out, "") << "nothing on stdout for bad input";
+  EXPECT_EQ(snapshot(work_), before) << "bad input created or changed files";
+}
+
+INSTANTIATE_TEST_SUITE_P(Rejects, BadInput, ::testing::ValuesIn(badCases()),
+                         [](const ::testing::TestParamInfo<BadCase>& i) { return i.param.name; });
+
+TEST_F(CliTest, SeveralProblemsGiveOneLineEach) {
+  write("c.yaml", "vehicle:\n  mas: 20\n  inertia: [1, 2]\nrotors:\n  speed_max: -1\n");
+  const auto before = snapshot(work_);
+  const RunResult r = amfce({"run", "short.yaml", "--config", "c.yaml", "--set", "ground.stiffness=abc", "--out", "out"});
+  EXPECT_EQ(r.code, 2);
+  ASSERT_EQ(r.err_lines.size(), 4u) << joinLines(r.err_lines);
+  for (const auto& l : r.err_lines) EXPECT_EQ(l.rfind("error: ", 0), 0u) << l;
+  EXPECT_NE(r.err.find("key 'vehicle.mas' = 20"), std::string::npos);
+  EXPECT_NE(r.err.find("key 'vehicle.inertia' = [1, 2]"), std::string::npos);
+  EXPECT_NE(r.err.find("key 'rotors.speed_max' = -1"), std::string::npos);
+  EXPECT_NE(r.err.find("error: --set: key 'ground.stiffness' = abc"), std::string::npos);
+  EXPECT_EQ(snapshot(work_), before);
+}
+
+TEST_F(CliTest, CommandLineAndSetupProblemsAreAllReported) {
+  const auto before = snapshot(work_);
+  const RunResult r = amfce({"run", "short.yaml", "--seed", "-3", "--controller", "lqr9", "--set", "vehicle.mass=-1",
+                             "--out", "out"});
+  EXPECT_EQ(r.code, 2);
+  ASSERT_EQ(r.err_lines.size(), 3u) << joinLines(r.err_lines);
+  EXPECT_NE(r.err_lines[0].find("key 'seed' = -3"), std::string::npos) << r.err_lines[0];
+  EXPECT_NE(r.err_lines[1].find("key 'controller' = lqr9"), std::string::npos) << r.err_lines[1];
+  EXPECT_NE(r.err_lines[2].find("key 'vehicle.mass' = -1"), std::string::npos) << r.err_lines[2];
+  EXPECT_EQ(snapshot(work_), before);
+}
+
+// A result file that cannot be written (here log.csv is in the way as a directory) fails the
+// run with 2 and removes the files of this run already written: no partial result set.
+TEST_F(CliTest, WriteFailureLeavesNoPartialResults) {
+  write("out/", "");
+  write("out/log.csv/", "");
+  write("out/log.csv/x", "in the way");
+  const auto before = snapshot(work_);
+  const RunResult r = amfce({"run", "short.yaml", "--out", "out", "--force", "--quiet"});
+  EXPECT_EQ(r.code, 2);
+  ASSERT_EQ(r.err_lines.size(), 1u) << joinLines(r.err_lines);
+  EXPECT_EQ(r.err_lines[0].rfind("error: --out: ", 0), 0u) << r.err_lines[0];
+  EXPECT_NE(r.err_lines[0].find("log.csv"), std::string::npos) << r.err_lines[0];
+  EXPECT_EQ(snapshot(work_), before) << "config.yaml or a temporary file was left behind";
+}
+
+// --- what must work -----------------------------------------------------------------------------
+
+TEST_F(CliTest, ShortRunCompletesWithExitZero) {
+  const RunResult r = amfce({"run", "short.yaml", "--out", "out"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("completed"), std::string::npos) << r.out;
+  for (const char* f : {"config.yaml", "log.csv", "metrics.json"}) EXPECT_TRUE(fs::is_regular_file(work_ / "out" / f)) << f;
+  // Nothing else: no temporary or probe files left in the directory.
+  EXPECT_EQ(std::distance(fs::directory_iterator(work_ / "out"), fs::directory_iterator()), 3);
+  const YAML::Node m = YAML::LoadFile((work_ / "out" / "metrics.json").string());
+  EXPECT_EQ(m["scenario"].as<std::string>(), "short");  // the file's stem
+  EXPECT_EQ(m["status"].as<std::string>(), "completed");
+}
+
+TEST_F(CliTest, DefaultOutputDirectoryIsResultsScenario) {
+  const RunResult r = amfce({"run", "short.yaml", "--quiet", "--seed", "7"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "");  // --quiet
+  ASSERT_TRUE(fs::is_regular_file(work_ / "results" / "short" / "metrics.json"));
+  const YAML::Node m = YAML::LoadFile((work_ / "results" / "short" / "metrics.json").string());
+  EXPECT_EQ(m["seed"].as<unsigned long>(), 7u);
+}
+
+TEST_F(CliTest, EmptyConfigFileIsAccepted) {
+  write("empty.yaml", "");
+  write("comments.yaml", "# nothing to override\n");
+  const RunResult r = amfce({"run", "short.yaml", "--config", "empty.yaml", "--config", "comments.yaml", "--out", "out"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
+TEST_F(CliTest, UnsafeGainsRunWithAllowUnsafeGains) {
+  write("c.yaml", "controller:\n  gains:\n    roll:\n      k1: 0.5\n");
+  const RunResult r = amfce({"run", "short.yaml", "--config", "c.yaml", "--set", "controller.gains.x.k2=1.5",
+                             "--set", "controller.gains.z.delta=0.6", "--allow-unsafe-gains", "--out", "out"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(r.err_lines.size(), 2u) << joinLines(r.err_lines);  // k2 = 1.5 is fine; k1 and delta are not
+  EXPECT_EQ(r.err_lines[0].rfind("warning: gains: key 'controller.gains.roll.k1' = 0.5", 0), 0u) << r.err_lines[0];
+  EXPECT_EQ(r.err_lines[1].rfind("warning: gains: key 'controller.gains.z.delta' = 0.6", 0), 0u) << r.err_lines[1];
+  EXPECT_TRUE(fs::is_regular_file(work_ / "out" / "log.csv"));
+}
+
+TEST_F(CliTest, ListNamesScenariosPresetsAndControllers) {
+  const RunResult r = amfce({"list"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(r.err, "");
+  for (const char* n : {"hover", "circle", "cut", "default", "paper", "ndo_nftsm", "nftsm"})
+    EXPECT_NE(r.out.find(std::string("  ") + n + "  "), std::string::npos) << n << " in:\n" << r.out;
+}
+
+TEST_F(CliTest, ParamsOutputReadsBackAndReprintsIdentically) {
+  const RunResult a = amfce({"params"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_EQ(a.err, "");
+  write("p.yaml", a.out);
+  const RunResult b = amfce({"params", "--config", "p.yaml"});
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_EQ(b.out, a.out);
+  // The same with a scenario's changes and an override: the printed tree is complete.
+  const RunResult c = amfce({"params", "--scenario", "cut", "--set", "vehicle.mass=20.5"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  write("q.yaml", c.out);
+  const RunResult d = amfce({"params", "--config", "q.yaml"});
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(d.out, c.out);
+  EXPECT_NE(d.out.find("mass: 20.5"), std::string::npos);
+  EXPECT_NE(d.out.find("mass_scale: 1.04"), std::string::npos);
+}
+
+TEST_F(CliTest, ParamsPaperPresetPrintsTable2AndWarnsOnceForYk2) {
+  const RunResult r = amfce({"params", "--preset", "paper"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  ASSERT_EQ(r.err_lines.size(), 1u) << joinLines(r.err_lines);
+  EXPECT_EQ(r.err_lines[0].rfind("warning: ", 0), 0u) << r.err_lines[0];
+  EXPECT_NE(r.err_lines[0].find("key 'controller.gains.y.k2' = 2.1"), std::string::npos) << r.err_lines[0];
+  EXPECT_NE(r.out.find("preset 'paper'"), std::string::npos);
+
+  const YAML::Node doc = YAML::Load(r.out);
+  const YAML::Node g = doc["controller"]["gains"];
+  // Table 2 as printed (a few entries by value) and Table 1's gamma.
+  EXPECT_EQ(doc["controller"]["gamma"].as<double>(), 0.72);
+  EXPECT_EQ(g["y"]["k2"].as<double>(), 2.1);
+  EXPECT_EQ(g["y"]["eta"].as<double>(), 44.0);
+  EXPECT_EQ(g["z"]["k2"].as<double>(), 1.8);
+  EXPECT_EQ(g["x"]["mu"].as<double>(), 0.32);
+  EXPECT_EQ(g["roll"]["L"].as<double>(), 150.0);
+  EXPECT_EQ(g["roll"]["lambda"].as<double>(), 0.1);
+  EXPECT_EQ(g["pitch"]["k1"].as<double>(), 26.0);
+  // ... and every gain equal to the library's Table 2.
+  amfce::Config printed;
+  std::vector<amfce::Problem> problems;
+  amfce::applyYaml(doc, printed, "params output", problems);
+  ASSERT_TRUE(problems.empty()) << amfce::formatProblem(problems.front(), "params output");
+  EXPECT_EQ(amfce::dumpYaml(printed.controller.gains), amfce::dumpYaml(amfce::paperGains()));
+}
+
+TEST_F(CliTest, NonEmptyOutNeedsForce) {
+  write("out/", "");
+  write("out/old.txt", "keep me");
+  const auto before = snapshot(work_);
+  const RunResult r = amfce({"run", "short.yaml", "--out", "out"});
+  EXPECT_EQ(r.code, 2);
+  ASSERT_EQ(r.err_lines.size(), 1u) << joinLines(r.err_lines);
+  EXPECT_EQ(r.err_lines[0].rfind("error: --out: ", 0), 0u) << r.err_lines[0];
+  EXPECT_NE(r.err_lines[0].find("'out' is not empty (use --force"), std::string::npos) << r.err_lines[0];
+  EXPECT_EQ(snapshot(work_), before);
+
+  const RunResult f = amfce({"run", "short.yaml", "--out", "out", "--force"});
+  EXPECT_EQ(f.code, 0) << f.err;
+  EXPECT_TRUE(fs::is_regular_file(work_ / "out" / "log.csv"));
+  EXPECT_EQ(readAll(work_ / "out" / "old.txt"), "keep me");
+  // An existing empty directory needs no --force.
+  write("empty_out/", "");
+  EXPECT_EQ(amfce({"run", "short.yaml", "--out", "empty_out", "--quiet"}).code, 0);
+}
+
+TEST_F(CliTest, RerunFromSavedConfigReproducesTheRun) {
+  const RunResult a = amfce({"run", "short.yaml", "--out", "r1", "--seed", "3", "--set", "environment.wind=[1, -0.5, 0]"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  const RunResult b = amfce({"run", "short.yaml", "--config", "r1/config.yaml", "--out", "r2", "--seed", "3"});
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_TRUE(readAll(work_ / "r1" / "log.csv") == readAll(work_ / "r2" / "log.csv")) << "log.csv differs";
+  EXPECT_EQ(readAll(work_ / "r1" / "config.yaml"), readAll(work_ / "r2" / "config.yaml"));
+  auto withoutWallTime = [](const std::string& text) {
+    std::string s;
+    int dropped = 0;
+    for (const auto& l : lines(text)) {
+      if (l.find("\"wall_time_s\":") != std::string::npos) {
+        ++dropped;
+        continue;
+      }
+      s += l + "\n";
+    }
+    EXPECT_EQ(dropped, 1);
+    return s;
+  };
+  EXPECT_EQ(withoutWallTime(readAll(work_ / "r1" / "metrics.json")),
+            withoutWallTime(readAll(work_ / "r2" / "metrics.json")));
+}
+
+TEST_F(CliTest, ScenarioFileRunsLikeTheBuiltin) {
+  // hover (~37 s simulated, a few hundredths of a second): `run hover` and `run scenarios/hover.yaml`.
+  const std::string file = std::string(AMFCE_SOURCE_DIR) + "/scenarios/hover.yaml";
+  const RunResult a = amfce({"run", "hover", "--out", "a", "--quiet"});
+  const RunResult b = amfce({"run", file, "--out", "b", "--quiet"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_TRUE(readAll(work_ / "a" / "log.csv") == readAll(work_ / "b" / "log.csv"));
+  EXPECT_EQ(readAll(work_ / "a" / "config.yaml"), readAll(work_ / "b" / "config.yaml"));
+}
+
+}  // namespace

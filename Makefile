@@ -4,7 +4,7 @@ BUILD_TYPE ?= Release
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build run test test-sanitize fuzz bench clean
+.PHONY: all deps configure build run test test-sanitize fuzz bench results clean
 
 all: build
 
@@ -45,6 +45,10 @@ fuzz:
 	@cp -n fuzz/corpus/* scenarios/*.yaml $(FUZZ_DIR)/corpus/ 2>/dev/null || true
 	$(FUZZ_DIR)/amfce_fuzz -max_total_time=$(FUZZ_SECONDS) -timeout=5 -rss_limit_mb=2048 \
 	  -artifact_prefix=$(FUZZ_DIR)/artifacts/ $(FUZZ_DIR)/corpus
+
+# Regenerates docs/results.md and docs/figures/ from scratch.
+results: build
+	/usr/bin/python3 tools/make_results.py --runs $(or $(RUNS),200) --threads $(JOBS)
 
 bench: build
 	./$(BUILD_DIR)/amfce_bench

@@ -8,6 +8,9 @@
 #include <iostream>
 #include <limits>
 
+#include "bench_cmd.hpp"
+#include "commands.hpp"
+
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
@@ -39,6 +42,14 @@ int cmdParams(SetupRequest& req) {
   return 0;
 }
 
+const char* controllerDescription(const std::string& name) {
+  if (name == "ndo_nftsm") return "NDO + NFTSM, the paper's (default)";
+  if (name == "nftsm") return "NFTSM without the observer";
+  if (name == "pid") return "cascaded PID in the style of PX4 (docs/baselines.md)";
+  if (name == "smc") return "linear sliding mode with a boundary layer (docs/baselines.md)";
+  return "";
+}
+
 int cmdList() {
   std::cout << "scenarios:\n";
   for (const auto& n : builtinScenarioNames()) {
@@ -47,7 +58,8 @@ int cmdList() {
     std::cout << "  " << n << "  " << sc.description << "\n";
   }
   std::cout << "presets:\n  default  tuned gains (docs/control.md)\n  paper    Table 2 exactly as printed\n";
-  std::cout << "controllers:\n  ndo_nftsm  NDO + NFTSM (the paper's, default)\n  nftsm      NFTSM without the observer\n";
+  std::cout << "controllers:\n";
+  for (const auto& n : controllerNames()) std::cout << "  " << n << "  " << controllerDescription(n) << "\n";
   return 0;
 }
 
@@ -178,12 +190,48 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "fly a mission and write log.csv, metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
-  run->add_option("--controller", run_opt.controller, "ndo_nftsm | nftsm");
+  run->add_option("--controller", run_opt.controller, "controller (amfce list)");
   run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
   CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
   run->add_option("--log-rate", run_opt.log_rate, "log rows per second (default 100)");
   run->add_flag("--force", run_opt.force, "overwrite a non-empty output directory");
   run->add_flag("--quiet", run_opt.quiet, "no summary table");
+
+  SetupRequest mc_req, cmp_req;
+  MonteCarloOptions mc_opt;
+  CompareOptions cmp_opt;
+  CLI::App* mc = app.add_subcommand("montecarlo", "robustness campaign: sampled uncertainty, wind, noise");
+  mc->add_option("scenario", mc_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(mc, mc_req);
+  mc->add_option("--runs", mc_opt.runs, "number of runs (1..1000000)")->required();
+  CLI::Option* mc_threads = mc->add_option("--threads", mc_opt.threads, "worker threads (default: all cores)");
+  mc->add_option("--seed", mc_opt.seed_text, "campaign seed (default 0)");
+  mc->add_option("--controller", mc_opt.controller, "controller (amfce list)");
+  CLI::Option* mc_out = mc->add_option("--out", mc_opt.out, "output directory");
+  mc->add_flag("--force", mc_opt.force, "overwrite a non-empty output directory");
+  mc->add_flag("--quiet", mc_opt.quiet, "no progress line and no table");
+  mc->add_option("--ranges", mc_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
+  mc->add_option("--range", mc_opt.range_sets, "one sampling range: key=value (repeatable)");
+
+  CLI::App* cmp = app.add_subcommand("compare", "every controller on identical disturbances");
+  cmp->add_option("scenario", cmp_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(cmp, cmp_req);
+  cmp->add_option("--controllers", cmp_opt.controllers, "comma-separated controllers (default: all)")->delimiter(',');
+  cmp->add_option("--seed", cmp_opt.seed_text, "seed of the sampled truth, gust and noise (default 0)");
+  CLI::Option* cmp_out = cmp->add_option("--out", cmp_opt.out, "output directory");
+  cmp->add_flag("--force", cmp_opt.force, "overwrite a non-empty output directory");
+  cmp->add_flag("--nominal", cmp_opt.nominal, "no sampled perturbation, wind or noise");
+  cmp->add_flag("--quiet", cmp_opt.quiet, "no table");
+  cmp->add_option("--ranges", cmp_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
+  cmp->add_option("--range", cmp_opt.range_sets, "one sampling range: key=value (repeatable)");
+
+  std::string bench_scenario = "cut";
+  int bench_repeats = 20;
+  bool bench_no_log = false;
+  CLI::App* bench = app.add_subcommand("bench", "steps per second and real-time factor of the closed loop");
+  bench->add_option("scenario", bench_scenario, "built-in scenario or YAML file (default cut)");
+  bench->add_option("--repeats", bench_repeats, "missions per measurement (default 20)")->check(CLI::Range(1, 100000));
+  bench->add_flag("--no-log", bench_no_log, "skip the logging-overhead measurement");
 
   try {
     app.parse(argc, argv);
@@ -202,6 +250,18 @@ int main(int argc, char** argv) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);
     }
+    if (mc->parsed()) {
+      if (mc_req.scenario.empty()) mc_req.scenario = "cut";
+      mc_opt.threads_given = mc_threads->count() > 0;
+      mc_opt.out_given = mc_out->count() > 0;
+      return cmdMonteCarlo(mc_req, mc_opt);
+    }
+    if (cmp->parsed()) {
+      if (cmp_req.scenario.empty()) cmp_req.scenario = "cut";
+      cmp_opt.out_given = cmp_out->count() > 0;
+      return cmdCompare(cmp_req, cmp_opt);
+    }
+    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -2,7 +2,9 @@
 
 #include <filesystem>
 
+#include "amfce/control/linear_smc.hpp"
 #include "amfce/control/ndo_nftsm.hpp"
+#include "amfce/control/pid_cascade.hpp"
 #include "amfce/io/param_io.hpp"
 
 namespace amfce {
@@ -12,7 +14,7 @@ bool sameGains(const ChannelSet& a, const ChannelSet& b) { return dumpYaml(a) ==
 
 }  // namespace
 
-std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm"}; }
+std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm", "pid", "smc"}; }
 
 std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg) {
   if (name == "ndo_nftsm") return std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
@@ -21,6 +23,9 @@ std::unique_ptr<Controller> makeController(const std::string& name, const Config
     p.observer = false;
     return std::make_unique<NdoNftsmController>(p, cfg.plant);
   }
+  // Baselines, tuned to the default NFTSM gains' closed-loop bandwidth (docs/baselines.md).
+  if (name == "pid") return std::make_unique<PidCascadeController>(cfg.controller, cfg.plant);
+  if (name == "smc") return std::make_unique<LinearSmcController>(cfg.controller, cfg.plant);
   return nullptr;
 }
 

@@ -226,9 +226,11 @@ AllocationResult Allocator::allocate(const AllocationInput& demand_in, Allocatio
   }
   if (u != u_pref) flags |= allocation_flag::kYawShareMoved;
 
-  RotorVec w_sq;
-  w_sq << main_w_sq, duct_w_sq0 + u * duct_inv_.col(1);
-  out.w_sq = w_sq.cwiseMax(w_sq_min_).cwiseMin(w_sq_max_);  // rounding only: the line search fits
+  // Rounding only: the line search fits. (Main rotors and ducts clamped apart, the same
+  // element-wise operations as on the joined vector, without building it first.)
+  const Vec<2> duct_w_sq = duct_w_sq0 + u * duct_inv_.col(1);
+  out.w_sq.head<kMainRotors>() = main_w_sq.cwiseMax(main_lo).cwiseMin(main_hi);
+  out.w_sq.tail<kDucts>() = duct_w_sq.cwiseMax(duct_lo).cwiseMin(duct_hi);
   out.w_cmd = out.w_sq.cwiseSqrt();
   out.achieved = wrenchOf(out.w_sq, mode);
   out.flags = flags;

@@ -17,6 +17,57 @@ double segmentArea(double rho, double c) {
 /// No-load torque T_0 (eq 24) opposing the blade's spin, smoothed through zero speed.
 double noLoadTorque(double T0, double speed) { return T0 * std::tanh(speed / 1.0); }
 
+/// Reaction of the branch on the saw tip in E (N): kerf or bark (Section 2.6, Figure 2). Out of
+/// line: only while the tip touches the branch (keeps the airborne derivative compact).
+inline Vec3 contactForceE(const CutState& cs, const ContactParams& cp, const BranchParams& br,
+                                             const Vec3& p_E, const Vec3& v_E, const Mat3& R_EB, const Vec3& omega_B,
+                                             const Vec3& tip_B) {
+  Vec3 F_contact_E = Vec3::Zero();
+  const Vec3 p_T = p_E + R_EB * tip_B;
+  const Vec3 v_T = v_E + R_EB * omega_B.cross(tip_B);
+  if (cs.phase == ContactPhase::InKerf) {
+    // The kerf holds the tip laterally and vertically; the kerf bottom pushes back along the feed.
+    const Vec3 anchor = cs.entry_point_E + cs.depth * cs.feed_dir_E;
+    const Vec3 e = p_T - anchor;
+    const Vec3& n = cs.feed_dir_E;
+    const double e_f = e.dot(n), v_f = v_T.dot(n);
+    const Vec3 e_perp = e - e_f * n, v_perp = v_T - v_f * n;
+    F_contact_E = -cp.stiffness * e_perp - cp.damping * v_perp;
+    if (e_f > 0.0) F_contact_E -= std::max(0.0, cp.stiffness * e_f + cp.damping * v_f) * n;
+  } else {
+    // Bark: unilateral normal force from the branch axis outwards.
+    const Vec3 axis(br.base.x(), br.base.y(), p_T.z());
+    Vec3 d = p_T - axis;
+    d.z() = 0.0;
+    const double rho = d.norm();
+    if (rho > 1e-9) {
+      const Vec3 n = d / rho;
+      const double pen = 0.5 * br.diameter - rho;
+      if (pen > 0.0) F_contact_E = std::max(0.0, cp.stiffness * pen - cp.damping * v_T.dot(n)) * n;
+    }
+  }
+  return F_contact_E;
+}
+
+/// Ground under the landing gear (z = 0 plane, NED), summed into `ground` (B frame, about the
+/// CoM). Out of line: only near the ground.
+inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear_B,
+                                            const Vec3& p_E, const Vec3& v_E, const Mat3& R_EB, const Mat3& R_BE,
+                                            const Vec3& omega_B, Wrench& ground) {
+  for (const Vec3& g_B : gear_B) {
+    const Vec3 p_g = p_E + R_EB * g_B;
+    if (p_g.z() <= 0.0) continue;
+    const Vec3 v_g = v_E + R_EB * omega_B.cross(g_B);
+    const double N = std::max(0.0, gp.stiffness * p_g.z() + gp.damping * v_g.z());
+    Vec3 F_E(-gp.friction * v_g.x(), -gp.friction * v_g.y(), -N);
+    const double ft = F_E.head<2>().norm(), cap = kGroundFriction * N;
+    if (ft > cap) F_E.head<2>() *= cap / ft;
+    const Vec3 F_B = R_BE * F_E;
+    ground.force_B += F_B;
+    ground.torque_B += g_B.cross(F_B);
+  }
+}
+
 }  // namespace
 
 Plant::Plant(const PlantParams& params) : p_(params), af_(makeAirframe(params)) {
@@ -25,6 +76,21 @@ Plant::Plant(const PlantParams& params) : p_(params), af_(makeAirframe(params)) 
   for (int k = 0; k < kRotors; ++k) {
     decay_half_[k] = std::exp(-0.5 * h_ / af_.time_constant[k]);
     decay_full_[k] = std::exp(-h_ / af_.time_constant[k]);
+  }
+  for (const Vec3& g_B : af_.gear_B) gear_reach_ = std::max(gear_reach_, g_B.norm());
+  // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
+  cut_dir_B_ = -(af_.saw.spin_axis_B.cross(af_.saw_tip_B - af_.saw_hub_B)).normalized();
+  tip_reach_ = af_.saw_tip_B.norm();
+  for (int k = 0; k < kRotors; ++k) {
+    const SpinningPart& r = af_.rotors[k];
+    thrust_coef_[k] = r.thrust_coefficient;
+    drag_coef_[k] = r.drag_coefficient;
+    spin_inertia_[k] = r.spin_inertia;
+    for (int j = 0; j < 3; ++j) {
+      thrust_dir_[j][k] = r.thrust_dir_B[j];
+      position_[j][k] = r.position_B[j];
+      spin_axis_[j][k] = r.spin_axis_B[j];
+    }
   }
   reset(RigidBodyState{}, RotorVec::Zero());
 }
@@ -65,7 +131,54 @@ void Plant::unpack(const X& x) {
   x_.saw_speed = x[13];
 }
 
-Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBreakdown* out) const {
+void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) const {
+  // Rotor speeds inside the step from the exact first-order lag (T_r, Table 1).
+  out.w = w_cmd + (w_start_ - w_cmd).cwiseProduct(decay);
+  const RotorVec& w = out.w;
+  // Per rotor k, as RotorVecs (element k is rotor k's value, computed as for one rotor):
+  // f = (C_T w^2) d, torque (r x f) - (C_M w^2) s, spin-up reaction (J w_dot) s, momentum (J w) s.
+  const RotorVec w_dot = (-(w - w_cmd)).cwiseQuotient(af_.time_constant);
+  const RotorVec w2 = w.cwiseProduct(w);
+  const RotorVec c_t = thrust_coef_.cwiseProduct(w2);
+  const RotorVec c_m = drag_coef_.cwiseProduct(w2);
+  const RotorVec j_wd = spin_inertia_.cwiseProduct(w_dot);
+  const RotorVec j_w = spin_inertia_.cwiseProduct(w);
+  std::array<RotorVec, 3> f, t, sp;
+  for (int j = 0; j < 3; ++j) f[j] = c_t.cwiseProduct(thrust_dir_[j]);
+  const std::array<RotorVec, 3>& p = position_;
+  t[0] = (p[1].cwiseProduct(f[2]) - p[2].cwiseProduct(f[1])) - c_m.cwiseProduct(spin_axis_[0]);
+  t[1] = (p[2].cwiseProduct(f[0]) - p[0].cwiseProduct(f[2])) - c_m.cwiseProduct(spin_axis_[1]);
+  t[2] = (p[0].cwiseProduct(f[1]) - p[1].cwiseProduct(f[0])) - c_m.cwiseProduct(spin_axis_[2]);
+  for (int j = 0; j < 3; ++j) {
+    sp[j] = j_wd.cwiseProduct(spin_axis_[j]);
+    out.momentum_B[j] = j_w.cwiseProduct(spin_axis_[j]);
+  }
+  // Sums over the rotors in rotor order, from +0 as the Wrench accumulators.
+  for (int j = 0; j < 3; ++j) {
+    double mf = 0.0, mt = 0.0, df = 0.0, dt = 0.0, su = 0.0;
+    for (int k = 0; k < kMainRotors; ++k) {
+      mf += f[j][k];
+      mt += t[j][k];
+    }
+    for (int k = kMainRotors; k < kRotors; ++k) {
+      df += f[j][k];
+      dt += t[j][k];
+    }
+    for (int k = 0; k < kRotors; ++k) su -= sp[j][k];
+    out.main.force_B[j] = mf;
+    out.main.torque_B[j] = mt;
+    out.ducts.force_B[j] = df;
+    out.ducts.torque_B[j] = dt;
+    out.spin_up_torque_B[j] = su;
+  }
+  out.rotor_torque_B = Vec3::Zero();
+  out.rotor_torque_B += out.main.torque_B;
+  out.rotor_torque_B += out.ducts.torque_B;
+  out.rotor_torque_B += out.spin_up_torque_B;
+}
+
+Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u,
+                           ForceBreakdown* out) const {
   const Vec3 v_E = x.segment<3>(3);
   const Quat q(x[6], x[7], x[8], x[9]);
   const Vec3 omega_B = x.segment<3>(10);
@@ -74,26 +187,27 @@ Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBre
   const Mat3 R_BE = R_EB.transpose();
   const double m = af_.mass;
 
-  // Rotor speeds inside the step from the exact first-order lag (T_r, Table 1).
-  const RotorVec& decay = tau <= 0.0 ? RotorVec::Ones().eval() : (tau < h_ ? decay_half_ : decay_full_);
-  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
-  const RotorVec w = w_cmd + (w_start_ - w_cmd).cwiseProduct(decay);
-  RotorVec w_dot;
-  for (int k = 0; k < kRotors; ++k) w_dot[k] = -(w[k] - w_cmd[k]) / af_.time_constant[k];
-
-  Wrench gravity, main, ducts, spin_up, gyro_r, gyro_d, gyro_s, saw_reac, cutting, contact, ground, aero, ext;
+  Wrench gravity, spin_up, gyro_r, gyro_d, gyro_s, saw_reac, cutting, contact, ground, aero, ext;
+  const Wrench& main = rs.main;
+  const Wrench& ducts = rs.ducts;
+  spin_up.torque_B = rs.spin_up_torque_B;
   gravity.force_B = R_BE * Vec3(0.0, 0.0, m * p_.environment.gravity);
 
-  for (int k = 0; k < kRotors; ++k) {
-    const SpinningPart& r = af_.rotors[k];
-    const double w2 = w[k] * w[k];
-    Wrench& dst = k < kMainRotors ? main : ducts;
-    const Vec3 f = r.thrust_coefficient * w2 * r.thrust_dir_B;
-    dst.force_B += f;
-    dst.torque_B += r.position_B.cross(f) - r.drag_coefficient * w2 * r.spin_axis_B;
-    spin_up.torque_B -= r.spin_inertia * w_dot[k] * r.spin_axis_B;
-    // Gyroscopic torque of a part spinning at w about s: -omega x (J w s) (eq 20-23, M8).
-    (k < kMainRotors ? gyro_r : gyro_d).torque_B -= omega_B.cross(r.spin_inertia * w[k] * r.spin_axis_B);
+  // Gyroscopic torque of a part spinning at w about s: -omega x (J w s) (eq 20-23, M8); the
+  // cross products of all rotors at once (component j of omega x h_k is element k of g[j]).
+  {
+    const std::array<RotorVec, 3>& h = rs.momentum_B;
+    std::array<RotorVec, 3> g;
+    g[0] = omega_B.y() * h[2] - omega_B.z() * h[1];
+    g[1] = omega_B.z() * h[0] - omega_B.x() * h[2];
+    g[2] = omega_B.x() * h[1] - omega_B.y() * h[0];
+    for (int j = 0; j < 3; ++j) {
+      double gr = 0.0, gd = 0.0;
+      for (int k = 0; k < kMainRotors; ++k) gr -= g[j][k];
+      for (int k = kMainRotors; k < kRotors; ++k) gd -= g[j][k];
+      gyro_r.torque_B[j] = gr;
+      gyro_d.torque_B[j] = gd;
+    }
   }
 
   // Saw blade (eq 24-25, M9): J_C Omega_dot = T_R - T_0 - T_cut, reaction -(J_C Omega_dot + T_0) s.
@@ -111,8 +225,7 @@ Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBre
     const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
     F_x = P_c / v_rim;
     // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
-    const Vec3 dir_B = -(af_.saw.spin_axis_B.cross(tip_B - af_.saw_hub_B)).normalized();
-    cutting.force_B = F_x * dir_B;
+    cutting.force_B = F_x * cut_dir_B_;
     cutting.torque_B = tip_B.cross(cutting.force_B);  // eq 26-27: F_x l_s about Z_B
   }
   const double T_cut = F_x * sp.blade_radius;
@@ -122,50 +235,18 @@ Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBre
 
   // Saw-tip contact with the branch (Section 2.6, Figure 2).
   Vec3 F_contact_E = Vec3::Zero();
-  if (cs.phase != ContactPhase::None) {
-    const Vec3 p_T = x.segment<3>(0) + R_EB * tip_B;
-    const Vec3 v_T = v_E + R_EB * omega_B.cross(tip_B);
-    const ContactParams& cp = p_.contact;
-    if (cs.phase == ContactPhase::InKerf) {
-      // The kerf holds the tip laterally and vertically; the kerf bottom pushes back along the feed.
-      const Vec3 anchor = cs.entry_point_E + cs.depth * cs.feed_dir_E;
-      const Vec3 e = p_T - anchor;
-      const Vec3& n = cs.feed_dir_E;
-      const double e_f = e.dot(n), v_f = v_T.dot(n);
-      const Vec3 e_perp = e - e_f * n, v_perp = v_T - v_f * n;
-      F_contact_E = -cp.stiffness * e_perp - cp.damping * v_perp;
-      if (e_f > 0.0) F_contact_E -= std::max(0.0, cp.stiffness * e_f + cp.damping * v_f) * n;
-    } else {
-      // Bark: unilateral normal force from the branch axis outwards.
-      const Vec3 axis(p_.branch.base.x(), p_.branch.base.y(), p_T.z());
-      Vec3 d = p_T - axis;
-      d.z() = 0.0;
-      const double rho = d.norm();
-      if (rho > 1e-9) {
-        const Vec3 n = d / rho;
-        const double pen = 0.5 * p_.branch.diameter - rho;
-        if (pen > 0.0) F_contact_E = std::max(0.0, cp.stiffness * pen - cp.damping * v_T.dot(n)) * n;
-      }
-    }
+  const bool contact_on = cs.phase != ContactPhase::None;
+  if (contact_on) {
+    F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(0), v_E, R_EB, omega_B, tip_B);
     contact.force_B = R_BE * F_contact_E;
     contact.torque_B = tip_B.cross(contact.force_B);
   }
 
-  // Ground under the landing gear (z = 0 plane, NED).
-  if (p_.ground.enabled) {
-    const GroundParams& gp = p_.ground;
-    for (const Vec3& g_B : af_.gear_B) {
-      const Vec3 p_g = x.segment<3>(0) + R_EB * g_B;
-      if (p_g.z() <= 0.0) continue;
-      const Vec3 v_g = v_E + R_EB * omega_B.cross(g_B);
-      const double N = std::max(0.0, gp.stiffness * p_g.z() + gp.damping * v_g.z());
-      Vec3 F_E(-gp.friction * v_g.x(), -gp.friction * v_g.y(), -N);
-      const double ft = F_E.head<2>().norm(), cap = kGroundFriction * N;
-      if (ft > cap) F_E.head<2>() *= cap / ft;
-      const Vec3 F_B = R_BE * F_E;
-      ground.force_B += F_B;
-      ground.torque_B += g_B.cross(F_B);
-    }
+  // Ground under the landing gear (z = 0 plane, NED). Skipped when the CoM is higher above the
+  // ground than any gear point can reach (|R g_B| = |g_B|): every point would be skipped below.
+  const bool ground_on = p_.ground.enabled && !(x[2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
+  if (ground_on) {
+    groundWrench(p_.ground, af_.gear_B, x.segment<3>(0), v_E, R_EB, R_BE, omega_B, ground);
   }
 
   // Quadratic drag along the body axes (assumption), relative to the steady wind.
@@ -185,19 +266,29 @@ Plant::X Plant::derivative(const X& x, double tau, const PlantInput& u, ForceBre
     ext.torque_B = t_B;
   }
 
-  Wrench total = gravity;
-  total += main;
-  total += ducts;
-  total += spin_up;
-  total += gyro_r;
-  total += gyro_d;
-  total += gyro_s;
-  total += saw_reac;
-  total += cutting;
-  total += contact;
-  total += ground;
-  total += aero;
-  total += ext;
+  // The sum in the order gravity, main rotors, ducts, spin-up, gyro (rotors, ducts, saw), saw
+  // reaction, cutting, contact, ground, aero, external, with the terms that are exactly +0 left
+  // out where that cannot change a bit: x + (+0) = x unless x = -0, a sum is -0 only when both
+  // operands are, so once one +0 has been added (or the sum began at +0) the sum is never -0
+  // again and adding further +0 terms is the identity.
+  Wrench total;
+  total.force_B = gravity.force_B + main.force_B;
+  total.force_B += ducts.force_B;
+  total.force_B.array() += 0.0;  // spin-up, gyro and saw reaction: no force (+0)
+  if (cs.engaged) total.force_B += cutting.force_B;
+  if (contact_on) total.force_B += contact.force_B;
+  if (ground_on) total.force_B += ground.force_B;
+  total.force_B += aero.force_B;
+  if (external_ != nullptr) total.force_B += ext.force_B;
+  // Gravity has no torque (+0): ((+0 + main) + ducts) + spin-up is the rotor stage's sum.
+  total.torque_B = rs.rotor_torque_B + gyro_r.torque_B;
+  total.torque_B += gyro_d.torque_B;
+  total.torque_B += gyro_s.torque_B;
+  total.torque_B += saw_reac.torque_B;
+  if (cs.engaged) total.torque_B += cutting.torque_B;
+  if (contact_on) total.torque_B += contact.torque_B;
+  if (ground_on) total.torque_B += ground.torque_B;
+  if (external_ != nullptr) total.torque_B += ext.torque_B;  // aero: no torque (+0)
 
   X dx;
   dx.segment<3>(0) = v_E;
@@ -256,6 +347,19 @@ void Plant::updateCut(const PlantInput& u, double h) {
   CutState& cs = x_.cut;
   const BranchParams& br = p_.branch;
   if (!br.present) return;
+  if (cs.phase != ContactPhase::InKerf) {
+    // Far from the branch (the tip is within |tip_B| of the CoM, so its horizontal distance to
+    // the axis exceeds the radius): of all below only Touching -> None and the reset of the
+    // engagement can happen. The margin covers the rounding of the full test.
+    const double dx = x_.body.p_EB_E.x() - br.base.x(), dy = x_.body.p_EB_E.y() - br.base.y();
+    const double reach = (tip_reach_ + 0.5 * br.diameter) * (1.0 + 1e-6) + 1e-6;
+    if (dx * dx + dy * dy > reach * reach) {
+      if (cs.phase == ContactPhase::Touching) cs.phase = ContactPhase::None;
+      cs.engaged = false;
+      cs.feed_ratio = 0.0;
+      return;
+    }
+  }
   const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
   const Vec3 p_T = x_.body.p_EB_E + R_EB * af_.saw_tip_B;
   const double rho_b = 0.5 * br.diameter;
@@ -328,18 +432,21 @@ void Plant::updateCut(const PlantInput& u, double h) {
 
 PlantStatus Plant::step(const PlantInput& u) {
   const int n = p_.integrator.substeps;
+  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
   for (int i = 0; i < n; ++i) {
     w_start_ = x_.w;
+    rotorStage(w_cmd, decay_none_, stage_[0]);  // tau = 0 (decay 1: w_start - w_cmd times 1, exact)
+    rotorStage(w_cmd, decay_half_, stage_[1]);  // tau = h/2 (stages 2 and 3)
+    rotorStage(w_cmd, decay_full_, stage_[2]);  // tau = h
     const X x0 = pack();
-    const X k1 = derivative(x0, 0.0, u, i == 0 ? &forces_ : nullptr);
-    const X k2 = derivative(x0 + 0.5 * h_ * k1, 0.5 * h_, u, nullptr);
-    const X k3 = derivative(x0 + 0.5 * h_ * k2, 0.5 * h_, u, nullptr);
-    const X k4 = derivative(x0 + h_ * k3, h_, u, nullptr);
+    const X k1 = derivative(x0, 0.0, stage_[0], u, i == 0 ? &forces_ : nullptr);
+    const X k2 = derivative(x0 + 0.5 * h_ * k1, 0.5 * h_, stage_[1], u, nullptr);
+    const X k3 = derivative(x0 + 0.5 * h_ * k2, 0.5 * h_, stage_[1], u, nullptr);
+    const X k4 = derivative(x0 + h_ * k3, h_, stage_[2], u, nullptr);
     const X x1 = x0 + (h_ / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     if (!x1.allFinite()) return PlantStatus::NonFinite;
     unpack(x1);
-    const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
-    x_.w = w_cmd + (w_start_ - w_cmd).cwiseProduct(decay_full_);  // exact ZOH discretisation
+    x_.w = stage_[2].w;  // exact ZOH discretisation: w_cmd + (w_start - w_cmd) exp(-h/T)
     t_ += h_;
     updateCut(u, h_);
   }

@@ -8,6 +8,7 @@
 // The simplifications of eq 9 (R = I, J theta_ddot) belong to the controller, not here.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "amfce/model/airframe.hpp"
@@ -108,10 +109,21 @@ class Plant {
 
  private:
   using X = Vec<14>;  // p_E(3), v_E(3), q_EB(w,x,y,z)(4), omega_B(3), saw speed(1)
+  /// The part of the derivative that depends only on the rotor speeds at a stage time (not on
+  /// the body state): computed once per stage time and shared by RK4 stages 2 and 3.
+  struct RotorStage {
+    RotorVec w;                              // rad/s, rotor speeds at the stage time
+    Wrench main, ducts;                      // thrust and drag torque
+    Vec3 spin_up_torque_B;                   // -sum J_k w_dot_k s_k
+    Vec3 rotor_torque_B;                     // ((+0 + main) + ducts) + spin-up, in the order of the sum
+    std::array<RotorVec, 3> momentum_B;      // J_k w_k s_k per component (x, y, z), for the gyroscopic torques
+  };
   X pack() const;
   void unpack(const X& x);
+  /// Rotor speeds w_cmd + (w_start_ - w_cmd) decay and what follows from them alone.
+  void rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) const;
   // Time derivative at stage time tau (s) into the step; fills `out` when non-null.
-  X derivative(const X& x, double tau, const PlantInput& u, ForceBreakdown* out) const;
+  X derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u, ForceBreakdown* out) const;
   void updateCut(const PlantInput& u, double h);
   double depthFromArea(double area, double guess) const;
 
@@ -123,7 +135,16 @@ class Plant {
   double h_ = 1e-3;  // substep
   // Exact first-order lag within a substep: w(tau) = w_cmd + (w0 - w_cmd) exp(-tau/T).
   RotorVec decay_half_, decay_full_;
+  RotorVec decay_none_ = RotorVec::Ones();  // tau = 0
+  // The rotors' constants across the rotors (one RotorVec per coefficient or vector component),
+  // so the per-rotor arithmetic runs on whole RotorVecs; the sums over the rotors keep their order.
+  RotorVec thrust_coef_, drag_coef_, spin_inertia_;
+  std::array<RotorVec, 3> thrust_dir_, position_, spin_axis_;
+  double gear_reach_ = 0.0;
+  double tip_reach_ = 0.0;          // m, |saw_tip_B|
+  Vec3 cut_dir_B_ = Vec3::UnitX();  // unit, direction of the cutting force on the tip, in B  // m, largest |gear_B|: no gear point can be below the CoM by more
   RotorVec w_start_ = RotorVec::Zero();
+  std::array<RotorStage, 3> stage_{};  // tau = 0, h/2, h of the current substep
   PlantState x_{};
   ForceBreakdown forces_{};
 };

@@ -8,7 +8,39 @@ namespace {
 
 constexpr double kRecoveryBand = 0.02;  // m, "back within 2 cm"
 
-Vec3 eulerRates(const RigidBodyState& s, const Euler& e) { return eulerRateMatrix(e) * s.omega_B; }
+/// Euler angles of the body and their rates (eq 8), with the cosines the tilt check needs.
+struct Attitude {
+  Euler e;
+  Vec3 rate = Vec3::Zero();
+  double cos_phi = 1.0, cos_theta = 1.0;  // cos(theta) not floored
+};
+
+/// eulerFromQuaternion and eulerRateMatrix(e) * omega_B, operation for operation, keeping the
+/// cosines (eulerRateMatrix computes them too) so the caller need not call cos again.
+Attitude attitudeOf(const RigidBodyState& s) {
+  Attitude a;
+  a.e = eulerFromQuaternion(s.q_EB);
+  const double cf = std::cos(a.e.phi), sf = std::sin(a.e.phi);
+  const double ct_raw = std::cos(a.e.theta);
+  double ct = ct_raw;
+  if (std::fabs(ct) < 1e-6) ct = std::copysign(1e-6, ct == 0.0 ? 1.0 : ct);
+  const double tt = std::sin(a.e.theta) / ct;
+  Mat3 W;
+  W << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct;
+  a.rate = W * s.omega_B;
+  a.cos_phi = cf;
+  a.cos_theta = ct_raw;
+  return a;
+}
+
+/// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
+/// fmod returns its argument unchanged there, so the result is identical.
+inline double wrapAngleFast(double a) {
+  double x = a + kPi;
+  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
+  if (x <= 0.0) x += 2.0 * kPi;
+  return x - kPi;
+}
 
 }  // namespace
 
@@ -128,6 +160,12 @@ RunMetrics Simulation::run() {
   bool in_cut = false;
   double last_out_of_band = -1.0;
   LogRow row{};
+  // cos of the tilt limit plus a margin: a larger cos(tilt) is surely within the limit, so acos
+  // (which only decides the crash and names the angle) is needed only near or beyond it.
+  const double cos_tilt_ok = std::cos(cfg_.simulation.tilt_limit) + 1e-9;
+  // The true attitude and Euler rates after the last period; the state is unchanged until the
+  // next plant step, so they are also the ones before the next period.
+  Attitude att = attitudeOf(truth);
 
   for (;;) {
     const double t = plant_.time();
@@ -154,8 +192,7 @@ RunMetrics Simulation::run() {
     ++M.control_steps;
 
     // True channel velocities before the period, for the lumped disturbance (PAPER_NOTES 4).
-    const Euler e0 = eulerFromQuaternion(truth.q_EB);
-    const Vec3 rate0 = eulerRates(truth, e0);
+    const Vec3 rate0 = att.rate;
     const Vec3 v0 = truth.v_EB_E;
 
     PlantInput u;
@@ -168,8 +205,9 @@ RunMetrics Simulation::run() {
       M.reason = "non-finite plant state at t = " + std::to_string(plant_.time()) + " s";
       break;
     }
-    const Euler e1 = eulerFromQuaternion(truth.q_EB);
-    const Vec3 rate1 = eulerRates(truth, e1);
+    att = attitudeOf(truth);
+    const Euler& e1 = att.e;
+    const Vec3& rate1 = att.rate;
     for (int i = 0; i < 3; ++i) {
       const ChannelModel& c = co.channel[i];
       d_true[i] = c.M * (rate1[i] - rate0[i]) / dt_ctrl + c.G - c.T;
@@ -179,8 +217,8 @@ RunMetrics Simulation::run() {
 
     // Tracking errors and per-phase statistics.
     const double pos_err = (truth.p_EB_E - mo.ref.p_E).norm();
-    const Vec3 att_err(wrapAngle(e1.phi - co.att_ref.phi), wrapAngle(e1.theta - co.att_ref.theta),
-                       wrapAngle(e1.psi - co.att_ref.psi));
+    const Vec3 att_err(wrapAngleFast(e1.phi - co.att_ref.phi), wrapAngleFast(e1.theta - co.att_ref.theta),
+                       wrapAngleFast(e1.psi - co.att_ref.psi));
     const double att_deg = att_err.norm() * kDegPerRad;
     const bool airborne_phase = mo.phase != MissionPhase::Takeoff && mo.phase != MissionPhase::Landing;
     if (airborne_phase) {
@@ -220,7 +258,8 @@ RunMetrics Simulation::run() {
     if (mo.phase == MissionPhase::Recovery && pos_err > kRecoveryBand) last_out_of_band = plant_.time();
 
     // End conditions (the simulator's, not the mission's).
-    const double tilt = std::acos(clamp(e1.phi == e1.phi ? std::cos(e1.phi) * std::cos(e1.theta) : -1.0, -1.0, 1.0));
+    const double cos_tilt = clamp(e1.phi == e1.phi ? att.cos_phi * att.cos_theta : -1.0, -1.0, 1.0);
+    const double tilt = cos_tilt > cos_tilt_ok ? 0.0 : std::acos(cos_tilt);  // 0: only "within the limit" matters
     const bool on_ground = truth.p_EB_E.z() > -plant_.airframe().gear_B[0].z() - 0.02;
     if (!on_ground) was_airborne = true;
     if (tilt > cfg_.simulation.tilt_limit) {

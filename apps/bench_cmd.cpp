@@ -1,0 +1,98 @@
+#include "bench_cmd.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <vector>
+
+#include "amfce/io/results.hpp"
+#include "amfce/io/setup.hpp"
+#include "amfce/sim/simulation.hpp"
+
+namespace amfce {
+namespace {
+
+struct Sample {
+  double wall_s = 0.0;
+  double sim_s = 0.0;
+  long steps = 0;
+  RunStatus status = RunStatus::Completed;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// One whole mission, fresh controller and simulation (construction is not timed).
+Sample flyOnce(const Setup& s, bool log) {
+  auto controller = makeController("ndo_nftsm", s.config);
+  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
+  CsvLog sink;
+  if (log) sim.setLogSink(&sink);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunMetrics m = sim.run();
+  const auto t1 = std::chrono::steady_clock::now();
+  Sample r;
+  r.wall_s = std::chrono::duration<double>(t1 - t0).count();
+  r.sim_s = m.sim_time_s;
+  r.steps = m.control_steps;
+  r.status = m.status;
+  return r;
+}
+
+}  // namespace
+
+int runBenchCommand(const std::string& scenario, int repeats, bool with_log) {
+  if (repeats < 1) {
+    std::cerr << "error: --repeats: key 'repeats' = " << repeats << ": must be >= 1\n";
+    return 2;
+  }
+  SetupRequest req;
+  req.scenario = scenario.empty() ? "cut" : scenario;
+  Setup s;
+  const auto errors = resolveSetup(req, s);
+  if (!errors.empty()) {
+    for (const auto& e : errors) std::cerr << e << "\n";
+    return 2;
+  }
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+
+  (void)flyOnce(s, false);  // warm-up: caches, page faults, lazy library initialisation
+  bool all_completed = true;
+  auto series = [&](bool log, std::vector<double>& wall, std::vector<double>& rate, Sample& last) {
+    for (int i = 0; i < repeats; ++i) {
+      last = flyOnce(s, log);
+      all_completed = all_completed && last.status == RunStatus::Completed;
+      wall.push_back(last.wall_s);
+      rate.push_back(last.wall_s > 0.0 ? last.steps / last.wall_s : 0.0);
+    }
+  };
+  std::vector<double> wall, rate, wall_log, rate_log;
+  Sample last, last_log;
+  series(false, wall, rate, last);
+  if (with_log) series(true, wall_log, rate_log, last_log);
+
+  const double wall_med = median(wall);
+  std::printf("bench %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", req.scenario.c_str(), last.steps,
+              last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(last.status));
+  std::printf("  logging off: %12.0f steps/s (median), %8.3f ms per mission (median, min %.3f), real-time x%.0f\n",
+              median(rate), 1e3 * wall_med, 1e3 * *std::min_element(wall.begin(), wall.end()),
+              wall_med > 0.0 ? last.sim_s / wall_med : 0.0);
+  if (with_log) {
+    const double wall_log_med = median(wall_log);
+    std::printf("  logging on:  %12.0f steps/s (median), %8.3f ms per mission (median, min %.3f), real-time x%.0f\n",
+                median(rate_log), 1e3 * wall_log_med, 1e3 * *std::min_element(wall_log.begin(), wall_log.end()),
+                wall_log_med > 0.0 ? last_log.sim_s / wall_log_med : 0.0);
+    std::printf("  logging overhead: %+.1f %% (CsvLog rows at simulation.log_rate, kept in memory)\n",
+                wall_med > 0.0 ? 100.0 * (wall_log_med / wall_med - 1.0) : 0.0);
+  }
+  std::printf("  (figures compare only between runs on the same machine)\n");
+  return all_completed ? 0 : 1;
+}
+
+}  // namespace amfce

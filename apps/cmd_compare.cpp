@@ -1,0 +1,252 @@
+// `amfce compare`: every controller on the identical scenario (truth, gust and noise of one draw).
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "amfce/io/param_io.hpp"
+#include "amfce/io/results.hpp"
+#include "commands.hpp"
+
+namespace amfce {
+namespace {
+
+int printErrors(const std::vector<std::string>& errors) {
+  for (const auto& e : errors) std::cerr << e << "\n";
+  return 2;
+}
+
+std::string num(double x, int digits = 9) {
+  if (!std::isfinite(x)) return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, digits);
+  return std::string(buf, res.ptr);
+}
+
+std::string fixed(double x, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
+  return buf;
+}
+
+std::string csvText(const std::string& x) {
+  if (x.find_first_of(",\"\n\r") == std::string::npos) return x;
+  std::string s = "\"";
+  for (char c : x) {
+    if (c == '"') s += '"';
+    s += (c == '\n' || c == '\r') ? ' ' : c;
+  }
+  return s + "\"";
+}
+
+std::string outcome(const CompareRow& r, bool cuts) {
+  std::string s = runStatusName(r.metrics.status);
+  if (cuts) s += r.metrics.cut.completed ? ", cut through" : ", not cut through";
+  return s;
+}
+
+std::string vec(const Vec3& v, int decimals) {
+  return "(" + fixed(v.x(), decimals) + ", " + fixed(v.y(), decimals) + ", " + fixed(v.z(), decimals) + ")";
+}
+
+std::string compareCsv(const std::vector<CompareRow>& rows) {
+  std::string s =
+      "controller,status,success,cut_through,"
+      "ff_pos_rms_m,ff_pos_max_m,ff_att_rms_deg,ff_att_max_deg,"
+      "cut_pos_rms_m,cut_pos_max_m,cut_att_rms_deg,cut_att_max_deg,"
+      "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
+      "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
+      "effort_rms,saturation_fraction,cut_duration_s,recovery_time_s,cut_roll_pitch_dev_deg,cut_pos_dev_m,"
+      "sim_time_s,wall_time_s,reason\n";
+  for (const CompareRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    s += r.controller;
+    s += ',';
+    s += runStatusName(m.status);
+    s += r.success ? ",1," : ",0,";
+    s += m.cut.completed ? "1" : "0";
+    auto put = [&s](const std::string& x) {
+      s += ',';
+      s += x;
+    };
+    for (const PhaseMetrics* p : {&m.free_flight, &m.cutting, &m.recovery, &m.overall}) {
+      put(num(p->pos_rms_m));
+      put(num(p->pos_max_m));
+      put(num(p->att_rms_deg));
+      put(num(p->att_max_deg));
+    }
+    for (double x : {m.effort_rms, m.saturation_fraction, m.cut.duration_s, m.recovery_time_s,
+                     m.cut.max_roll_pitch_dev_deg, m.cut.max_pos_dev_m, m.sim_time_s})
+      put(num(x));
+    put(num(m.wall_time_s, 4));
+    put(csvText(m.reason));
+    s += '\n';
+  }
+  return s;
+}
+
+std::string truthText(const Config& cfg, const CompareRow& r, bool nominal) {
+  const PlantParams& t = r.truth;
+  const RunSample& a = r.sample;
+  std::string s;
+  s += "- mass " + fixed(t.vehicle.mass, 3) + " kg (controller's model " + fixed(cfg.plant.vehicle.mass, 3) +
+       "), inertia " + vec(t.vehicle.inertia, 3) + " kg m^2 (model " + vec(cfg.plant.vehicle.inertia, 3) +
+       "), CoM offset " + vec(t.vehicle.com_offset, 4) + " m\n";
+  if (t.branch.present)
+    s += "- branch at " + vec(t.branch.base, 4) + " m (aimed at " + vec(cfg.plant.branch.base, 4) + "), diameter " +
+         fixed(100.0 * t.branch.diameter, 2) + " cm (model " + fixed(100.0 * cfg.plant.branch.diameter, 2) +
+         "), K " + num(t.branch.wood_constant, 4) + " J/m^3, P_c " + fixed(t.saw.cutting_power, 2) + " W\n";
+  s += "- steady wind " + vec(t.environment.wind, 2) + " m/s";
+  if (a.gust_speed > 0.0)
+    s += "; 1-cos gust " + fixed(a.gust_speed, 2) + " m/s from t = " + fixed(a.gust_start, 2) + " s for " +
+         fixed(a.gust_duration, 2) + " s";
+  s += "\n- sensor noise (std): position " + fixed(1000.0 * a.position_noise, 2) + " mm, attitude " +
+       fixed(a.attitude_noise * kDegPerRad, 3) + " deg, rates " + fixed(a.rate_noise, 4) + " rad/s\n";
+  if (nominal) s += "- no sampled perturbation (--nominal)\n";
+  return s;
+}
+
+std::string compareMarkdown(const std::string& scenario, const std::string& preset, std::uint64_t seed,
+                            bool nominal, const Config& cfg, const std::vector<CompareRow>& rows, bool cuts) {
+  std::string s = "# Controller comparison: " + scenario + "\n\n";
+  s += "Preset `" + preset + "`, seed " + std::to_string(seed) +
+       ". Every controller flies the identical truth, gust and sensor noise:\n\n";
+  if (!rows.empty()) s += truthText(cfg, rows.front(), nominal);
+  s += "\n## Tracking error per phase\n\n";
+  s += "| controller | phase | pos rms (mm) | pos max (mm) | att rms (deg) | att max (deg) |\n";
+  s += "|---|---|---:|---:|---:|---:|\n";
+  for (const CompareRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    const std::pair<const char*, const PhaseMetrics*> phases[] = {
+        {"free flight", &m.free_flight}, {"cutting", &m.cutting}, {"recovery", &m.recovery}, {"overall", &m.overall}};
+    for (const auto& [name, p] : phases) {
+      if (p->samples == 0) continue;
+      s += "| " + r.controller + " | " + name + " | " + fixed(1000.0 * p->pos_rms_m, 2) + " | " +
+           fixed(1000.0 * p->pos_max_m, 2) + " | " + fixed(p->att_rms_deg, 3) + " | " + fixed(p->att_max_deg, 3) +
+           " |\n";
+    }
+  }
+  s += "\n## Effort and outcome\n\n";
+  s += "| controller | outcome | effort rms | saturation (%) | cut duration (s) | recovery (s) | cut roll/pitch dev (deg) |\n";
+  s += "|---|---|---:|---:|---:|---:|---:|\n";
+  for (const CompareRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    const bool through = m.cut.completed;
+    s += "| " + r.controller + " | " + outcome(r, cuts) + " | " + fixed(m.effort_rms, 4) + " | " +
+         fixed(100.0 * m.saturation_fraction, 2) + " | " + (through ? fixed(m.cut.duration_s, 2) : "-") + " | " +
+         (through ? fixed(m.recovery_time_s, 2) : "-") + " | " +
+         (m.cut.t_contact_s >= 0.0 ? fixed(m.cut.max_roll_pitch_dev_deg, 3) : "-") + " |\n";
+  }
+  bool any_reason = false;
+  for (const CompareRow& r : rows) any_reason = any_reason || !r.metrics.reason.empty();
+  if (any_reason) {
+    s += "\n";
+    for (const CompareRow& r : rows)
+      if (!r.metrics.reason.empty()) s += "- " + r.controller + ": " + r.metrics.reason + "\n";
+  }
+  return s;
+}
+
+void printTable(const std::string& scenario, std::uint64_t seed, const std::vector<CompareRow>& rows, bool cuts,
+                const std::string& dir) {
+  std::printf("compare %s, seed %llu (identical truth, gust and noise)\n", scenario.c_str(),
+              static_cast<unsigned long long>(seed));
+  std::printf("  %-12s %-12s %10s %10s %11s %11s\n", "controller", "phase", "pos rms m", "pos max m", "att rms deg",
+              "att max deg");
+  for (const CompareRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    const std::pair<const char*, const PhaseMetrics*> phases[] = {
+        {"free_flight", &m.free_flight}, {"cutting", &m.cutting}, {"recovery", &m.recovery}, {"overall", &m.overall}};
+    for (const auto& [name, p] : phases)
+      if (p->samples > 0)
+        std::printf("  %-12s %-12s %10.4f %10.4f %11.3f %11.3f\n", r.controller.c_str(), name, p->pos_rms_m,
+                    p->pos_max_m, p->att_rms_deg, p->att_max_deg);
+  }
+  std::printf("  %-12s %-28s %8s %7s %8s %8s\n", "controller", "outcome", "effort", "sat %", "cut s", "recov s");
+  for (const CompareRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    std::printf("  %-12s %-28s %8.4f %7.2f %8.2f %8.2f\n", r.controller.c_str(), outcome(r, cuts).c_str(),
+                m.effort_rms, 100.0 * m.saturation_fraction, m.cut.duration_s, m.recovery_time_s);
+  }
+  for (const CompareRow& r : rows)
+    if (!r.metrics.reason.empty()) std::printf("  %s: %s\n", r.controller.c_str(), r.metrics.reason.c_str());
+  std::printf("  results in %s/\n", dir.c_str());
+}
+
+}  // namespace
+
+int cmdCompare(SetupRequest& req, CompareOptions& opt) {
+  namespace fs = std::filesystem;
+  if (req.scenario.empty()) req.scenario = "cut";
+  std::uint64_t seed = 0;
+  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, seed); !e.empty()) return printErrors({e});
+  if (opt.out_given && opt.out.empty())
+    return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for results/compare_SCENARIO)"});
+  // Controller list: entries may themselves hold comma-separated names.
+  std::vector<std::string> names;
+  std::string given;
+  for (const std::string& e : opt.controllers) {
+    given += (given.empty() ? "" : ",") + e;
+    std::size_t a = 0;
+    while (a <= e.size()) {
+      std::size_t b = e.find(',', a);
+      if (b == std::string::npos) b = e.size();
+      std::string n = e.substr(a, b - a);
+      const auto l = n.find_first_not_of(" \t"), r = n.find_last_not_of(" \t");
+      n = l == std::string::npos ? "" : n.substr(l, r - l + 1);
+      if (!n.empty()) names.push_back(n);
+      a = b + 1;
+    }
+  }
+  if (!opt.controllers.empty() && names.empty())
+    return printErrors({"error: --controllers: key 'controllers' = \"" + given + "\": must name at least one controller"});
+  if (names.empty()) names = controllerNames();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (names[i] == names[j])
+        return printErrors({"error: --controllers: key 'controllers' = " + given + ": '" + names[i] +
+                            "' is named twice"});
+  MonteCarloRanges ranges;
+  if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
+    return printErrors(errors);
+  Setup s;
+  if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
+  for (const std::string& n : names) {
+    if (!makeController(n, s.config)) {
+      std::string known;
+      for (const auto& k : controllerNames()) known += (known.empty() ? "" : ", ") + k;
+      return printErrors({"error: --controllers: key 'controllers' = " + n + ": must be one of: " + known});
+    }
+  }
+  const std::string dir = opt.out.empty() ? "results/compare_" + s.scenario.name : opt.out;
+  const fs::path created = cmd_detail::firstMissingDir(dir);
+  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+
+  const double duration = expectedMissionDuration(s.config, s.scenario.mission);
+  const RunSample sample = opt.nominal ? nominalSample() : drawSample(ranges, seed, 0, duration);
+  const bool cuts = missionCuts(s.config, s.scenario.mission);
+  const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample);
+
+  std::vector<fs::path> written;
+  for (const auto& [name, text] :
+       {std::pair<std::string, std::string>{"compare.csv", compareCsv(rows)},
+        {"compare.md", compareMarkdown(s.scenario.name, req.preset, seed, opt.nominal, s.config, rows, cuts)},
+        {"config.yaml", dumpYaml(s.config)}}) {
+    const fs::path path = fs::path(dir) / name;
+    if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
+      std::error_code ec;
+      for (const auto& f : written) fs::remove(f, ec);
+      if (!created.empty()) fs::remove_all(created, ec);
+      return printErrors({"error: --out: " + e});
+    }
+    written.push_back(path);
+  }
+  if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);
+  for (const CompareRow& r : rows)
+    if (r.metrics.status != RunStatus::Completed) return 1;
+  return 0;
+}
+
+}  // namespace amfce

@@ -1,0 +1,207 @@
+// `amfce montecarlo`: many runs of one scenario with sampled truth, wind, gust and noise.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <thread>
+
+#include "amfce/io/param_io.hpp"
+#include "amfce/io/results.hpp"
+#include "commands.hpp"
+
+namespace amfce {
+
+namespace cmd_detail {
+
+std::string parseSeed(const std::string& t, std::uint64_t& seed) {
+  unsigned long long v = 0;
+  const auto res = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size())
+    return "error: --seed: key 'seed' = " + t + ": must be a whole number in [0, " +
+           std::to_string(std::numeric_limits<std::uint64_t>::max()) + "]";
+  seed = static_cast<std::uint64_t>(v);
+  return "";
+}
+
+std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
+                                       MonteCarloRanges& ranges) {
+  std::vector<std::string> errors;
+  std::vector<Problem> problems;
+  ranges = MonteCarloRanges{};
+  for (const std::string& f : files) {
+    problems.clear();
+    loadYamlFile(f, ranges, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--ranges " + f));
+  }
+  for (const std::string& s : sets) {
+    problems.clear();
+    applySet(s, ranges, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
+  }
+  if (!errors.empty()) return errors;
+  problems.clear();
+  validate(ranges, problems);
+  for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
+  return errors;
+}
+
+std::string firstMissingDir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::path created;
+  std::error_code ec;
+  for (fs::path p = fs::path(dir).lexically_normal();
+       !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
+    created = p;
+    if (p == p.parent_path()) break;
+  }
+  return created.string();
+}
+
+}  // namespace cmd_detail
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT handler needs a lock-free flag");
+
+extern "C" void onSigint(int) { g_stop.store(true); }
+
+/// SIGINT sets g_stop while alive; a second Ctrl-C ends the process (SA_RESETHAND).
+class SigintGuard {
+ public:
+  SigintGuard() {
+    g_stop.store(false);
+    struct sigaction sa {};
+    sa.sa_handler = onSigint;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    installed_ = sigaction(SIGINT, &sa, &old_) == 0;
+  }
+  ~SigintGuard() {
+    if (installed_) sigaction(SIGINT, &old_, nullptr);
+  }
+  SigintGuard(const SigintGuard&) = delete;
+  SigintGuard& operator=(const SigintGuard&) = delete;
+
+ private:
+  struct sigaction old_ {};
+  bool installed_ = false;
+};
+
+int printErrors(const std::vector<std::string>& errors) {
+  for (const auto& e : errors) std::cerr << e << "\n";
+  return 2;
+}
+
+void printPercentiles(const char* name, const Percentiles& p) {
+  if (p.n == 0) {
+    std::printf("  %-30s %6ld %10s %10s %10s %10s\n", name, p.n, "-", "-", "-", "-");
+    return;
+  }
+  std::printf("  %-30s %6ld %10.4g %10.4g %10.4g %10.4g\n", name, p.n, p.p5, p.p50, p.p95, p.max);
+}
+
+}  // namespace
+
+int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
+  namespace fs = std::filesystem;
+  if (req.scenario.empty()) req.scenario = "cut";
+  if (opt.runs < 1 || opt.runs > 1000000)
+    return printErrors({"error: --runs: key 'runs' = " + std::to_string(opt.runs) +
+                        ": must be a whole number in [1, 1000000]"});
+  long long threads = opt.threads;
+  if (opt.threads_given) {
+    if (threads < 1 || threads > 256)
+      return printErrors({"error: --threads: key 'threads' = " + std::to_string(threads) +
+                          ": must be a whole number in [1, 256]"});
+  } else {
+    threads = std::clamp<long long>(std::thread::hardware_concurrency(), 1, 256);
+  }
+  std::uint64_t seed = 0;
+  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, seed); !e.empty()) return printErrors({e});
+  if (opt.out_given && opt.out.empty())
+    return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for "
+                        "results/montecarlo_SCENARIO_CONTROLLER)"});
+  MonteCarloRanges ranges;
+  if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
+    return printErrors(errors);
+  Setup s;
+  if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
+  if (!makeController(opt.controller, s.config)) {
+    std::string names;
+    for (const auto& n : controllerNames()) names += (names.empty() ? "" : ", ") + n;
+    return printErrors({"error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + names});
+  }
+  const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
+  const fs::path created = cmd_detail::firstMissingDir(dir);
+  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  long last_decile = -1;  // not a terminal: a line per tenth of the runs instead of a '\r' line
+  auto progress = [&](const MonteCarloProgress& p) {
+    if (opt.quiet) return;
+    if (!tty) {
+      const long decile = p.done * 10 / std::max(1L, p.total);
+      if (decile == last_decile) return;
+      last_decile = decile;
+    }
+    const double eta = p.done > 0 ? p.elapsed_s * static_cast<double>(p.total - p.done) / p.done : 0.0;
+    std::fprintf(stderr, "\r%s/%s: %ld/%ld runs (%.1f %%), %ld succeeded, %.1f s, ETA %.0f s   %s",
+                 s.scenario.name.c_str(), opt.controller.c_str(), p.done, p.total, 100.0 * p.done / p.total,
+                 p.succeeded, p.elapsed_s, eta, tty ? "" : "\n");
+    std::fflush(stderr);
+  };
+
+  MonteCarloResult r;
+  {
+    SigintGuard guard;
+    r = runMonteCarlo(s.config, s.scenario, opt.controller, makeController, ranges, static_cast<long>(opt.runs),
+                      static_cast<int>(threads), seed, progress, &g_stop);
+  }
+  if (!opt.quiet && tty) std::fprintf(stderr, "\n");
+  if (r.summary.interrupted)
+    std::cerr << "interrupted: " << r.summary.finished << " of " << r.summary.requested << " runs finished, written\n";
+
+  std::vector<fs::path> written;
+  for (const auto& [name, text] :
+       {std::pair<std::string, std::string>{"runs.csv", runsCsv(r.rows)},
+        {"summary.json", summaryJson(r, ranges, req.preset)},
+        {"config.yaml", dumpYaml(s.config)},
+        {"ranges.yaml", dumpYaml(ranges)}}) {
+    const fs::path path = fs::path(dir) / name;
+    if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
+      std::error_code ec;
+      for (const auto& f : written) fs::remove(f, ec);
+      if (!created.empty()) fs::remove_all(created, ec);
+      return printErrors({"error: --out: " + e});
+    }
+    written.push_back(path);
+  }
+
+  if (!opt.quiet) {
+    const MonteCarloSummary& S = r.summary;
+    std::printf("montecarlo %s %s %s: %ld of %ld runs%s, seed %llu, %d threads, wall %.1f s\n", s.scenario.name.c_str(),
+                opt.controller.c_str(), req.preset.c_str(), S.finished, S.requested,
+                S.interrupted ? " (interrupted)" : "", static_cast<unsigned long long>(seed), r.threads, r.wall_time_s);
+    std::printf("  success %ld/%ld (%.1f %%; %s): completed %ld, crashed %ld, diverged %ld, failed %ld; cut through %ld\n",
+                S.succeeded, S.finished, 100.0 * S.success_rate,
+                S.cuts ? "completed and cut through" : "completed", S.completed, S.crashed, S.diverged, S.failed,
+                S.cut_through);
+    std::printf("  %-30s %6s %10s %10s %10s %10s\n", "metric", "n", "p5", "p50", "p95", "max");
+    printPercentiles("free-flight pos rms (m)", S.free_flight_pos_rms_m);
+    printPercentiles("cutting roll/pitch dev (deg)", S.cutting_roll_pitch_dev_deg);
+    printPercentiles("recovery time (s)", S.recovery_time_s);
+    printPercentiles("cut duration (s)", S.cut_duration_s);
+    std::printf("  results in %s/\n", dir.c_str());
+  }
+  return r.summary.interrupted ? 130 : 0;
+}
+
+}  // namespace amfce

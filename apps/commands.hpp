@@ -1,0 +1,92 @@
+// Sub-commands of the amfce front end, as plain functions taking already-parsed options
+// (main.cpp parses the command line and fills the structs below).
+//
+// Option sets to wire (besides the setup options of `run`: --preset, --config (repeatable),
+// --set (repeatable), --allow-unsafe-gains, which fill the SetupRequest):
+//
+//   amfce montecarlo [SCENARIO] --runs N [--threads T] [--seed S] [--controller NAME] [--out DIR]
+//                    [--force] [--quiet] [--ranges FILE]... [--range KEY=VALUE]...
+//     positional SCENARIO    -> req.scenario (default "cut")
+//     --runs N               -> opt.runs (long long; required: 1..1000000)
+//     --threads T            -> opt.threads (long long, 1..256); set opt.threads_given = count() > 0
+//                               (default: the hardware thread count)
+//     --seed S               -> opt.seed_text (std::string, validated here, default "0")
+//     --controller NAME      -> opt.controller (default "ndo_nftsm")
+//     --out DIR              -> opt.out; set opt.out_given = count() > 0
+//                               (default results/montecarlo_SCENARIO_CONTROLLER)
+//     --force                -> opt.force (flag)
+//     --quiet                -> opt.quiet (flag: no progress line, no summary table)
+//     --ranges FILE          -> opt.range_files (repeatable): YAML overriding the sampling ranges
+//     --range KEY=VALUE      -> opt.range_sets (repeatable): one sampling range, e.g. wind_speed_max=0
+//     Exit: 0 done, 130 interrupted by Ctrl-C (finished runs written), 2 bad input (nothing written).
+//
+//   amfce compare [SCENARIO] [--controllers a,b,...] [--seed S] [--out DIR] [--force] [--nominal]
+//                 [--quiet] [--ranges FILE]... [--range KEY=VALUE]...
+//     positional SCENARIO    -> req.scenario (default "cut")
+//     --controllers LIST     -> opt.controllers (std::vector<std::string>; ->delimiter(',') or not:
+//                               entries are split at commas here too; default: every controllerNames())
+//     --seed S               -> opt.seed_text (default "0"): the truth, gust and noise are the draw of
+//                               run 0 of `amfce montecarlo --seed S`, identical for every controller
+//     --out DIR              -> opt.out; set opt.out_given = count() > 0 (default results/compare_SCENARIO)
+//     --force                -> opt.force (flag)
+//     --nominal              -> opt.nominal (flag: no sampled perturbation, wind or noise)
+//     --quiet                -> opt.quiet (flag: no table on stdout)
+//     --ranges / --range     -> as for montecarlo
+//     Exit: 0 every controller completed, 1 one did not, 2 bad input (nothing written).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "amfce/io/setup.hpp"
+#include "amfce/sim/montecarlo.hpp"
+
+namespace amfce {
+
+struct MonteCarloOptions {
+  long long runs = 0;
+  long long threads = 0;
+  bool threads_given = false;
+  std::string seed_text = "0";
+  std::string controller = "ndo_nftsm";
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool quiet = false;
+  std::vector<std::string> range_files;
+  std::vector<std::string> range_sets;
+};
+
+/// `amfce montecarlo`: writes runs.csv (one row per run, run-index order), summary.json,
+/// config.yaml (the nominal configuration) and ranges.yaml; prints a summary table.
+int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt);
+
+struct CompareOptions {
+  std::vector<std::string> controllers;
+  std::string seed_text = "0";
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool nominal = false;
+  bool quiet = false;
+  std::vector<std::string> range_files;
+  std::vector<std::string> range_sets;
+};
+
+/// `amfce compare`: every controller on the identical truth, gust and noise; writes
+/// compare.csv, compare.md and config.yaml; prints the table.
+int cmdCompare(SetupRequest& req, CompareOptions& opt);
+
+// Shared by the two commands (defined in cmd_montecarlo.cpp).
+namespace cmd_detail {
+/// --seed: a whole number in [0, 2^64 - 1]; returns the one-line error, empty on success.
+std::string parseSeed(const std::string& text, std::uint64_t& seed);
+/// Defaults -> --ranges files -> --range overrides, then validation; one-line errors.
+std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
+                                       MonteCarloRanges& ranges);
+/// The top-most missing directory on the way to `dir` (what creating it adds), or empty.
+std::string firstMissingDir(const std::string& dir);
+}  // namespace cmd_detail
+
+}  // namespace amfce

@@ -1,0 +1,110 @@
+#include "amfce/control/linear_smc.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace amfce {
+namespace {
+
+constexpr double kSmcRateCap = 1e6;  // u/s, numerical guard on e2 (as the NFTSM's)
+
+inline double finiteOr0(double x) { return x == x ? x : 0.0; }
+
+}  // namespace
+
+double LinearSmc::surface(double e1, double e2) const {
+  const double e1c = clamp(finiteOr0(e1), -g_.e1_max, g_.e1_max);
+  const double e2c = clamp(finiteOr0(e2), -kSmcRateCap, kSmcRateCap);
+  return e2c + g_.c * e1c;
+}
+
+double LinearSmc::evaluate(double e1, double e2) const {
+  const double e2c = clamp(finiteOr0(e2), -kSmcRateCap, kSmcRateCap);
+  const double s = surface(e1, e2);
+  const double sat = g_.phi > 0.0 ? clamp(s / g_.phi, -1.0, 1.0) : sign(s);
+  return -g_.c * e2c - g_.k * sat - g_.k_s * s;
+}
+
+SmcChannelGains matchedSmc(const ChannelGains& nftsm) {
+  const LinearisedChannel l = linearisedNftsm(nftsm);
+  const double wn = l.wn, z = std::max(l.zeta, 1.0);
+  const double r = std::sqrt(z * z - 1.0);
+  const double c_hi = wn * (z + r), c_lo = wn * (z - r);
+  const double slope = 1.0 / nftsm.mu;
+  SmcChannelGains g;
+  g.c = std::fabs(c_hi - slope) <= std::fabs(c_lo - slope) ? c_hi : c_lo;
+  const double K = wn * wn / g.c;
+  const double share = l.msat_slope * nftsm.k3 / (l.msat_slope * nftsm.k3 + nftsm.k4);  // of the switching part
+  g.k = nftsm.k3;
+  g.phi = share > 0.0 ? g.k / (share * K) : 1.0;
+  g.k_s = (1.0 - share) * K;
+  g.e1_max = nftsm.e1_max;
+  return g;
+}
+
+LinearSmcController::LinearSmcController(const ControllerParams& params, const PlantParams& nominal)
+    : params_(params), model_(params, nominal) {
+  dt_ = model_.dt;
+  const SmcParams& g = params_.smc;
+  const std::array<const SmcChannelGains*, kChannels> gs{&g.roll, &g.pitch, &g.yaw, &g.x, &g.y, &g.z};
+  for (int i = 0; i < kChannels; ++i) law_[i].setGains(*gs[i]);
+  lag_.configure(model_.airframe, dt_);
+}
+
+void LinearSmcController::reset(const RigidBodyState& s, const RotorVec& w) {
+  const Euler e = eulerFromQuaternion(s.q_EB);
+  mode_.reset();
+  lag_.reset(w);
+  const AllocationInput now = model_.allocator.wrenchOf(w.cwiseProduct(w), AllocationMode::FreeFlight);
+  outer_.reset(e, now, model_.outer_every);
+  torque_blend_.reset();
+  out_ = ControlOutput{};
+  out_.demand = now;
+}
+
+void LinearSmcController::setMode(FlightMode mode) { mode_.request(mode); }
+
+void LinearSmcController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
+  OuterDemand a;
+  a.a_z = ref.a_E.z() + law_[kZ].evaluate(s.p_EB_E.z() - ref.p_E.z(), s.v_EB_E.z() - ref.v_E.z());
+  a.a_x = ref.a_E.x() + law_[kX].evaluate(s.p_EB_E.x() - ref.p_E.x(), s.v_EB_E.x() - ref.v_E.x());
+  a.a_y = ref.a_E.y() + law_[kY].evaluate(s.p_EB_E.y() - ref.p_E.y(), s.v_EB_E.y() - ref.v_E.y());
+  outer_.update(e, a, mode_.cutting(), model_, params_);
+}
+
+const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const Reference& ref) {
+  const CascadeFrame f = makeFrame(model_, s, mode_.mode());
+  const bool switching = mode_.pending();
+  if (switching) outer_.beginSwitch();  // bumpless transfer of the outer loop
+  if (outer_.due(switching)) {
+    outerLoop(s, f.e, ref);
+    outer_.blend(params_.switch_blend);
+  }
+  outer_.advance(dt_, params_.attitude_filter);
+
+  // Inner loop: U = G + M (q_ddot_ref + e2_dot_cmd) - tau_g, as eq 38 without d_hat.
+  const std::array<double, 3> q{f.e.phi, f.e.theta, f.e.psi};
+  const std::array<double, 3> q_ref{outer_.phi_f.x, outer_.theta_f.x, ref.psi};
+  const std::array<double, 3> qd_ref{outer_.phi_f.xd, outer_.theta_f.xd, ref.psi_dot};
+  const std::array<double, 3> qdd_ref{outer_.phi_f.xdd, outer_.theta_f.xdd, ref.psi_ddot};
+  const Vec3 G = couplingTerms(f.rate, f.J);
+  Vec3 U;
+  for (int i = 0; i < 3; ++i) {
+    const double a_cmd = qdd_ref[i] + law_[i].evaluate(wrapAngle(q[i] - q_ref[i]), f.rate[i] - qd_ref[i]);
+    U[i] = G[i] + f.J[i] * a_cmd - f.tau_g[i];
+  }
+  if (switching) {
+    if (params_.smc.torque_blend) {
+      // The last demand, about the new rotation centre (M11): O_C into cutting, the CoM out of it.
+      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(out_.demand) : model_.torqueAboutCoM(out_.demand);
+      torque_blend_.begin(U_target, U);
+    }
+    mode_.done();
+  }
+  U = torque_blend_.apply(U, params_.switch_blend, dt_);
+  finishStep(out_, model_, lag_, outer_, f, G, U, s, ref.psi, mode_.mode());
+  out_.d_hat = ChannelVec{};  // no observer
+  return out_;
+}
+
+}  // namespace amfce

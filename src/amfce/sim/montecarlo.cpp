@@ -1,0 +1,539 @@
+#include "amfce/sim/montecarlo.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+namespace amfce {
+namespace {
+
+// Uniform in [0, 1) from the top 53 bits (independent of the standard library's distributions,
+// so a draw is the same everywhere).
+double unit(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * 0x1.0p-53; }
+double uniform(std::mt19937_64& g, double lo, double hi) { return lo + (hi - lo) * unit(g); }
+double symmetric(std::mt19937_64& g, double half) { return uniform(g, -half, half); }
+
+void appendNumber(std::string& s, double x) {
+  if (!std::isfinite(x)) {
+    s += std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+    return;
+  }
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip
+  s.append(buf, res.ptr);
+}
+
+std::string num(double x) {
+  std::string s;
+  appendNumber(s, x);
+  return s;
+}
+
+std::string jnum(double x) { return std::isfinite(x) ? num(x) : "null"; }
+
+std::string jstr(const std::string& x) {
+  std::string s = "\"";
+  for (char c : x) {
+    if (c == '"' || c == '\\') {
+      s += '\\';
+      s += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      s += b;
+    } else {
+      s += c;
+    }
+  }
+  return s + "\"";
+}
+
+std::string csvText(const std::string& x) {
+  if (x.find_first_of(",\"\n\r") == std::string::npos) return x;
+  std::string s = "\"";
+  for (char c : x) {
+    if (c == '"') s += '"';
+    s += (c == '\n' || c == '\r') ? ' ' : c;
+  }
+  return s + "\"";
+}
+
+/// The ranges as a JSON object (one line per field).
+class JsonFields {
+ public:
+  explicit JsonFields(std::string& out) : out_(out) {}
+  void field(const char* name, double& v, const FieldInfo& = {}) { put(name, jnum(v)); }
+  void field(const char* name, Vec3& v, const FieldInfo& = {}) {
+    std::string t(1, '[');
+    t += jnum(v.x());
+    t += ", ";
+    t += jnum(v.y());
+    t += ", ";
+    t += jnum(v.z());
+    t += ']';
+    put(name, t);
+  }
+
+ private:
+  void put(const char* name, const std::string& value) {
+    out_ += first_ ? "\n" : ",\n";
+    first_ = false;
+    out_ += "    " + jstr(name) + ": " + value;
+  }
+  std::string& out_;
+  bool first_ = true;
+};
+
+std::string percentilesJson(const Percentiles& p) {
+  return "{\"n\": " + std::to_string(p.n) + ", \"p5\": " + jnum(p.p5) + ", \"p50\": " + jnum(p.p50) +
+         ", \"p95\": " + jnum(p.p95) + ", \"max\": " + jnum(p.max) + "}";
+}
+
+Percentiles percentilesOf(std::vector<double> v) {
+  Percentiles p;
+  p.n = static_cast<long>(v.size());
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  p.p5 = percentile(v, 0.05);
+  p.p50 = percentile(v, 0.50);
+  p.p95 = percentile(v, 0.95);
+  p.max = v.back();
+  return p;
+}
+
+}  // namespace
+
+void MonteCarloRanges::check(ProblemList& p) const {
+  p.require(gust_duration_min <= gust_duration_max, "gust_duration_min", gust_duration_min,
+            "must be <= gust_duration_max (" + formatNumber(gust_duration_max) + ")");
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  std::uint64_t z = x + 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t runSeed(std::uint64_t seed, std::uint64_t index) { return splitmix64(splitmix64(seed) + index); }
+
+RunSample drawSample(const MonteCarloRanges& r, std::uint64_t seed, std::uint64_t index, double mission_duration) {
+  std::mt19937_64 g(runSeed(seed, index));
+  RunSample s;
+  // Fixed order and count of draws: adding a range of 0 does not shift the others.
+  s.mass_scale = 1.0 + symmetric(g, r.mass_scale);
+  for (int k = 0; k < 3; ++k) s.inertia_scale[k] = 1.0 + symmetric(g, r.inertia_scale[k]);
+  for (int k = 0; k < 3; ++k) s.com_shift[k] = symmetric(g, r.com_shift[k]);
+  s.branch_diameter = symmetric(g, r.branch_diameter);
+  s.branch_lateral = symmetric(g, r.branch_lateral);
+  s.branch_along = symmetric(g, r.branch_along);
+  s.wood_constant_scale = 1.0 + symmetric(g, r.wood_constant);
+  s.cutting_power_scale = 1.0 + symmetric(g, r.cutting_power);
+  s.wind_speed = uniform(g, 0.0, r.wind_speed_max);
+  s.wind_direction = uniform(g, -kPi, kPi);
+  s.gust_speed = uniform(g, 0.0, r.gust_speed_max);
+  s.gust_duration = uniform(g, r.gust_duration_min, r.gust_duration_max);
+  s.gust_start = uniform(g, 0.0, std::max(0.0, mission_duration - s.gust_duration));
+  s.position_noise = uniform(g, 0.0, r.position_noise_max);
+  s.attitude_noise = uniform(g, 0.0, r.attitude_noise_max);
+  s.rate_noise = uniform(g, 0.0, r.rate_noise_max);
+  s.noise_seed = g();
+  return s;
+}
+
+double expectedMissionDuration(const Config& cfg, const MissionSpec& mission) {
+  const BranchParams& b = cfg.plant.branch;
+  const double t_cut =
+      b.wood_constant * cfg.plant.saw.kerf * kPi * 0.25 * b.diameter * b.diameter / cfg.plant.saw.cutting_power;
+  double T = Mission(mission, cfg.plant).plannedDuration();
+  for (const Segment& s : mission.segments)
+    if (s.type == SegmentType::Cut) T -= 2.0 * s.timeout - t_cut;
+  return T;
+}
+
+RunSample nominalSample() {
+  RunSample s;
+  s.gust_speed = 0.0;
+  return s;
+}
+
+Vec3 approachDirection(const Config& cfg, const MissionSpec& mission) {
+  Vec3 d = cfg.plant.branch.base - mission.start_position;
+  d.z() = 0.0;
+  if (d.norm() < 1e-6) return Vec3(std::cos(mission.start_yaw), std::sin(mission.start_yaw), 0.0);
+  return d.normalized();
+}
+
+PlantParams applySample(const Config& cfg, const MissionSpec& mission, const RunSample& s) {
+  PlantParams t = cfg.truth();
+  t.vehicle.mass *= s.mass_scale;
+  t.vehicle.inertia = t.vehicle.inertia.cwiseProduct(s.inertia_scale);
+  t.vehicle.com_offset += s.com_shift;
+  const Vec3 along = approachDirection(cfg, mission);
+  const Vec3 lateral(-along.y(), along.x(), 0.0);  // +90 deg yaw (NED: to the right)
+  t.branch.base += s.branch_along * along + s.branch_lateral * lateral;
+  t.branch.diameter = clamp(t.branch.diameter + s.branch_diameter, 0.001, 0.499);
+  t.branch.wood_constant *= s.wood_constant_scale;
+  t.saw.cutting_power *= s.cutting_power_scale;
+  t.environment.wind += s.wind_speed * Vec3(std::cos(s.wind_direction), std::sin(s.wind_direction), 0.0);
+  return t;
+}
+
+GustWrench::GustWrench(const RunSample& s, const PlantParams& truth)
+    : amplitude_(s.gust_speed),
+      t0_(s.gust_start),
+      duration_(s.gust_duration),
+      dir_E_(std::cos(s.wind_direction), std::sin(s.wind_direction), 0.0),
+      wind_E_(truth.environment.wind),
+      drag_(truth.environment.air_density_ratio * truth.vehicle.drag_coefficient) {}
+
+double GustWrench::speed(double t) const {
+  if (amplitude_ <= 0.0 || duration_ <= 0.0 || t < t0_ || t > t0_ + duration_) return 0.0;
+  return 0.5 * amplitude_ * (1.0 - std::cos(2.0 * kPi * (t - t0_) / duration_));
+}
+
+void GustWrench::wrench(double t, const RigidBodyState& s, Vec3& force_E, Vec3& torque_B) const {
+  torque_B.setZero();
+  const double u = speed(t);
+  if (u == 0.0) {
+    force_E.setZero();
+    return;
+  }
+  const Mat3 R_EB = s.q_EB.toRotationMatrix();
+  const Vec3 a = R_EB.transpose() * (s.v_EB_E - wind_E_);                // air-relative velocity, steady wind
+  const Vec3 b = R_EB.transpose() * (s.v_EB_E - wind_E_ - u * dir_E_);   // with the gust
+  const Vec3 extra_B = -drag_.cwiseProduct(b.cwiseProduct(b.cwiseAbs()) - a.cwiseProduct(a.cwiseAbs()));
+  force_E = R_EB * extra_B;
+}
+
+NoisyEstimator::NoisyEstimator(const RunSample& s)
+    : rng_(s.noise_seed), sp_(s.position_noise), sa_(s.attitude_noise), sr_(s.rate_noise) {}
+
+double NoisyEstimator::gauss() {
+  // Marsaglia's polar method on the run's own generator (the same numbers on every platform).
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u, v, q;
+  do {
+    u = 2.0 * unit(rng_) - 1.0;
+    v = 2.0 * unit(rng_) - 1.0;
+    q = u * u + v * v;
+  } while (q >= 1.0 || q == 0.0);
+  const double f = std::sqrt(-2.0 * std::log(q) / q);
+  spare_ = v * f;
+  has_spare_ = true;
+  return u * f;
+}
+
+void NoisyEstimator::reset(const RigidBodyState& truth) { s_ = truth; }
+
+const RigidBodyState& NoisyEstimator::estimate(double, const RigidBodyState& truth) {
+  s_ = truth;
+  for (int k = 0; k < 3; ++k) s_.p_EB_E[k] += sp_ * gauss();
+  const Vec3 da(sa_ * gauss(), sa_ * gauss(), sa_ * gauss());
+  s_.q_EB = (truth.q_EB * Quat(1.0, 0.5 * da.x(), 0.5 * da.y(), 0.5 * da.z())).normalized();
+  for (int k = 0; k < 3; ++k) s_.omega_B[k] += sr_ * gauss();
+  return s_;
+}
+
+bool missionCuts(const Config& cfg, const MissionSpec& mission) {
+  if (!cfg.plant.branch.present) return false;
+  for (const Segment& s : mission.segments)
+    if (s.type == SegmentType::Cut) return true;
+  return false;
+}
+
+bool runSucceeded(const RunMetrics& m, bool cuts) {
+  return m.status == RunStatus::Completed && (!cuts || m.cut.completed);
+}
+
+RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller) {
+  const PlantParams truth = applySample(cfg, mission, s);
+  Simulation sim(cfg, truth, mission, controller);
+  GustWrench gust(s, truth);
+  NoisyEstimator est(s);
+  sim.plant().setExternalWrench(&gust);
+  sim.setEstimator(&est);
+  return sim.run();
+}
+
+double percentile(const std::vector<double>& v, double p) {
+  if (v.empty()) return 0.0;
+  const double pos = clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+  if (i + 1 >= v.size()) return v.back();
+  const double f = pos - static_cast<double>(i);
+  return v[i] + f * (v[i + 1] - v[i]);
+}
+
+MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, bool cuts, bool interrupted) {
+  MonteCarloSummary S;
+  S.requested = requested;
+  S.finished = static_cast<long>(rows.size());
+  S.interrupted = interrupted;
+  S.cuts = cuts;
+  std::vector<double> ff, rp, rec, dur;
+  for (const RunRow& r : rows) {
+    const RunMetrics& m = r.metrics;
+    switch (m.status) {
+      case RunStatus::Completed: ++S.completed; break;
+      case RunStatus::Crashed: ++S.crashed; break;
+      case RunStatus::Diverged: ++S.diverged; break;
+      case RunStatus::Failed: ++S.failed; break;
+    }
+    if (r.success) ++S.succeeded;
+    if (m.cut.completed) ++S.cut_through;
+    if (m.free_flight.samples > 0) ff.push_back(m.free_flight.pos_rms_m);
+    if (m.cut.t_contact_s >= 0.0) rp.push_back(m.cut.max_roll_pitch_dev_deg);
+    if (m.cut.completed) {
+      rec.push_back(m.recovery_time_s);
+      dur.push_back(m.cut.duration_s);
+    }
+  }
+  S.success_rate = S.finished > 0 ? static_cast<double>(S.succeeded) / static_cast<double>(S.finished) : 0.0;
+  S.free_flight_pos_rms_m = percentilesOf(std::move(ff));
+  S.cutting_roll_pitch_dev_deg = percentilesOf(std::move(rp));
+  S.recovery_time_s = percentilesOf(std::move(rec));
+  S.cut_duration_s = percentilesOf(std::move(dur));
+  return S;
+}
+
+MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, const std::string& controller,
+                               const ControllerFactory& make, const MonteCarloRanges& ranges, long runs, int threads,
+                               std::uint64_t seed, const MonteCarloProgressFn& progress, const std::atomic<bool>* stop) {
+  if (runs < 1) throw std::invalid_argument("runs must be >= 1");
+  if (threads < 1) throw std::invalid_argument("threads must be >= 1");
+  if (!make || !make(controller, cfg)) throw std::invalid_argument("unknown controller '" + controller + "'");
+  const auto wall0 = std::chrono::steady_clock::now();
+  const MissionSpec& mission = scenario.mission;
+  const double duration = expectedMissionDuration(cfg, mission);
+  const bool cuts = missionCuts(cfg, mission);
+
+  std::vector<RunRow> slots(static_cast<std::size_t>(runs));
+  std::vector<char> filled(static_cast<std::size_t>(runs), 0);  // each slot written by one worker only
+  std::atomic<long> next{0};
+  std::mutex mu;
+  std::condition_variable cv;
+  long done = 0, succeeded = 0;
+  int active = 0;
+
+  std::atomic<bool> abort_pool{false};  // set if the pool cannot be started
+  auto worker = [&] {
+    for (;;) {
+      if (abort_pool.load(std::memory_order_relaxed)) break;
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
+      const long i = next.fetch_add(1, std::memory_order_relaxed);
+      if (i >= runs) break;
+      RunRow row;
+      row.index = i;
+      row.sample = drawSample(ranges, seed, static_cast<std::uint64_t>(i), duration);
+      try {
+        auto ctl = make(controller, cfg);
+        row.metrics = simulateSample(cfg, mission, row.sample, *ctl);
+      } catch (const std::exception& e) {
+        row.metrics = RunMetrics{};
+        row.metrics.status = RunStatus::Failed;
+        row.metrics.reason = std::string("exception: ") + e.what();
+      }
+      row.metrics.wall_time_s = 0.0;
+      row.success = runSucceeded(row.metrics, cuts);
+      const bool ok = row.success;
+      slots[static_cast<std::size_t>(i)] = std::move(row);
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        filled[static_cast<std::size_t>(i)] = 1;
+        ++done;
+        if (ok) ++succeeded;
+      }
+      cv.notify_one();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      --active;
+    }
+    cv.notify_one();
+  };
+
+  const int n_workers = static_cast<int>(std::min<long>(threads, runs));
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(n_workers));
+  active = n_workers;
+  try {
+    for (int k = 0; k < n_workers; ++k) pool.emplace_back(worker);
+  } catch (...) {  // no thread left joinable when the exception leaves
+    abort_pool = true;
+    for (auto& t : pool) t.join();
+    throw;
+  }
+
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+    while (active > 0) {
+      cv.wait_for(lock, std::chrono::milliseconds(100));
+      const auto now = std::chrono::steady_clock::now();
+      if (progress && active > 0 && now - last >= std::chrono::milliseconds(100)) {
+        last = now;
+        const MonteCarloProgress p{done, runs, succeeded, elapsed()};
+        lock.unlock();
+        progress(p);
+        lock.lock();
+      }
+    }
+  }
+  for (auto& t : pool) t.join();
+
+  MonteCarloResult R;
+  R.scenario = scenario.name;
+  R.controller = controller;
+  R.seed = seed;
+  R.threads = n_workers;
+  R.rows.reserve(static_cast<std::size_t>(done));
+  for (long i = 0; i < runs; ++i)
+    if (filled[static_cast<std::size_t>(i)]) R.rows.push_back(std::move(slots[static_cast<std::size_t>(i)]));
+  const bool interrupted = static_cast<long>(R.rows.size()) < runs;
+  R.summary = summarize(R.rows, runs, cuts, interrupted);
+  R.wall_time_s = elapsed();
+  if (progress) progress({done, runs, succeeded, R.wall_time_s});
+  return R;
+}
+
+std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
+                                           const std::vector<std::string>& controllers, const ControllerFactory& make,
+                                           const RunSample& sample) {
+  std::vector<std::unique_ptr<Controller>> ctls;
+  for (const std::string& name : controllers) {
+    ctls.push_back(make ? make(name, cfg) : nullptr);
+    if (!ctls.back()) throw std::invalid_argument("unknown controller '" + name + "'");
+  }
+  const bool cuts = missionCuts(cfg, scenario.mission);
+  std::vector<CompareRow> rows;
+  for (std::size_t k = 0; k < controllers.size(); ++k) {
+    CompareRow r;
+    r.controller = controllers[k];
+    r.sample = sample;
+    r.truth = applySample(cfg, scenario.mission, sample);
+    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k]);
+    r.success = runSucceeded(r.metrics, cuts);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+std::string runsCsv(const std::vector<RunRow>& rows) {
+  static const char* const header =
+      "index,mass_scale,inertia_scale_x,inertia_scale_y,inertia_scale_z,com_shift_x,com_shift_y,com_shift_z,"
+      "branch_diameter_delta,branch_lateral,branch_along,wood_constant_scale,cutting_power_scale,wind_speed,"
+      "wind_direction,gust_speed,gust_start,gust_duration,position_noise,attitude_noise,rate_noise,"
+      "status,success,sim_time_s,"
+      "ff_pos_rms_m,ff_pos_max_m,ff_att_rms_deg,ff_att_max_deg,"
+      "cut_pos_rms_m,cut_pos_max_m,cut_att_rms_deg,cut_att_max_deg,"
+      "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
+      "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
+      "cut_through,t_contact_s,t_release_s,cut_duration_s,cut_roll_pitch_dev_deg,cut_yaw_dev_deg,cut_pos_dev_m,"
+      "recovery_time_s,saturation_fraction,effort_rms,max_rotor_speed,control_steps,reason\n";
+  std::string s = header;
+  s.reserve(s.size() + rows.size() * 640);
+  auto put = [&s](double x) {
+    appendNumber(s, x);
+    s += ',';
+  };
+  auto phase = [&put](const PhaseMetrics& p) {
+    put(p.pos_rms_m);
+    put(p.pos_max_m);
+    put(p.att_rms_deg);
+    put(p.att_max_deg);
+  };
+  for (const RunRow& r : rows) {
+    const RunSample& a = r.sample;
+    const RunMetrics& m = r.metrics;
+    s += std::to_string(r.index);
+    s += ',';
+    put(a.mass_scale);
+    for (int k = 0; k < 3; ++k) put(a.inertia_scale[k]);
+    for (int k = 0; k < 3; ++k) put(a.com_shift[k]);
+    put(a.branch_diameter);
+    put(a.branch_lateral);
+    put(a.branch_along);
+    put(a.wood_constant_scale);
+    put(a.cutting_power_scale);
+    put(a.wind_speed);
+    put(a.wind_direction);
+    put(a.gust_speed);
+    put(a.gust_start);
+    put(a.gust_duration);
+    put(a.position_noise);
+    put(a.attitude_noise);
+    put(a.rate_noise);
+    s += runStatusName(m.status);
+    s += r.success ? ",1," : ",0,";
+    put(m.sim_time_s);
+    phase(m.free_flight);
+    phase(m.cutting);
+    phase(m.recovery);
+    phase(m.overall);
+    s += m.cut.completed ? "1," : "0,";
+    put(m.cut.t_contact_s);
+    put(m.cut.t_release_s);
+    put(m.cut.duration_s);
+    put(m.cut.max_roll_pitch_dev_deg);
+    put(m.cut.max_yaw_dev_deg);
+    put(m.cut.max_pos_dev_m);
+    put(m.recovery_time_s);
+    put(m.saturation_fraction);
+    put(m.effort_rms);
+    put(m.max_rotor_speed);
+    s += std::to_string(m.control_steps);
+    s += ',';
+    s += csvText(m.reason);
+    s += '\n';
+  }
+  return s;
+}
+
+std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset) {
+  const MonteCarloSummary& S = r.summary;
+  std::string s = "{\n";
+  s += "  \"scenario\": " + jstr(r.scenario) + ",\n";
+  s += "  \"controller\": " + jstr(r.controller) + ",\n";
+  s += "  \"preset\": " + jstr(preset) + ",\n";
+  s += "  \"seed\": " + std::to_string(r.seed) + ",\n";
+  s += "  \"runs_requested\": " + std::to_string(S.requested) + ",\n";
+  s += "  \"runs_finished\": " + std::to_string(S.finished) + ",\n";
+  s += "  \"interrupted\": " + std::string(S.interrupted ? "true" : "false") + ",\n";
+  s += "  \"threads\": " + std::to_string(r.threads) + ",\n";
+  s += "  \"wall_time_s\": " + jnum(r.wall_time_s) + ",\n";
+  s += "  \"mission_cuts\": " + std::string(S.cuts ? "true" : "false") + ",\n";
+  s += "  \"success_definition\": " +
+       jstr(S.cuts ? "status completed and branch cut through" : "status completed") + ",\n";
+  s += "  \"succeeded\": " + std::to_string(S.succeeded) + ",\n";
+  s += "  \"success_rate\": " + jnum(S.success_rate) + ",\n";
+  s += "  \"status\": {\"completed\": " + std::to_string(S.completed) + ", \"crashed\": " + std::to_string(S.crashed) +
+       ", \"diverged\": " + std::to_string(S.diverged) + ", \"failed\": " + std::to_string(S.failed) + "},\n";
+  s += "  \"cut_through\": " + std::to_string(S.cut_through) + ",\n";
+  s += "  \"percentiles\": {\n";
+  s += "    \"free_flight_pos_rms_m\": " + percentilesJson(S.free_flight_pos_rms_m) + ",\n";
+  s += "    \"cutting_roll_pitch_dev_deg\": " + percentilesJson(S.cutting_roll_pitch_dev_deg) + ",\n";
+  s += "    \"recovery_time_s\": " + percentilesJson(S.recovery_time_s) + ",\n";
+  s += "    \"cut_duration_s\": " + percentilesJson(S.cut_duration_s) + "\n";
+  s += "  },\n";
+  s += "  \"ranges\": {";
+  MonteCarloRanges copy = ranges;
+  JsonFields jf(s);
+  copy.visit(jf);
+  s += "\n  }\n";
+  s += "}\n";
+  return s;
+}
+
+}  // namespace amfce

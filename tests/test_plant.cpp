@@ -272,3 +272,80 @@ TEST(Plant, CuttingForceCutTimeAndRelease) {
   EXPECT_EQ(plant.forces().contact_force_E.norm(), 0.0);
   EXPECT_EQ(plant.forces().cutting_force, 0.0);
 }
+
+// Spin-up reaction (beyond eq 14): a rotor accelerating at w_dot about s pushes the body with
+// -J_R w_dot s. Rotor 1 spins about -Z_B, so speeding it up yaws the body about +Z_B, the same
+// sign as its drag reaction (eq 14).
+TEST(Plant, SpinUpReactionOfARotor) {
+  PlantParams p = quietParams();
+  Plant plant(p);
+  RotorVec w0 = RotorVec::Zero(), cmd = RotorVec::Zero();
+  w0[0] = 1000.0;
+  cmd[0] = 2000.0;
+  plant.reset(at({0, 0, -10}), w0);
+  PlantInput u;
+  u.w_cmd = cmd;
+  plant.step(u);
+  const double w_dot = (2000.0 - 1000.0) / p.rotors.time_constant;  // rad/s^2 at the step start
+  EXPECT_NEAR(plant.forces().spin_up.torque_B.z(), p.rotors.spin_inertia * w_dot, 1e-9);
+  EXPECT_NEAR(plant.forces().spin_up.torque_B.head<2>().norm(), 0.0, 1e-15);
+  EXPECT_GT(plant.forces().main_rotors.torque_B.z(), 0.0);
+}
+
+// The bark (saw stopped) pushes back along its outward normal only, and never pulls.
+TEST(Plant, BarkContactIsUnilateral) {
+  PlantParams p = quietParams();
+  p.branch.present = true;
+  p.environment.gravity = 1e-9;
+  Plant plant(p);
+  const Vec3 tip_B = plant.airframe().saw_tip_B;
+  const Vec3 bark(p.branch.base.x() - 0.5 * p.branch.diameter, p.branch.base.y(), -2.0);
+  RigidBodyState s = at(bark - tip_B + Vec3(0.001, 0, 0));  // tip 1 mm into the bark
+  s.v_EB_E = Vec3(0.0, 0.0, 0.0);
+  plant.reset(s, RotorVec::Zero());
+  PlantInput u;  // saw off
+  plant.step(u);
+  ASSERT_EQ(plant.state().cut.phase, ContactPhase::Touching);
+  plant.step(u);
+  const Vec3 F = plant.forces().contact_force_E;
+  EXPECT_LT(F.x(), -0.5 * p.contact.stiffness * 0.001);  // pushes the vehicle back, ~k * 1 mm
+  EXPECT_NEAR(F.y(), 0.0, 1e-9);
+  EXPECT_NEAR(F.z(), 0.0, 1e-9);
+  EXPECT_EQ(plant.forces().cutting_force, 0.0);  // no cut with the saw stopped
+  // Moved clear of the bark: no force at all.
+  RigidBodyState away = s;
+  away.p_EB_E.x() -= 0.01;
+  plant.reset(away, RotorVec::Zero());
+  plant.step(u);
+  plant.step(u);
+  EXPECT_EQ(plant.forces().contact_force_E.norm(), 0.0);
+}
+
+// The kerf releases the tip when it is pulled back out of the bark by contact.release_distance.
+TEST(Plant, PullingBackOutOfTheKerfReleasesTheTip) {
+  PlantParams p = quietParams();
+  p.branch.present = true;
+  p.environment.gravity = 1e-9;
+  Plant plant(p);
+  const Vec3 tip_B = plant.airframe().saw_tip_B;
+  const Vec3 bark(p.branch.base.x() - 0.5 * p.branch.diameter, p.branch.base.y(), -2.0);
+  plant.reset(at(bark - tip_B + Vec3(0.0005, 0, 0)), RotorVec::Zero());
+  plant.mutableState().saw_speed = p.saw.speed_ref;
+  PlantInput u;
+  u.saw_on = true;
+  plant.step(u);
+  ASSERT_EQ(plant.state().cut.phase, ContactPhase::InKerf);
+  ConstantTorque pull;
+  pull.force_E = Vec3(-20.0, 0, 0);  // N, backwards
+  plant.setExternalWrench(&pull);
+  int steps = 0;
+  while (plant.state().cut.phase == ContactPhase::InKerf && steps < 3000) {
+    plant.step(u);
+    ++steps;
+  }
+  EXPECT_EQ(plant.state().cut.phase, ContactPhase::None);
+  const double behind = (plant.sawTipE() - plant.state().cut.entry_point_E).dot(plant.state().cut.feed_dir_E);
+  EXPECT_LT(behind, -p.contact.release_distance);
+  EXPECT_GT(behind, -p.contact.release_distance - 0.002);  // released as soon as it was out
+  EXPECT_FALSE(plant.state().cut.branch_cut);
+}

@@ -25,8 +25,8 @@ void RotorParams::check(ProblemList& p, const std::string& pre) const {
 void SawParams::check(ProblemList& p, const std::string& pre) const {
   p.require(tip_position.x() > blade_radius, pre + "tip_position", tip_position.x(),
             "tip x must exceed saw.blade_radius (the blade is in front of the CoM)");
-  p.require(speed_ref * torque_max > cutting_power, pre + "cutting_power", cutting_power,
-            "must be < saw.speed_ref * saw.torque_max (the motor's power)");
+  p.require(speed_ref * torque_max > cutting_power + no_load_torque * speed_ref, pre + "cutting_power", cutting_power,
+            "P_c + P_0 must be < saw.speed_ref * saw.torque_max (the motor's power, eq 29)");
 }
 
 void PlantParams::check(ProblemList& p) const {

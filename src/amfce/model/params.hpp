@@ -118,9 +118,10 @@ struct BranchParams {
 /// Saw-tip contact: a stiff spring-damper that holds the tip in the kerf (Section 2.6).
 struct ContactParams {
   double stiffness = 2.0e4;        // N/m (0.5 mm per 10 N)
-  double damping = 200.0;          // N s/m (damping ratio ~0.6 for the 1.3 kg effective tip mass)
+  double damping = 200.0;          // N s/m (damping ratio ~0.6 across the feed, 1.3 kg effective tip mass;
+                                   //  ~0.16 along it, where ~18.5 kg move)
   double engage_force = 2.0;       // N, feed force at which the blade cuts at full power (linear below)
-  double release_distance = 0.01;  // m, the tip leaves the kerf when pulled back this far
+  double release_distance = 0.002; // m, the tip leaves the kerf when pulled back this far out of the bark
 
   template <class V>
   void visit(V& v) {

@@ -112,23 +112,25 @@ Vec3 Plant::sawTipE() const { return x_.body.p_EB_E + x_.body.q_EB.toRotationMat
 
 Plant::X Plant::pack() const {
   X x;
-  x.segment<3>(0) = x_.body.p_EB_E;
-  x.segment<3>(3) = x_.body.v_EB_E;
-  x[6] = x_.body.q_EB.w();
-  x[7] = x_.body.q_EB.x();
-  x[8] = x_.body.q_EB.y();
-  x[9] = x_.body.q_EB.z();
-  x.segment<3>(10) = x_.body.omega_B;
-  x[13] = x_.saw_speed;
+  x.segment<3>(kXp) = x_.body.p_EB_E;
+  x[kXp + 3] = 0.0;
+  x.segment<3>(kXv) = x_.body.v_EB_E;
+  x[kXv + 3] = 0.0;
+  x[kXq] = x_.body.q_EB.w();
+  x[kXq + 1] = x_.body.q_EB.x();
+  x[kXq + 2] = x_.body.q_EB.y();
+  x[kXq + 3] = x_.body.q_EB.z();
+  x.segment<3>(kXw) = x_.body.omega_B;
+  x[kXs] = x_.saw_speed;
   return x;
 }
 
 void Plant::unpack(const X& x) {
-  x_.body.p_EB_E = x.segment<3>(0);
-  x_.body.v_EB_E = x.segment<3>(3);
-  x_.body.q_EB = Quat(x[6], x[7], x[8], x[9]).normalized();
-  x_.body.omega_B = x.segment<3>(10);
-  x_.saw_speed = x[13];
+  x_.body.p_EB_E = x.segment<3>(kXp);
+  x_.body.v_EB_E = x.segment<3>(kXv);
+  x_.body.q_EB = Quat(x[kXq], x[kXq + 1], x[kXq + 2], x[kXq + 3]).normalized();
+  x_.body.omega_B = x.segment<3>(kXw);
+  x_.saw_speed = x[kXs];
 }
 
 void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) const {
@@ -179,10 +181,10 @@ void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage&
 
 Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u,
                            ForceBreakdown* out) const {
-  const Vec3 v_E = x.segment<3>(3);
-  const Quat q(x[6], x[7], x[8], x[9]);
-  const Vec3 omega_B = x.segment<3>(10);
-  const double saw_speed = x[13];
+  const Vec3 v_E = x.segment<3>(kXv);
+  const Quat q(x[kXq], x[kXq + 1], x[kXq + 2], x[kXq + 3]);
+  const Vec3 omega_B = x.segment<3>(kXw);
+  const double saw_speed = x[kXs];
   const Mat3 R_EB = q.normalized().toRotationMatrix();
   const Mat3 R_BE = R_EB.transpose();
   const double m = af_.mass;
@@ -231,22 +233,27 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
   const double T_cut = F_x * sp.blade_radius;
   const double saw_acc = (T_R - T0 - T_cut) / sp.spin_inertia;
   saw_reac.torque_B = -(sp.spin_inertia * saw_acc + T0) * af_.saw.spin_axis_B;
-  gyro_s.torque_B = -omega_B.cross(sp.spin_inertia * saw_speed * af_.saw.spin_axis_B);
+  {
+    // -omega x (J_C Omega_c s), negated per component (exact, as the vector negation) so the
+    // cross product's scalars need not round-trip through memory.
+    const Vec3 g = omega_B.cross(sp.spin_inertia * saw_speed * af_.saw.spin_axis_B);
+    gyro_s.torque_B = Vec3(-g.x(), -g.y(), -g.z());
+  }
 
   // Saw-tip contact with the branch (Section 2.6, Figure 2).
   Vec3 F_contact_E = Vec3::Zero();
   const bool contact_on = cs.phase != ContactPhase::None;
   if (contact_on) {
-    F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(0), v_E, R_EB, omega_B, tip_B);
+    F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(kXp), v_E, R_EB, omega_B, tip_B);
     contact.force_B = R_BE * F_contact_E;
     contact.torque_B = tip_B.cross(contact.force_B);
   }
 
   // Ground under the landing gear (z = 0 plane, NED). Skipped when the CoM is higher above the
   // ground than any gear point can reach (|R g_B| = |g_B|): every point would be skipped below.
-  const bool ground_on = p_.ground.enabled && !(x[2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
+  const bool ground_on = p_.ground.enabled && !(x[kXp + 2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
   if (ground_on) {
-    groundWrench(p_.ground, af_.gear_B, x.segment<3>(0), v_E, R_EB, R_BE, omega_B, ground);
+    groundWrench(p_.ground, af_.gear_B, x.segment<3>(kXp), v_E, R_EB, R_BE, omega_B, ground);
   }
 
   // Quadratic drag along the body axes (assumption), relative to the steady wind.
@@ -256,7 +263,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
 
   if (external_ != nullptr) {
     RigidBodyState s;
-    s.p_EB_E = x.segment<3>(0);
+    s.p_EB_E = x.segment<3>(kXp);
     s.v_EB_E = v_E;
     s.q_EB = q.normalized();
     s.omega_B = omega_B;
@@ -291,17 +298,19 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
   if (external_ != nullptr) total.torque_B += ext.torque_B;  // aero: no torque (+0)
 
   X dx;
-  dx.segment<3>(0) = v_E;
-  dx.segment<3>(3) = R_EB * total.force_B / m;  // eq 2 with M1, M2
+  dx.segment<3>(kXp) = v_E;
+  dx[kXp + 3] = 0.0;
+  dx.segment<3>(kXv) = R_EB * total.force_B / m;  // eq 2 with M1, M2
+  dx[kXv + 3] = 0.0;
   // q_dot = 1/2 q (x) (0, omega_B)
   const Quat qd = q * Quat(0.0, omega_B.x(), omega_B.y(), omega_B.z());
-  dx[6] = 0.5 * qd.w();
-  dx[7] = 0.5 * qd.x();
-  dx[8] = 0.5 * qd.y();
-  dx[9] = 0.5 * qd.z();
+  dx[kXq] = 0.5 * qd.w();
+  dx[kXq + 1] = 0.5 * qd.x();
+  dx[kXq + 2] = 0.5 * qd.y();
+  dx[kXq + 3] = 0.5 * qd.z();
   // Full Euler equation: J omega_dot = -omega x J omega + M (eq 7, 19).
-  dx.segment<3>(10) = af_.inertia_inv_B * (total.torque_B - omega_B.cross(af_.inertia_B * omega_B));
-  dx[13] = saw_acc;
+  dx.segment<3>(kXw) = af_.inertia_inv_B * (total.torque_B - omega_B.cross(af_.inertia_B * omega_B));
+  dx[kXs] = saw_acc;
 
   if (out != nullptr) {
     out->gravity = gravity;
@@ -378,9 +387,14 @@ void Plant::updateCut(const PlantInput& u, double h) {
     const double behind = (p_T - cs.entry_point_E).dot(cs.feed_dir_E);
     if (behind < -p_.contact.release_distance) cs.phase = ContactPhase::None;  // pulled out of the kerf
   } else if (!cs.branch_cut && inside_height && rho < rho_b && rho > 1e-9) {
-    if (running) {
+    // The blade re-enters an existing kerf only at its height and from its side; elsewhere a
+    // started cut is bark like any other (one kerf per branch in this model).
+    const bool old_kerf = cs.cut_area > 0.0;
+    const bool into_old_kerf = old_kerf && std::fabs(p_T.z() - cs.z_cut) <= 0.5 * sp.kerf &&
+                               (-d / rho).dot(cs.feed_dir_E) > std::cos(0.2);
+    if (running && (!old_kerf || into_old_kerf)) {
       cs.phase = ContactPhase::InKerf;
-      if (cs.cut_area <= 0.0) {  // a new kerf; otherwise the blade re-enters the old one
+      if (!old_kerf) {  // a new kerf
         cs.feed_dir_E = -d / rho;
         cs.entry_point_E = Vec3(br.base.x(), br.base.y(), p_T.z()) + rho_b * (d / rho);
         cs.z_cut = p_T.z();

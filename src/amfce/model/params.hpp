@@ -121,7 +121,8 @@ struct ContactParams {
   double damping = 200.0;          // N s/m (damping ratio ~0.6 across the feed, 1.3 kg effective tip mass;
                                    //  ~0.16 along it, where ~18.5 kg move)
   double engage_force = 2.0;       // N, feed force at which the blade cuts at full power (linear below)
-  double release_distance = 0.002; // m, the tip leaves the kerf when pulled back this far out of the bark
+  double release_distance = 0.01;  // m, the tip leaves the kerf when pulled back this far out of the bark
+                                   //  (the 0.2 m disc is still in the slot of a 3 cm branch until then)
 
   template <class V>
   void visit(V& v) {

@@ -137,7 +137,9 @@ TEST(Flight, ObserverTracksTheDisturbanceWhileCutting) {
   ASSERT_TRUE(f.metrics.cut.completed);
   const double t_rel = f.metrics.cut.t_release_s;
   auto ratio = [&](const char* ch, double t_from) {
-    const std::string d = std::string("d_") + ch, dh = std::string("dhat_") + ch;
+    std::string d = "d_", dh = "dhat_";  // (built with += : GCC 12 warns falsely on + here)
+    d += ch;
+    dh += ch;
     double sd = 0.0, se = 0.0;
     for (std::size_t i = 0; i < f.log.rows().size(); ++i) {
       if (f.at(i, "mode") != 1.0 || f.at(i, "t") < t_from) continue;

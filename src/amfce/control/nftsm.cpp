@@ -1,8 +1,6 @@
 #include "amfce/control/nftsm.hpp"
 
-#include <bit>
 #include <cmath>
-#include <cstdint>
 
 namespace amfce {
 
@@ -13,8 +11,6 @@ inline double bounded(double x) {
   if (x != x) return 0.0;
   return x < -kNftsmCap ? -kNftsmCap : (x > kNftsmCap ? kNftsmCap : x);
 }
-
-inline constexpr std::uint64_t kOneBits = std::bit_cast<std::uint64_t>(1.0);
 
 /// min(x, hi) for non-NaN x (std::fmin is a libm call at -O2).
 inline double upTo(double x, double hi) { return x > hi ? hi : x; }
@@ -64,13 +60,9 @@ inline double Nftsm::Power::operator()(double x) const {
     case 5:
       return std::sqrt(std::sqrt(x));
     case 3: {  // exponentiation by squaring: at most 11 multiplies for n <= 64
-      // Branch-free over the 7 bits an n <= 64 can have: a clear bit multiplies r by exactly 1
-      // (an identity for every double), so the result is that of the loop stopping at the top bit.
       double r = 1.0, b = x;
-      for (int i = 0; i < 7; ++i) {
-        const std::uint64_t take = 0 - static_cast<std::uint64_t>((n >> i) & 1);  // all ones or 0
-        const std::uint64_t bits = (std::bit_cast<std::uint64_t>(b) & take) | (kOneBits & ~take);
-        r *= std::bit_cast<double>(bits);  // b or 1.0
+      for (int k = n; k > 0; k >>= 1) {
+        if (k & 1) r *= b;
         b *= b;
       }
       return r;

@@ -112,25 +112,23 @@ Vec3 Plant::sawTipE() const { return x_.body.p_EB_E + x_.body.q_EB.toRotationMat
 
 Plant::X Plant::pack() const {
   X x;
-  x.segment<3>(kXp) = x_.body.p_EB_E;
-  x[kXp + 3] = 0.0;
-  x.segment<3>(kXv) = x_.body.v_EB_E;
-  x[kXv + 3] = 0.0;
-  x[kXq] = x_.body.q_EB.w();
-  x[kXq + 1] = x_.body.q_EB.x();
-  x[kXq + 2] = x_.body.q_EB.y();
-  x[kXq + 3] = x_.body.q_EB.z();
-  x.segment<3>(kXw) = x_.body.omega_B;
-  x[kXs] = x_.saw_speed;
+  x.segment<3>(0) = x_.body.p_EB_E;
+  x.segment<3>(3) = x_.body.v_EB_E;
+  x[6] = x_.body.q_EB.w();
+  x[7] = x_.body.q_EB.x();
+  x[8] = x_.body.q_EB.y();
+  x[9] = x_.body.q_EB.z();
+  x.segment<3>(10) = x_.body.omega_B;
+  x[13] = x_.saw_speed;
   return x;
 }
 
 void Plant::unpack(const X& x) {
-  x_.body.p_EB_E = x.segment<3>(kXp);
-  x_.body.v_EB_E = x.segment<3>(kXv);
-  x_.body.q_EB = Quat(x[kXq], x[kXq + 1], x[kXq + 2], x[kXq + 3]).normalized();
-  x_.body.omega_B = x.segment<3>(kXw);
-  x_.saw_speed = x[kXs];
+  x_.body.p_EB_E = x.segment<3>(0);
+  x_.body.v_EB_E = x.segment<3>(3);
+  x_.body.q_EB = Quat(x[6], x[7], x[8], x[9]).normalized();
+  x_.body.omega_B = x.segment<3>(10);
+  x_.saw_speed = x[13];
 }
 
 void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) const {
@@ -181,10 +179,10 @@ void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage&
 
 Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u,
                            ForceBreakdown* out) const {
-  const Vec3 v_E = x.segment<3>(kXv);
-  const Quat q(x[kXq], x[kXq + 1], x[kXq + 2], x[kXq + 3]);
-  const Vec3 omega_B = x.segment<3>(kXw);
-  const double saw_speed = x[kXs];
+  const Vec3 v_E = x.segment<3>(3);
+  const Quat q(x[6], x[7], x[8], x[9]);
+  const Vec3 omega_B = x.segment<3>(10);
+  const double saw_speed = x[13];
   const Mat3 R_EB = q.normalized().toRotationMatrix();
   const Mat3 R_BE = R_EB.transpose();
   const double m = af_.mass;
@@ -244,16 +242,16 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
   Vec3 F_contact_E = Vec3::Zero();
   const bool contact_on = cs.phase != ContactPhase::None;
   if (contact_on) {
-    F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(kXp), v_E, R_EB, omega_B, tip_B);
+    F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(0), v_E, R_EB, omega_B, tip_B);
     contact.force_B = R_BE * F_contact_E;
     contact.torque_B = tip_B.cross(contact.force_B);
   }
 
   // Ground under the landing gear (z = 0 plane, NED). Skipped when the CoM is higher above the
   // ground than any gear point can reach (|R g_B| = |g_B|): every point would be skipped below.
-  const bool ground_on = p_.ground.enabled && !(x[kXp + 2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
+  const bool ground_on = p_.ground.enabled && !(x[2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
   if (ground_on) {
-    groundWrench(p_.ground, af_.gear_B, x.segment<3>(kXp), v_E, R_EB, R_BE, omega_B, ground);
+    groundWrench(p_.ground, af_.gear_B, x.segment<3>(0), v_E, R_EB, R_BE, omega_B, ground);
   }
 
   // Quadratic drag along the body axes (assumption), relative to the steady wind.
@@ -263,7 +261,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
 
   if (external_ != nullptr) {
     RigidBodyState s;
-    s.p_EB_E = x.segment<3>(kXp);
+    s.p_EB_E = x.segment<3>(0);
     s.v_EB_E = v_E;
     s.q_EB = q.normalized();
     s.omega_B = omega_B;
@@ -298,19 +296,17 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
   if (external_ != nullptr) total.torque_B += ext.torque_B;  // aero: no torque (+0)
 
   X dx;
-  dx.segment<3>(kXp) = v_E;
-  dx[kXp + 3] = 0.0;
-  dx.segment<3>(kXv) = R_EB * total.force_B / m;  // eq 2 with M1, M2
-  dx[kXv + 3] = 0.0;
+  dx.segment<3>(0) = v_E;
+  dx.segment<3>(3) = R_EB * total.force_B / m;  // eq 2 with M1, M2
   // q_dot = 1/2 q (x) (0, omega_B)
   const Quat qd = q * Quat(0.0, omega_B.x(), omega_B.y(), omega_B.z());
-  dx[kXq] = 0.5 * qd.w();
-  dx[kXq + 1] = 0.5 * qd.x();
-  dx[kXq + 2] = 0.5 * qd.y();
-  dx[kXq + 3] = 0.5 * qd.z();
+  dx[6] = 0.5 * qd.w();
+  dx[7] = 0.5 * qd.x();
+  dx[8] = 0.5 * qd.y();
+  dx[9] = 0.5 * qd.z();
   // Full Euler equation: J omega_dot = -omega x J omega + M (eq 7, 19).
-  dx.segment<3>(kXw) = af_.inertia_inv_B * (total.torque_B - omega_B.cross(af_.inertia_B * omega_B));
-  dx[kXs] = saw_acc;
+  dx.segment<3>(10) = af_.inertia_inv_B * (total.torque_B - omega_B.cross(af_.inertia_B * omega_B));
+  dx[13] = saw_acc;
 
   if (out != nullptr) {
     out->gravity = gravity;

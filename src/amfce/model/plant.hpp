@@ -140,9 +140,9 @@ class Plant {
   // so the per-rotor arithmetic runs on whole RotorVecs; the sums over the rotors keep their order.
   RotorVec thrust_coef_, drag_coef_, spin_inertia_;
   std::array<RotorVec, 3> thrust_dir_, position_, spin_axis_;
-  double gear_reach_ = 0.0;
+  double gear_reach_ = 0.0;         // m, largest |gear_B|: no gear point is farther from the CoM
   double tip_reach_ = 0.0;          // m, |saw_tip_B|
-  Vec3 cut_dir_B_ = Vec3::UnitX();  // unit, direction of the cutting force on the tip, in B  // m, largest |gear_B|: no gear point can be below the CoM by more
+  Vec3 cut_dir_B_ = Vec3::UnitX();  // unit, direction of the cutting force on the tip, in B
   RotorVec w_start_ = RotorVec::Zero();
   std::array<RotorStage, 3> stage_{};  // tau = 0, h/2, h of the current substep
   PlantState x_{};

@@ -1,6 +1,7 @@
 #include "amfce/sim/mission.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace amfce {
 namespace {
@@ -13,6 +14,15 @@ constexpr double kLandSink = 0.05;       // m, the landing reference ends below 
 double rampPos(double x) { return x * x * x - 0.5 * x * x * x * x; }
 double rampVel(double x) { return 3.0 * x * x - 2.0 * x * x * x; }
 double rampAcc(double x) { return 6.0 * x - 6.0 * x * x; }
+
+/// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
+/// fmod returns its argument unchanged there, so the result is identical.
+inline double wrapAngleFast(double a) {
+  double x = a + kPi;
+  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
+  if (x <= 0.0) x += 2.0 * kPi;
+  return x - kPi;
+}
 
 }  // namespace
 
@@ -95,7 +105,7 @@ void Mission::evalQuintic(double t) {
   r.p_E = Vec3(x.p, y.p, z.p);
   r.v_E = Vec3(x.v, y.v, z.v);
   r.a_E = Vec3(x.a, y.a, z.a);
-  r.psi = wrapAngle(s.p);
+  r.psi = wrapAngleFast(s.p);
   r.psi_dot = s.v;
   r.psi_ddot = s.a;
 }
@@ -218,7 +228,7 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
       r.p_E.z() = circle_z_;
       r.v_E = s.radius * angd * et;
       r.a_E = s.radius * angdd * et - s.radius * angd * angd * er;
-      r.psi = wrapAngle(th + kPi);  // nose at the tree
+      r.psi = wrapAngleFast(th + kPi);  // nose at the tree
       r.psi_dot = angd;
       r.psi_ddot = angdd;
       break;

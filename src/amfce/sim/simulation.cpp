@@ -2,35 +2,29 @@
 
 #include <chrono>
 #include <cmath>
+#include <string>
 
 namespace amfce {
 namespace {
 
 constexpr double kRecoveryBand = 0.02;  // m, "back within 2 cm"
 
-/// Euler angles of the body and their rates (eq 8), with the cosines the tilt check needs.
-struct Attitude {
-  Euler e;
-  Vec3 rate = Vec3::Zero();
-  double cos_phi = 1.0, cos_theta = 1.0;  // cos(theta) not floored
-};
+Vec3 eulerRates(const RigidBodyState& s, const Euler& e) { return eulerRateMatrix(e) * s.omega_B; }
 
-/// eulerFromQuaternion and eulerRateMatrix(e) * omega_B, operation for operation, keeping the
-/// cosines (eulerRateMatrix computes them too) so the caller need not call cos again.
-Attitude attitudeOf(const RigidBodyState& s) {
-  Attitude a;
-  a.e = eulerFromQuaternion(s.q_EB);
-  const double cf = std::cos(a.e.phi), sf = std::sin(a.e.phi);
-  const double ct_raw = std::cos(a.e.theta);
-  double ct = ct_raw;
-  if (std::fabs(ct) < 1e-6) ct = std::copysign(1e-6, ct == 0.0 ? 1.0 : ct);
-  const double tt = std::sin(a.e.theta) / ct;
-  Mat3 W;
-  W << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct;
-  a.rate = W * s.omega_B;
-  a.cos_phi = cf;
-  a.cos_theta = ct_raw;
-  return a;
+/// Ends a run with `status` and the reason head + [to_string(*x) + mid] + to_string(t) + " s"
+/// (the bracket only when x is given). Out of line and cold, so that the message building stays
+/// out of the step loop's code.
+[[gnu::cold, gnu::noinline]] void endRun(RunMetrics& M, RunStatus status, const char* head, const double* x,
+                                         const char* mid, double t) {
+  M.status = status;
+  std::string r = head;
+  if (x != nullptr) r += std::to_string(*x) + mid;
+  M.reason = r + std::to_string(t) + " s";
+}
+
+[[gnu::cold, gnu::noinline]] void endRun(RunMetrics& M, RunStatus status, const char* reason) {
+  M.status = status;
+  M.reason = reason;
 }
 
 /// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
@@ -163,15 +157,11 @@ RunMetrics Simulation::run() {
   // cos of the tilt limit plus a margin: a larger cos(tilt) is surely within the limit, so acos
   // (which only decides the crash and names the angle) is needed only near or beyond it.
   const double cos_tilt_ok = std::cos(cfg_.simulation.tilt_limit) + 1e-9;
-  // The true attitude and Euler rates after the last period; the state is unchanged until the
-  // next plant step, so they are also the ones before the next period.
-  Attitude att = attitudeOf(truth);
 
   for (;;) {
     const double t = plant_.time();
     if (t > t_end) {
-      M.status = RunStatus::Failed;
-      M.reason = "time limit reached before the mission ended";
+      endRun(M, RunStatus::Failed, "time limit reached before the mission ended");
       break;
     }
     const PlantState& ps = plant_.state();
@@ -181,8 +171,7 @@ RunMetrics Simulation::run() {
     const MissionOutput& mo = mission_.update(t, sensors);
     if (mo.done) {
       if (mo.failed) {
-        M.status = RunStatus::Failed;
-        M.reason = mo.reason;
+        endRun(M, RunStatus::Failed, mo.reason);
       }
       break;
     }
@@ -191,9 +180,9 @@ RunMetrics Simulation::run() {
     const ControlOutput& co = controller_.update(est, mo.ref);
     ++M.control_steps;
 
-    // True channel velocities before the period, for the lumped disturbance (PAPER_NOTES 4).
-    const Vec3 rate0 = att.rate;
-    const Vec3 v0 = truth.v_EB_E;
+    // The true state before the period, for the lumped disturbance (PAPER_NOTES 4); only the
+    // logged rows carry it, so its Euler rates are computed only for a row.
+    const RigidBodyState body0 = truth;
 
     PlantInput u;
     u.w_cmd = co.w_cmd;
@@ -201,19 +190,11 @@ RunMetrics Simulation::run() {
     PlantStatus st = PlantStatus::Ok;
     for (int k = 0; k < n_ctrl && st == PlantStatus::Ok; ++k) st = plant_.step(u);
     if (st != PlantStatus::Ok) {
-      M.status = RunStatus::Diverged;
-      M.reason = "non-finite plant state at t = " + std::to_string(plant_.time()) + " s";
+      endRun(M, RunStatus::Diverged, "non-finite plant state at t = ", nullptr, "", plant_.time());
       break;
     }
-    att = attitudeOf(truth);
-    const Euler& e1 = att.e;
-    const Vec3& rate1 = att.rate;
-    for (int i = 0; i < 3; ++i) {
-      const ChannelModel& c = co.channel[i];
-      d_true[i] = c.M * (rate1[i] - rate0[i]) / dt_ctrl + c.G - c.T;
-      const ChannelModel& ct = co.channel[kX + i];
-      d_true[kX + i] = ct.M * (truth.v_EB_E[i] - v0[i]) / dt_ctrl + ct.G - ct.T;
-    }
+    const Mat3 R1 = truth.q_EB.toRotationMatrix();
+    const Euler e1 = eulerFromRotation(R1);  // = eulerFromQuaternion(truth.q_EB)
 
     // Tracking errors and per-phase statistics.
     const double pos_err = (truth.p_EB_E - mo.ref.p_E).norm();
@@ -225,11 +206,9 @@ RunMetrics Simulation::run() {
       overall.add(pos_err, att_deg);
       ++airborne;
       if (co.allocation.saturated) ++saturated;
+      const RotorVec r = ps.w.cwiseQuotient(plant_.airframe().speed_max);  // the same divisions, packed
       double eff = 0.0;
-      for (int k = 0; k < kRotors; ++k) {
-        const double r = ps.w[k] / plant_.airframe().speed_max[k];
-        eff += r * r;
-      }
+      for (int k = 0; k < kRotors; ++k) eff += r[k] * r[k];
       effort2 += (eff / kRotors) * (eff / kRotors);
     }
     for (int k = 0; k < kRotors; ++k) M.max_rotor_speed = std::max(M.max_rotor_speed, ps.w[k]);
@@ -258,26 +237,39 @@ RunMetrics Simulation::run() {
     if (mo.phase == MissionPhase::Recovery && pos_err > kRecoveryBand) last_out_of_band = plant_.time();
 
     // End conditions (the simulator's, not the mission's).
-    const double cos_tilt = clamp(e1.phi == e1.phi ? att.cos_phi * att.cos_theta : -1.0, -1.0, 1.0);
-    const double tilt = cos_tilt > cos_tilt_ok ? 0.0 : std::acos(cos_tilt);  // 0: only "within the limit" matters
+    // cos(phi) cos(theta) equals R_zz up to rounding (~1e-13 while R_zz > 1e-3): well inside
+    // the margin, the tilt is within the limit without the cosines; otherwise as before.
+    double tilt = 0.0;  // 0: only "within the limit" matters
+    if (!(e1.phi == e1.phi && R1(2, 2) > 1e-3 && R1(2, 2) > cos_tilt_ok + 1e-6)) {
+      const double cos_tilt = clamp(e1.phi == e1.phi ? std::cos(e1.phi) * std::cos(e1.theta) : -1.0, -1.0, 1.0);
+      tilt = cos_tilt > cos_tilt_ok ? 0.0 : std::acos(cos_tilt);
+    }
     const bool on_ground = truth.p_EB_E.z() > -plant_.airframe().gear_B[0].z() - 0.02;
     if (!on_ground) was_airborne = true;
     if (tilt > cfg_.simulation.tilt_limit) {
-      M.status = RunStatus::Crashed;
-      M.reason = "tilt " + std::to_string(tilt * kDegPerRad) + " deg beyond the limit at t = " + std::to_string(plant_.time()) + " s";
+      const double deg = tilt * kDegPerRad;
+      endRun(M, RunStatus::Crashed, "tilt ", &deg, " deg beyond the limit at t = ", plant_.time());
       break;
     }
     if (was_airborne && on_ground && truth.v_EB_E.z() > cfg_.simulation.impact_speed) {
-      M.status = RunStatus::Crashed;
-      M.reason = "ground impact at " + std::to_string(truth.v_EB_E.z()) + " m/s at t = " + std::to_string(plant_.time()) + " s";
+      const double vz = truth.v_EB_E.z();
+      endRun(M, RunStatus::Crashed, "ground impact at ", &vz, " m/s at t = ", plant_.time());
       break;
     }
     if (truth.p_EB_E.norm() > cfg_.simulation.flight_radius) {
-      M.status = RunStatus::Diverged;
-      M.reason = "left the flight volume at t = " + std::to_string(plant_.time()) + " s";
+      endRun(M, RunStatus::Diverged, "left the flight volume at t = ", nullptr, "", plant_.time());
       break;
     }
     if (sink_ != nullptr && plant_.time() + 1e-9 >= next_log) {
+      // True lumped disturbance over the period, in the observers' units (PAPER_NOTES 4).
+      const Vec3 rate0 = eulerRates(body0, eulerFromQuaternion(body0.q_EB));
+      const Vec3 rate1 = eulerRates(truth, e1);
+      for (int i = 0; i < 3; ++i) {
+        const ChannelModel& c = co.channel[i];
+        d_true[i] = c.M * (rate1[i] - rate0[i]) / dt_ctrl + c.G - c.T;
+        const ChannelModel& ct = co.channel[kX + i];
+        d_true[kX + i] = ct.M * (truth.v_EB_E[i] - body0.v_EB_E[i]) / dt_ctrl + ct.G - ct.T;
+      }
       fillRow(row, co, mo, d_true);
       sink_->row(row);
       next_log += log_period;

@@ -15,7 +15,8 @@ namespace amfce {
 namespace {
 
 struct Sample {
-  double wall_s = 0.0;
+  double wall_s = 0.0;    // Simulation::run
+  double format_s = 0.0;  // CsvLog::text afterwards (logged run only)
   double sim_s = 0.0;
   long steps = 0;
   RunStatus status = RunStatus::Completed;
@@ -39,6 +40,11 @@ Sample flyOnce(const Setup& s, bool log) {
   const auto t1 = std::chrono::steady_clock::now();
   Sample r;
   r.wall_s = std::chrono::duration<double>(t1 - t0).count();
+  if (log) {
+    const std::string text = sink.text();
+    r.format_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    if (text.empty()) r.format_s = -1.0;  // never: keeps the formatting from being optimised away
+  }
   r.sim_s = m.sim_time_s;
   r.steps = m.control_steps;
   r.status = m.status;
@@ -63,19 +69,24 @@ int runBenchCommand(const std::string& scenario, int repeats, bool with_log) {
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   (void)flyOnce(s, false);  // warm-up: caches, page faults, lazy library initialisation
+  // The first logged run of a process also faults in the row buffer (what one `amfce run`
+  // pays); the later one is the steady-state cost of logging.
+  Sample first_logged;
+  if (with_log) first_logged = flyOnce(s, true);
+  std::vector<double> wall, rate;
+  Sample last;
   bool all_completed = true;
-  auto series = [&](bool log, std::vector<double>& wall, std::vector<double>& rate, Sample& last) {
-    for (int i = 0; i < repeats; ++i) {
-      last = flyOnce(s, log);
-      all_completed = all_completed && last.status == RunStatus::Completed;
-      wall.push_back(last.wall_s);
-      rate.push_back(last.wall_s > 0.0 ? last.steps / last.wall_s : 0.0);
-    }
-  };
-  std::vector<double> wall, rate, wall_log, rate_log;
-  Sample last, last_log;
-  series(false, wall, rate, last);
-  if (with_log) series(true, wall_log, rate_log, last_log);
+  for (int i = 0; i < repeats; ++i) {
+    last = flyOnce(s, false);
+    all_completed = all_completed && last.status == RunStatus::Completed;
+    wall.push_back(last.wall_s);
+    rate.push_back(last.wall_s > 0.0 ? last.steps / last.wall_s : 0.0);
+  }
+  Sample logged;
+  if (with_log) {
+    logged = flyOnce(s, true);  // once, with the CsvLog sink `amfce run` uses
+    all_completed = all_completed && logged.status == RunStatus::Completed;
+  }
 
   const double wall_med = median(wall);
   std::printf("bench %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", req.scenario.c_str(), last.steps,
@@ -84,12 +95,14 @@ int runBenchCommand(const std::string& scenario, int repeats, bool with_log) {
               median(rate), 1e3 * wall_med, 1e3 * *std::min_element(wall.begin(), wall.end()),
               wall_med > 0.0 ? last.sim_s / wall_med : 0.0);
   if (with_log) {
-    const double wall_log_med = median(wall_log);
-    std::printf("  logging on:  %12.0f steps/s (median), %8.3f ms per mission (median, min %.3f), real-time x%.0f\n",
-                median(rate_log), 1e3 * wall_log_med, 1e3 * *std::min_element(wall_log.begin(), wall_log.end()),
-                wall_log_med > 0.0 ? last_log.sim_s / wall_log_med : 0.0);
-    std::printf("  logging overhead: %+.1f %% (CsvLog rows at simulation.log_rate, kept in memory)\n",
-                wall_med > 0.0 ? 100.0 * (wall_log_med / wall_med - 1.0) : 0.0);
+    std::printf("  logging on:  %12.0f steps/s (one run),  %8.3f ms per mission, real-time x%.0f\n",
+                logged.wall_s > 0.0 ? logged.steps / logged.wall_s : 0.0, 1e3 * logged.wall_s,
+                logged.wall_s > 0.0 ? logged.sim_s / logged.wall_s : 0.0);
+    auto pct = [&](double w) { return wall_med > 0.0 ? 100.0 * (w / wall_med - 1.0) : 0.0; };
+    std::printf("  logging overhead: %+.1f %% of the median (CsvLog rows at simulation.log_rate, in memory); "
+                "%+.1f %% in the first logged run of the process (row buffer faulted in)\n",
+                pct(logged.wall_s), pct(first_logged.wall_s));
+    std::printf("  formatting the rows as CSV text (CsvLog::text, after the run): %.3f ms\n", 1e3 * logged.format_s);
   }
   std::printf("  (figures compare only between runs on the same machine)\n");
   return all_completed ? 0 : 1;

@@ -17,11 +17,10 @@ double segmentArea(double rho, double c) {
 /// No-load torque T_0 (eq 24) opposing the blade's spin, smoothed through zero speed.
 double noLoadTorque(double T0, double speed) { return T0 * std::tanh(speed / 1.0); }
 
-/// Reaction of the branch on the saw tip in E (N): kerf or bark (Section 2.6, Figure 2). Out of
-/// line: only while the tip touches the branch (keeps the airborne derivative compact).
-inline Vec3 contactForceE(const CutState& cs, const ContactParams& cp, const BranchParams& br,
-                                             const Vec3& p_E, const Vec3& v_E, const Mat3& R_EB, const Vec3& omega_B,
-                                             const Vec3& tip_B) {
+/// Reaction of the branch on the saw tip in E (N): kerf or bark (Section 2.6, Figure 2); only
+/// while the tip touches the branch.
+inline Vec3 contactForceE(const CutState& cs, const ContactParams& cp, const BranchParams& br, const Vec3& p_E,
+                          const Vec3& v_E, const Mat3& R_EB, const Vec3& omega_B, const Vec3& tip_B) {
   Vec3 F_contact_E = Vec3::Zero();
   const Vec3 p_T = p_E + R_EB * tip_B;
   const Vec3 v_T = v_E + R_EB * omega_B.cross(tip_B);
@@ -50,10 +49,9 @@ inline Vec3 contactForceE(const CutState& cs, const ContactParams& cp, const Bra
 }
 
 /// Ground under the landing gear (z = 0 plane, NED), summed into `ground` (B frame, about the
-/// CoM). Out of line: only near the ground.
-inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear_B,
-                                            const Vec3& p_E, const Vec3& v_E, const Mat3& R_EB, const Mat3& R_BE,
-                                            const Vec3& omega_B, Wrench& ground) {
+/// CoM); only near the ground.
+inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear_B, const Vec3& p_E, const Vec3& v_E,
+                         const Mat3& R_EB, const Mat3& R_BE, const Vec3& omega_B, Wrench& ground) {
   for (const Vec3& g_B : gear_B) {
     const Vec3 p_g = p_E + R_EB * g_B;
     if (p_g.z() <= 0.0) continue;

@@ -53,10 +53,7 @@ struct ClosedLoop {
   }
 
   void restart() {
-    RigidBodyState s0;
-    s0.p_EB_E = sc.mission.start_position;
-    s0.q_EB = quaternionFromEuler({0.0, 0.0, sc.mission.start_yaw});
-    plant.reset(s0, RotorVec::Zero());
+    plant.reset(startState(sc.mission), RotorVec::Zero());
     controller.reset(plant.state().body, plant.state().w);
     mission.start(plant.time());
   }

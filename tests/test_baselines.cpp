@@ -18,17 +18,13 @@
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
+#include "flight_support.hpp"
 
 using namespace amfce;
+using amfce::testing_support::Flight;
+using amfce::testing_support::fly;
 
 namespace {
-
-struct Flight {
-  RunMetrics metrics;
-  CsvLog log;
-  std::map<std::string, int> col;
-  double at(std::size_t row, const char* name) const { return log.rows()[row][col.at(name)]; }
-};
 
 Config defaultConfig(const std::string& scenario = "hover") {
   SetupRequest req;
@@ -38,25 +34,6 @@ Config defaultConfig(const std::string& scenario = "hover") {
   const auto errors = resolveSetup(req, s);
   EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
   return s.config;
-}
-
-Flight fly(const std::string& scenario, const std::string& controller, double log_rate = 100.0) {
-  SetupRequest req;
-  req.scenario = scenario;
-  req.preset = "default";
-  req.sets = {"simulation.log_rate=" + std::to_string(log_rate)};
-  Setup s;
-  const auto errors = resolveSetup(req, s);
-  EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
-  auto ctl = makeController(controller, s.config);
-  EXPECT_TRUE(ctl != nullptr) << controller;
-  Flight f;
-  if (!ctl) return f;
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
-  sim.setLogSink(&f.log);
-  f.metrics = sim.run();
-  for (int i = 0; i < kLogColumns; ++i) f.col[logColumns()[i]] = i;
-  return f;
 }
 
 const std::vector<std::string> kBaselines{"pid", "smc"};
@@ -69,7 +46,7 @@ bool near(double value, double expected, double rel) { return std::fabs(value - 
 TEST(Baselines, CompleteHoverCircleAndCut) {
   for (const std::string& c : kBaselines) {
     for (const char* sc : {"hover", "circle", "cut"}) {
-      const Flight f = fly(sc, c);
+      const Flight f = fly(sc, c, "default", 100.0);
       EXPECT_EQ(f.metrics.status, RunStatus::Completed) << c << " " << sc << ": " << f.metrics.reason;
       if (std::string(sc) == "cut") {
         EXPECT_TRUE(f.metrics.cut.completed) << c;
@@ -83,7 +60,7 @@ TEST(Baselines, CompleteHoverCircleAndCut) {
 // reference 4 s after the step (until just before the next one), overshoot below 10 %.
 TEST(Baselines, HoverStepsSettle) {
   for (const std::string& c : kBaselines) {
-    const Flight f = fly("hover", c, 1000.0);
+    const Flight f = fly("hover", c, "default", 1000.0);
     ASSERT_EQ(f.metrics.status, RunStatus::Completed) << c << ": " << f.metrics.reason;
     const auto& rows = f.log.rows();
     struct Axis { const char* v; const char* ref; };

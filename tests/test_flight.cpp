@@ -9,35 +9,13 @@
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
+#include "flight_support.hpp"
 
 using namespace amfce;
+using amfce::testing_support::Flight;
+using amfce::testing_support::fly;
 
 namespace {
-
-struct Flight {
-  RunMetrics metrics;
-  CsvLog log;
-  std::map<std::string, int> col;
-  double at(std::size_t row, const char* name) const { return log.rows()[row][col.at(name)]; }
-};
-
-Flight fly(const std::string& scenario, const std::string& controller = "ndo_nftsm", const std::string& preset = "default",
-           double log_rate = 1000.0) {
-  SetupRequest req;
-  req.scenario = scenario;
-  req.preset = preset;
-  req.sets = {"simulation.log_rate=" + std::to_string(log_rate)};
-  Setup s;
-  const auto errors = resolveSetup(req, s);
-  EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
-  auto ctl = makeController(controller, s.config);
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
-  Flight f;
-  sim.setLogSink(&f.log);
-  f.metrics = sim.run();
-  for (int i = 0; i < kLogColumns; ++i) f.col[logColumns()[i]] = i;
-  return f;
-}
 
 double rad2deg(double r) { return r * kDegPerRad; }
 

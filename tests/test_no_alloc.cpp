@@ -135,10 +135,7 @@ struct ClosedLoop {
         plant(cfg.truth()),
         controller(cfg.controller, cfg.plant),
         mission(sc.mission, cfg.plant) {
-    RigidBodyState s0;
-    s0.p_EB_E = sc.mission.start_position;
-    s0.q_EB = quaternionFromEuler({0.0, 0.0, sc.mission.start_yaw});
-    plant.reset(s0, RotorVec::Zero());
+    plant.reset(startState(sc.mission), RotorVec::Zero());
     n_ctrl = std::max(1, static_cast<int>(std::lround(1.0 / (cfg.controller.rate_inner * plant.dt()))));
     controller.reset(plant.state().body, plant.state().w);
     mission.start(plant.time());

@@ -300,6 +300,13 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
   return out_;
 }
 
+RigidBodyState startState(const MissionSpec& spec) {
+  RigidBodyState s0;
+  s0.p_EB_E = spec.start_position;
+  s0.q_EB = quaternionFromEuler({0.0, 0.0, spec.start_yaw});
+  return s0;
+}
+
 // --- Built-in scenarios (the same missions as scenarios/*.yaml) ---
 
 MissionSpec hoverMission() {

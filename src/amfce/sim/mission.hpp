@@ -98,6 +98,9 @@ class Mission {
   bool saw_ = false;
 };
 
+/// The vehicle at rest at the mission's start pose (on the ground, level, at start_yaw).
+RigidBodyState startState(const MissionSpec& spec);
+
 /// The built-in scenarios' missions (also as YAML files under scenarios/).
 MissionSpec hoverMission();
 MissionSpec circleMission();

@@ -82,10 +82,7 @@ PhaseMetrics Simulation::PhaseAcc::result() const {
 
 Simulation::Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller)
     : cfg_(cfg), plant_(truth), mission_(mission, cfg.plant), controller_(controller) {
-  RigidBodyState s0;
-  s0.p_EB_E = mission.start_position;
-  s0.q_EB = quaternionFromEuler({0.0, 0.0, mission.start_yaw});
-  plant_.reset(s0, RotorVec::Zero());
+  plant_.reset(startState(mission), RotorVec::Zero());
 }
 
 void Simulation::fillRow(LogRow& r, const ControlOutput& co, const MissionOutput& mo,

@@ -261,7 +261,7 @@ RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const R
   Simulation sim(cfg, truth, mission, controller);
   GustWrench gust(s, truth);
   NoisyEstimator est(s);
-  sim.plant().setExternalWrench(&gust);
+  sim.engine().setExternalWrench(&gust);
   sim.setEstimator(&est);
   return sim.run();
 }

@@ -80,8 +80,13 @@ PhaseMetrics Simulation::PhaseAcc::result() const {
   return m;
 }
 
-Simulation::Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller)
-    : cfg_(cfg), plant_(truth), mission_(mission, cfg.plant), controller_(controller) {
+Simulation::Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller,
+                       std::unique_ptr<Engine> engine)
+    : cfg_(cfg),
+      engine_(engine ? std::move(engine) : std::make_unique<Plant>(truth)),
+      plant_(*engine_),
+      mission_(mission, cfg.plant),
+      controller_(controller) {
   plant_.reset(startState(mission), RotorVec::Zero());
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 
 #include "amfce/control/controller.hpp"
@@ -76,11 +77,14 @@ struct RunMetrics {
 class Simulation {
  public:
   /// `truth` are the plant's parameters (they may differ from the controller's nominal model).
-  Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller);
+  /// `engine` integrates them; null means the native plant. An engine given here must have been
+  /// built from `truth`.
+  Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller,
+             std::unique_ptr<Engine> engine = nullptr);
 
   void setLogSink(LogSink* sink) { sink_ = sink; }
   void setEstimator(StateEstimator* est) { estimator_ = est; }
-  Plant& plant() { return plant_; }
+  Engine& engine() { return *engine_; }
 
   /// Runs the mission to its end (or to an end condition).
   RunMetrics run();
@@ -95,7 +99,8 @@ class Simulation {
   void fillRow(LogRow& r, const ControlOutput& co, const MissionOutput& mo, const std::array<double, kChannels>& d) const;
 
   Config cfg_;
-  Plant plant_;
+  std::unique_ptr<Engine> engine_;
+  Engine& plant_;  // *engine_
   Mission mission_;
   Controller& controller_;
   PerfectEstimator perfect_;

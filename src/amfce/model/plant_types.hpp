@@ -1,0 +1,77 @@
+// Types shared by every physics engine: plant state, inputs, the force breakdown, faults.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "amfce/model/state.hpp"
+
+namespace amfce {
+
+/// Source of external force and torque (wind gusts, pushes); filled by later layers.
+class ExternalWrenchSource {
+ public:
+  virtual ~ExternalWrenchSource() = default;
+  /// Force on the CoM expressed in E (N) and torque about the CoM in B (N m) at time t (s).
+  virtual void wrench(double t, const RigidBodyState& s, Vec3& force_E, Vec3& torque_B) const = 0;
+};
+
+enum class ContactPhase : std::uint8_t {
+  None = 0,      // the saw tip touches nothing
+  Touching = 1,  // the tip presses on the bark with the saw stopped: unilateral normal force
+  InKerf = 2,    // the blade is in the cut: the tip is held at the kerf bottom (Section 2.6)
+};
+
+/// Hybrid (discrete) state of the saw-branch interaction.
+struct CutState {
+  ContactPhase phase = ContactPhase::None;
+  bool engaged = false;          // blade removing wood this step (fed against the kerf bottom, turning)
+  double feed_ratio = 0.0;       // [0, 1], share of P_c the feed force allows (contact.engage_force)
+  bool branch_cut = false;       // the cut is through; the upper part has fallen away
+  double cut_area = 0.0;         // m^2, removed cross-section
+  double depth = 0.0;            // m, kerf depth along the feed direction
+  double z_cut = 0.0;            // m, height (E) of the kerf
+  Vec3 entry_point_E = Vec3::Zero();  // m, where the blade entered the bark
+  Vec3 feed_dir_E = Vec3::UnitX();    // unit, horizontal, into the branch
+  double t_contact = -1.0;       // s, first touch with the saw running
+  double t_release = -1.0;       // s, cut through
+};
+
+struct PlantState {
+  RigidBodyState body{};
+  RotorVec w = RotorVec::Zero();  // rad/s, actual rotor speeds (1..6)
+  double saw_speed = 0.0;         // rad/s, blade speed Omega_c about its spin axis
+  CutState cut{};
+};
+
+struct PlantInput {
+  RotorVec w_cmd = RotorVec::Zero();  // rad/s, commanded rotor speeds (clamped to the limits)
+  bool saw_on = false;
+};
+
+/// Every force and torque acting on the body at the start of the last step:
+/// force in B on the CoM (N), torque in B about the CoM (N m).
+struct ForceBreakdown {
+  Wrench gravity;
+  Wrench main_rotors;      // thrust and drag torque (eq 13-14)
+  Wrench ducts;            // thrust and drag torque (eq 11-12, M15)
+  Wrench spin_up;          // -J_k w_dot_k s_k of every rotor (reaction of the rotor's acceleration)
+  Wrench gyro_rotors;      // -omega x J_R w_k s_k, main rotors (eq 20-23)
+  Wrench gyro_ducts;       // same, front ducts
+  Wrench gyro_saw;         // same, saw blade
+  Wrench saw_reaction;     // -(J_C beta_dot + T_0) s_saw (eq 24-25, M9)
+  Wrench cutting;          // main cutting force F_x at the tip (eq 26-28)
+  Wrench contact;          // kerf / bark reaction at the tip (Figure 2's reaction force)
+  Wrench ground;
+  Wrench aero;
+  Wrench external;
+  Wrench total;
+  Vec3 contact_force_E = Vec3::Zero();  // N, reaction on the vehicle at the tip, in E
+  double cutting_force = 0.0;           // N, F_x = P_c / v (eq 28)
+  double cutting_power = 0.0;           // W, P_c
+  double saw_motor_torque = 0.0;        // N m, T_R
+};
+
+enum class PlantStatus : std::uint8_t { Ok = 0, NonFinite = 1 };
+
+}  // namespace amfce

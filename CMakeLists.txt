@@ -13,6 +13,7 @@ option(AMFCE_BUILD_TESTS "Build the test suite" ON)
 option(AMFCE_BUILD_BENCH "Build the benchmarks" ON)
 option(AMFCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(AMFCE_FUZZ "Build the libFuzzer target (clang)" OFF)
+option(AMFCE_WITH_MUJOCO "Build the MuJoCo engine, export-mjcf and render" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -37,11 +38,24 @@ function(amfce_layer name)
   set_target_properties(amfce_${name} PROPERTIES LINKER_LANGUAGE CXX)
 endfunction()
 
+# The MuJoCo engine sits beside the native plant (it needs only core and model); the io layer,
+# which builds engines by name, is the first to depend on it.
 amfce_layer(core Eigen3::Eigen)
 amfce_layer(model amfce_core)
+set(amfce_engines)
+if(AMFCE_WITH_MUJOCO)
+  # Debian's mujocoConfig.cmake names an include directory of libqhull-dev that MuJoCo's public
+  # headers never use; the library and its headers are found directly instead.
+  find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
+  find_library(MUJOCO_LIBRARY mujoco REQUIRED)
+  amfce_layer(mujoco amfce_model ${MUJOCO_LIBRARY})
+  target_include_directories(amfce_mujoco PUBLIC ${MUJOCO_INCLUDE_DIR})
+  target_compile_definitions(amfce_mujoco PUBLIC AMFCE_WITH_MUJOCO=1)
+  set(amfce_engines amfce_mujoco)
+endif()
 amfce_layer(control amfce_model)
 amfce_layer(sim amfce_control)
-amfce_layer(io amfce_sim yaml-cpp)
+amfce_layer(io amfce_sim ${amfce_engines} yaml-cpp)
 
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
 add_executable(amfce ${app_srcs})

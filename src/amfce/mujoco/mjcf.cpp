@@ -1,0 +1,141 @@
+#include "amfce/mujoco/mjcf.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "amfce/model/airframe.hpp"
+
+namespace amfce::mj {
+namespace {
+
+/// Shortest decimal text that reads back to the same double.
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  // Prefer the shortest form that round-trips.
+  for (int prec = 6; prec < 17; ++prec) {
+    char b[32];
+    std::snprintf(b, sizeof(b), "%.*g", prec, v);
+    if (std::strtod(b, nullptr) == v) return b;
+  }
+  return buf;
+}
+std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
+
+}  // namespace
+
+std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
+  const Airframe af = makeAirframe(p);
+  const Mat3& J = af.inertia_B;
+  const BranchParams& br = p.branch;
+  const double rho = 0.5 * br.diameter;
+  const std::string solref = num(o.contact_time_constant) + " " + num(o.contact_damping_ratio);
+  const std::string veh_contact = " contype=\"" + std::to_string(kBitVehicle) + "\" conaffinity=\"" +
+                                  std::to_string(kBitStatic) + "\"";
+  const std::string static_contact = " contype=\"" + std::to_string(kBitStatic) + "\" conaffinity=\"" +
+                                     std::to_string(kBitVehicle | kBitCrown) + "\"";
+  std::string x;
+  x.reserve(8192);
+  x += "<!-- AMFCE scene generated from the parameter tree by amfce export-mjcf; do not edit by hand.\n"
+       "     World frame: x north, y west, z up (NED turned by pi about x). Vehicle body frame: FRD\n"
+       "     (the paper's B), origin at the CoM. Rotor, duct and saw wrenches are applied by the amfce\n"
+       "     engine through xfrc_applied; in a plain viewer the vehicle falls. -->\n";
+  x += "<mujoco model=\"amfce\">\n";
+  x += "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n";
+  x += "  <option timestep=\"" + num(o.timestep) + "\" integrator=\"" + o.integrator + "\" gravity=\"0 0 " +
+       num(-p.environment.gravity) + "\"/>\n";
+  x += "  <size nstack=\"200000\"/>\n";
+  x += "  <visual>\n    <global offwidth=\"" + std::to_string(o.render_width) + "\" offheight=\"" +
+       std::to_string(o.render_height) + "\"/>\n    <quality shadowsize=\"4096\"/>\n  </visual>\n";
+  x += "  <asset>\n"
+       "    <texture name=\"sky\" type=\"skybox\" builtin=\"gradient\" rgb1=\"0.55 0.7 0.9\" rgb2=\"0.95 0.97 1\" width=\"256\" height=\"256\"/>\n"
+       "    <texture name=\"grass\" type=\"2d\" builtin=\"checker\" rgb1=\"0.36 0.5 0.28\" rgb2=\"0.4 0.55 0.31\" width=\"512\" height=\"512\"/>\n"
+       "    <material name=\"ground\" texture=\"grass\" texrepeat=\"40 40\" reflectance=\"0\"/>\n"
+       "    <material name=\"frame\" rgba=\"0.15 0.15 0.17 1\"/>\n"
+       "    <material name=\"rotor\" rgba=\"0.2 0.45 0.85 0.45\"/>\n"
+       "    <material name=\"duct\" rgba=\"0.9 0.5 0.1 1\"/>\n"
+       "    <material name=\"steel\" rgba=\"0.75 0.75 0.78 1\" specular=\"0.8\" shininess=\"0.8\"/>\n"
+       "    <material name=\"bark\" rgba=\"0.42 0.3 0.18 1\"/>\n"
+       "  </asset>\n";
+  x += "  <default>\n    <geom contype=\"0\" conaffinity=\"0\" solref=\"" + solref + "\"/>\n  </default>\n";
+  x += "  <worldbody>\n";
+  x += "    <light name=\"sun\" pos=\"0 0 30\" dir=\"0.3 0.2 -1\" directional=\"true\" castshadow=\"true\" diffuse=\"0.8 0.8 0.8\"/>\n";
+  x += "    <geom name=\"ground\" type=\"plane\" size=\"60 60 0.1\" material=\"ground\"" + static_contact + "/>\n";
+
+  if (br.present) {
+    const Vec3 base_W = toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
+    // The stem: static, full height until the cut is through, then the stump (the engine resizes it).
+    x += "    <geom name=\"" + std::string(kStemGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
+         num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\"" +
+         static_contact + "/>\n";
+    // The kerf bottom: moved by the engine along the cut; the saw tip is connected to it in the kerf.
+    x += "    <body name=\"" + std::string(kKerfBody) + "\" mocap=\"true\" pos=\"" + vec(base_W) + "\"/>\n";
+    // The crown: the part above the kerf, parked (welded, hidden, no contacts) until it is cut free.
+    const double L = 0.5 * br.height;
+    const double m_c = o.wood_density * kPi * rho * rho * L;
+    const double Jt = m_c * (3.0 * rho * rho + L * L) / 12.0, Ja = 0.5 * m_c * rho * rho;
+    x += "    <body name=\"" + std::string(kCrownBody) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 1.5 * L)) + "\">\n";
+    x += "      <freejoint name=\"crown_root\"/>\n";
+    x += "      <inertial pos=\"0 0 0\" mass=\"" + num(m_c) + "\" diaginertia=\"" + num(Jt) + " " + num(Jt) + " " +
+         num(Ja) + "\"/>\n";
+    x += "      <geom name=\"" + std::string(kCrownGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
+         num(0.5 * L) + "\" material=\"bark\" rgba=\"0.42 0.3 0.18 0\"/>\n";
+    x += "    </body>\n";
+  }
+
+  // The vehicle. Body frame = B (FRD), origin at the CoM.
+  x += "    <body name=\"" + std::string(kVehicleBody) + "\" pos=\"0 0 1\" quat=\"0 1 0 0\">\n";
+  x += "      <freejoint name=\"amfce_root\"/>\n";
+  x += "      <inertial pos=\"0 0 0\" mass=\"" + num(af.mass) + "\" fullinertia=\"" + num(J(0, 0)) + " " +
+       num(J(1, 1)) + " " + num(J(2, 2)) + " " + num(J(0, 1)) + " " + num(J(0, 2)) + " " + num(J(1, 2)) + "\"/>\n";
+  const Vec3 o_B = -p.vehicle.com_offset;  // geometric centre from the CoM
+  x += "      <geom name=\"frame\" type=\"box\" size=\"0.3 0.22 0.08\" pos=\"" + vec(o_B) + "\" material=\"frame\"/>\n";
+  for (int k = 0; k < kMainRotors; ++k) {
+    const SpinningPart& r = af.rotors[k];
+    x += "      <geom name=\"arm" + std::to_string(k + 1) + "\" type=\"capsule\" size=\"0.025\" fromto=\"" + vec(o_B) +
+         " " + vec(r.position_B) + "\" material=\"frame\"/>\n";
+    x += "      <geom name=\"rotor" + std::to_string(k + 1) + "\" type=\"cylinder\" size=\"0.36 0.006\" pos=\"" +
+         vec(r.position_B - Vec3(0, 0, 0.08)) + "\" material=\"rotor\"/>\n";
+    x += "      <site name=\"rotor" + std::to_string(k + 1) + "\" pos=\"" + vec(r.position_B) + "\" size=\"0.02\"/>\n";
+  }
+  for (int j = 0; j < kDucts; ++j) {
+    const SpinningPart& r = af.rotors[kMainRotors + j];
+    const std::string id = std::to_string(kMainRotors + j + 1);
+    x += "      <geom name=\"duct_arm" + id + "\" type=\"capsule\" size=\"0.02\" fromto=\"" + vec(o_B) + " " +
+         vec(r.position_B) + "\" material=\"frame\"/>\n";
+    x += "      <geom name=\"duct" + id + "\" type=\"cylinder\" size=\"0.1 0.08\" fromto=\"" +
+         vec(r.position_B - Vec3(0.08, 0, 0)) + " " + vec(r.position_B + Vec3(0.08, 0, 0)) + "\" material=\"duct\"/>\n";
+    x += "      <site name=\"duct" + id + "\" pos=\"" + vec(r.position_B) + "\" size=\"0.02\"/>\n";
+  }
+  // Saw: boom from the frame to the hub, horizontal blade about -Z_B, tip sphere (the contact).
+  x += "      <geom name=\"saw_boom\" type=\"capsule\" size=\"0.03\" fromto=\"" + vec(o_B) + " " +
+       vec(af.saw_hub_B) + "\" material=\"frame\"/>\n";
+  x += "      <geom name=\"blade\" type=\"cylinder\" size=\"" + num(p.saw.blade_radius) + " " + num(0.5 * p.saw.kerf) +
+       "\" pos=\"" + vec(af.saw_hub_B) + "\" material=\"steel\"/>\n";
+  x += "      <geom name=\"" + std::string(kSawTipGeom) + "\" type=\"sphere\" size=\"" + num(0.5 * p.saw.kerf) +
+       "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\"" + veh_contact + "/>\n";
+  x += "      <site name=\"saw_tip\" pos=\"" + vec(af.saw_tip_B) + "\" size=\"0.01\"/>\n";
+  // Landing gear: spheres whose lowest point is the gear point.
+  constexpr double kGearRadius = 0.02;
+  for (int k = 0; k < 4; ++k) {
+    x += "      <geom name=\"gear" + std::to_string(k + 1) + "\" type=\"sphere\" size=\"" + num(kGearRadius) +
+         "\" pos=\"" + vec(af.gear_B[k] - Vec3(0, 0, kGearRadius)) + "\" material=\"frame\"" + veh_contact + "/>\n";
+    x += "      <geom name=\"leg" + std::to_string(k + 1) + "\" type=\"capsule\" size=\"0.015\" fromto=\"" +
+         vec(Vec3(0.5 * af.gear_B[k].x(), 0.5 * af.gear_B[k].y(), 0.0) + o_B) + " " +
+         vec(af.gear_B[k] - Vec3(0, 0, kGearRadius)) + "\" material=\"frame\"/>\n";
+  }
+  x += "    </body>\n";
+  x += "  </worldbody>\n";
+  x += "  <equality>\n";
+  if (br.present) {
+    x += "    <connect name=\"" + std::string(kKerfHold) + "\" body1=\"" + kVehicleBody + "\" body2=\"" + kKerfBody +
+         "\" anchor=\"" + vec(af.saw_tip_B) + "\" active=\"false\" solref=\"" + solref + "\"/>\n";
+    x += "    <weld name=\"" + std::string(kCrownPark) + "\" body1=\"" + kCrownBody + "\" active=\"true\"/>\n";
+  }
+  x += "  </equality>\n";
+  x += "</mujoco>\n";
+  return x;
+}
+
+}  // namespace amfce::mj

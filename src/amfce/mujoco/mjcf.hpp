@@ -1,0 +1,57 @@
+// MJCF (MuJoCo's XML model format) generated from the parameter tree: the vehicle, its rotor,
+// duct and saw sites, the branch (a static stem, a crown that falls away when cut through) and
+// the ground. Never maintained by hand: `amfce export-mjcf` prints this text.
+//
+// Frames. MuJoCo's world W is the paper's NED frame E turned by pi about its x axis (x north,
+// y west, z up), so that viewers show the ground below and the sky above: v_W = T v_E with
+// T = diag(1, -1, -1). The vehicle body's frame is the paper's FRD body frame B itself, with
+// its origin at the CoM, so every body-frame quantity (inertia, sites, forces) is written
+// unchanged. Free-joint coordinates: position p_W = T p_E, quaternion q_WB = q_T (x) q_EB with
+// q_T = (0, 1, 0, 0), linear velocity T v_E, angular velocity omega_B (MuJoCo keeps a free
+// joint's angular velocity in the body frame).
+#pragma once
+
+#include <string>
+
+#include "amfce/core/math.hpp"
+#include "amfce/model/params.hpp"
+#include "amfce/model/state.hpp"
+
+namespace amfce::mj {
+
+/// Names the engine and the renderer look up in the compiled model.
+inline constexpr const char* kVehicleBody = "amfce";
+inline constexpr const char* kSawTipGeom = "saw_tip";
+inline constexpr const char* kStemGeom = "stem";
+inline constexpr const char* kCrownBody = "crown";
+inline constexpr const char* kCrownGeom = "crown";
+inline constexpr const char* kKerfBody = "kerf";
+inline constexpr const char* kKerfHold = "kerf_hold";    // connect: saw tip - kerf bottom
+inline constexpr const char* kCrownPark = "crown_park";  // weld: crown held until the cut is through
+
+/// Contact bits (contype / conaffinity): ground and stem, vehicle, fallen crown.
+inline constexpr int kBitStatic = 1;
+inline constexpr int kBitVehicle = 2;
+inline constexpr int kBitCrown = 4;
+
+struct MjcfOptions {
+  double timestep = 1e-3;          // s, MuJoCo's step (the engine uses integrator.dt / substeps)
+  const char* integrator = "RK4";  // MuJoCo integrator name
+  double wood_density = 700.0;     // kg/m^3, green wood: mass of the crown that falls
+  double contact_time_constant = 0.02;  // s, solref[0] of the saw-branch contacts and the kerf hold
+  double contact_damping_ratio = 1.0;   // -, solref[1]
+  int render_width = 1280;         // px, offscreen buffer
+  int render_height = 720;         // px
+};
+
+/// The MJCF text of the scene for `p` (a complete <mujoco> document).
+std::string buildMjcf(const PlantParams& p, const MjcfOptions& o = {});
+
+inline Vec3 toWorld(const Vec3& v_E) { return Vec3(v_E.x(), -v_E.y(), -v_E.z()); }
+inline Vec3 fromWorld(const Vec3& v_W) { return Vec3(v_W.x(), -v_W.y(), -v_W.z()); }
+/// q_WB = q_T (x) q_EB, q_T = (0, 1, 0, 0): (w, x, y, z) -> (-x, w, -z, y).
+inline Quat toWorld(const Quat& q_EB) { return Quat(-q_EB.x(), q_EB.w(), -q_EB.z(), q_EB.y()); }
+/// Inverse of toWorld(Quat): q_EB = q_T^-1 (x) q_WB, q_T^-1 = (0, -1, 0, 0).
+inline Quat fromWorld(const Quat& q_WB) { return Quat(q_WB.x(), -q_WB.w(), q_WB.z(), -q_WB.y()); }
+
+}  // namespace amfce::mj

@@ -65,6 +65,7 @@ int cmdList() {
 
 struct RunOptions {
   std::string controller = "ndo_nftsm";
+  std::string engine = "native";
   std::string out;
   bool out_given = false;  // --out was on the command line (an empty value is then an error)
   std::string seed_text = "0";
@@ -111,6 +112,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   const std::string controller_error =
       "error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + controller_names;
   if (!controller_known) errors.push_back(controller_error);
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) errors.push_back(e);
   Setup s;
   const auto setup_errors = resolveSetup(req, s);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
@@ -131,12 +133,19 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
 
   RunMetrics m;
   try {
-    Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
+    const PlantParams truth = s.config.truth();
+    std::string engine_error;
+    auto engine = makeEngine(opt.engine, truth, engine_error);
+    if (!engine) {
+      cleanUp();
+      return printErrors({engine_error});
+    }
+    Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(engine));
     CsvLog log;
     sim.setLogSink(&log);
     m = sim.run();
 
-    RunInfo info{s.scenario.name, opt.controller, req.preset, "native", opt.seed};
+    RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed};
     for (const auto& [name, text] : {std::pair<std::string, std::string>{"config.yaml", dumpYaml(s.config)},
                                      {"log.csv", log.text()},
                                      {"metrics.json", metricsJson(info, m)}}) {
@@ -152,8 +161,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     throw;
   }
   if (!opt.quiet) {
-    std::printf("%-10s %-10s %-8s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(), opt.controller.c_str(),
-                req.preset.c_str(), runStatusName(m.status), m.sim_time_s, m.wall_time_s);
+    std::printf("%-10s %-10s %-8s %-7s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(),
+                opt.controller.c_str(), req.preset.c_str(), opt.engine.c_str(), runStatusName(m.status), m.sim_time_s,
+                m.wall_time_s);
     if (!m.reason.empty()) std::printf("  reason: %s\n", m.reason.c_str());
     std::printf("  %-12s %10s %10s %11s %11s\n", "phase", "pos rms m", "pos max m", "att rms deg", "att max deg");
     auto line = [](const char* n, const PhaseMetrics& p) {
@@ -191,6 +201,7 @@ int main(int argc, char** argv) {
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
   run->add_option("--controller", run_opt.controller, "controller (amfce list)");
+  run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)");
   run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
   CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
   run->add_option("--log-rate", run_opt.log_rate, "log rows per second (default 100)");

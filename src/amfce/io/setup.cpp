@@ -1,5 +1,10 @@
 #include "amfce/io/setup.hpp"
 
+#include "amfce/model/plant.hpp"
+#ifdef AMFCE_WITH_MUJOCO
+#include "amfce/mujoco/mujoco_engine.hpp"
+#endif
+
 #include <filesystem>
 
 #include "amfce/control/linear_smc.hpp"
@@ -13,6 +18,38 @@ namespace {
 bool sameGains(const ChannelSet& a, const ChannelSet& b) { return dumpYaml(a) == dumpYaml(b); }
 
 }  // namespace
+
+std::vector<std::string> engineNames() {
+#ifdef AMFCE_WITH_MUJOCO
+  return {"native", "mujoco"};
+#else
+  return {"native"};
+#endif
+}
+
+std::string checkEngineName(const std::string& name) {
+  std::string names;
+  for (const auto& n : engineNames()) {
+    if (n == name) return "";
+    names += (names.empty() ? "" : ", ") + n;
+  }
+  return "error: --engine: key 'engine' = " + name + ": must be one of: " + names +
+         (name == "mujoco" ? " (this build has no MuJoCo)" : "");
+}
+
+std::unique_ptr<Engine> makeEngine(const std::string& name, const PlantParams& truth, std::string& error) {
+  error = checkEngineName(name);
+  if (!error.empty()) return nullptr;
+  if (name == "native") return std::make_unique<Plant>(truth);
+#ifdef AMFCE_WITH_MUJOCO
+  try {
+    return std::make_unique<mj::MujocoEngine>(truth);
+  } catch (const std::exception& e) {
+    error = std::string("error: --engine: key 'engine' = mujoco: ") + e.what();
+  }
+#endif
+  return nullptr;
+}
 
 std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm", "pid", "smc"}; }
 

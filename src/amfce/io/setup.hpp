@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "amfce/control/controller.hpp"
+#include "amfce/model/engine.hpp"
 #include "amfce/io/scenario_io.hpp"
 #include "amfce/sim/config.hpp"
 
@@ -31,5 +32,13 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out);
 std::vector<std::string> controllerNames();
 /// nullptr if the name is unknown.
 std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg);
+
+/// The physics engines of this build: "native", and "mujoco" when built with MuJoCo.
+std::vector<std::string> engineNames();
+/// The engine `name` integrating `truth`; nullptr and a one-line `error` (naming the key, the
+/// value and the rule) if the name is unknown or the engine cannot be built.
+std::unique_ptr<Engine> makeEngine(const std::string& name, const PlantParams& truth, std::string& error);
+/// The one-line error for an --engine value, empty when it names an engine of this build.
+std::string checkEngineName(const std::string& name);
 
 }  // namespace amfce

@@ -175,6 +175,23 @@ void Plant::rotorStage(const RotorVec& w_cmd, const RotorVec& decay, RotorStage&
   out.rotor_torque_B += out.spin_up_torque_B;
 }
 
+Plant::SawTorques Plant::sawTorques(double saw_speed, const PlantInput& u) const {
+  const SawParams& sp = p_.saw;
+  SawTorques st;
+  st.T0 = noLoadTorque(sp.no_load_torque, saw_speed);
+  st.T_R = u.saw_on ? clamp(sp.no_load_torque + sp.speed_gain * (sp.speed_ref - saw_speed), 0.0, sp.torque_max) : 0.0;
+  if (x_.cut.engaged) {
+    // eq 28: F_x = P_c / v with v the rim speed; the power fades out if the blade bogs down.
+    const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+    st.P_c = sp.cutting_power * ratio * x_.cut.feed_ratio;  // the power the cut takes this step
+    const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
+    st.F_x = st.P_c / v_rim;
+  }
+  const double T_cut = st.F_x * sp.blade_radius;
+  st.acc = (st.T_R - st.T0 - T_cut) / sp.spin_inertia;
+  return st;
+}
+
 Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u,
                            ForceBreakdown* out) const {
   const Vec3 v_E = x.segment<3>(3);
@@ -189,7 +206,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
   const Wrench& main = rs.main;
   const Wrench& ducts = rs.ducts;
   spin_up.torque_B = rs.spin_up_torque_B;
-  gravity.force_B = R_BE * Vec3(0.0, 0.0, m * p_.environment.gravity);
+  if (!cosim_) gravity.force_B = R_BE * Vec3(0.0, 0.0, m * p_.environment.gravity);
 
   // Gyroscopic torque of a part spinning at w about s: -omega x (J w s) (eq 20-23, M8); the
   // cross products of all rotors at once (component j of omega x h_k is element k of g[j]).
@@ -210,24 +227,15 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
 
   // Saw blade (eq 24-25, M9): J_C Omega_dot = T_R - T_0 - T_cut, reaction -(J_C Omega_dot + T_0) s.
   const SawParams& sp = p_.saw;
-  const double T0 = noLoadTorque(sp.no_load_torque, saw_speed);
-  const double T_R = u.saw_on ? clamp(sp.no_load_torque + sp.speed_gain * (sp.speed_ref - saw_speed), 0.0, sp.torque_max)
-                              : 0.0;
-  double F_x = 0.0, P_c = 0.0;
+  const SawTorques st = sawTorques(saw_speed, u);
+  const double T0 = st.T0, T_R = st.T_R, F_x = st.F_x, P_c = st.P_c, saw_acc = st.acc;
   const Vec3 tip_B = af_.saw_tip_B;
   const CutState& cs = x_.cut;
   if (cs.engaged) {
-    // eq 28: F_x = P_c / v with v the rim speed; the power fades out if the blade bogs down.
-    const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
-    P_c = sp.cutting_power * ratio * cs.feed_ratio;  // the power the cut takes this step
-    const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
-    F_x = P_c / v_rim;
     // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
     cutting.force_B = F_x * cut_dir_B_;
     cutting.torque_B = tip_B.cross(cutting.force_B);  // eq 26-27: F_x l_s about Z_B
   }
-  const double T_cut = F_x * sp.blade_radius;
-  const double saw_acc = (T_R - T0 - T_cut) / sp.spin_inertia;
   saw_reac.torque_B = -(sp.spin_inertia * saw_acc + T0) * af_.saw.spin_axis_B;
   {
     // -omega x (J_C Omega_c s), negated per component (exact, as the vector negation) so the
@@ -238,7 +246,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
 
   // Saw-tip contact with the branch (Section 2.6, Figure 2).
   Vec3 F_contact_E = Vec3::Zero();
-  const bool contact_on = cs.phase != ContactPhase::None;
+  const bool contact_on = !cosim_ && cs.phase != ContactPhase::None;
   if (contact_on) {
     F_contact_E = contactForceE(cs, p_.contact, p_.branch, x.segment<3>(0), v_E, R_EB, omega_B, tip_B);
     contact.force_B = R_BE * F_contact_E;
@@ -247,7 +255,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
 
   // Ground under the landing gear (z = 0 plane, NED). Skipped when the CoM is higher above the
   // ground than any gear point can reach (|R g_B| = |g_B|): every point would be skipped below.
-  const bool ground_on = p_.ground.enabled && !(x[2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
+  const bool ground_on = !cosim_ && p_.ground.enabled && !(x[2] < -(1.0 + 1e-6) * gear_reach_ - 1e-9);
   if (ground_on) {
     groundWrench(p_.ground, af_.gear_B, x.segment<3>(0), v_E, R_EB, R_BE, omega_B, ground);
   }
@@ -436,6 +444,34 @@ void Plant::updateCut(const PlantInput& u, double h) {
       cs.depth = depthFromArea(cs.cut_area, cs.depth);
     }
   }
+}
+
+Wrench Plant::coSimulationWrench(const PlantInput& u) {
+  cosim_ = true;
+  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  w_start_ = x_.w;
+  rotorStage(w_cmd, decay_none_, stage_[0]);
+  rotorStage(w_cmd, decay_half_, stage_[1]);
+  rotorStage(w_cmd, decay_full_, stage_[2]);
+  const X x0 = pack();
+  derivative(x0, 0.0, stage_[0], u, &forces_);  // the breakdown at the start of the substep
+  ForceBreakdown mid;
+  derivative(x0, 0.5 * h_, stage_[1], u, &mid);  // the rotors at mid-substep: a held wrench of 2nd order
+  cosim_ = false;
+  return mid.total;
+}
+
+void Plant::coSimulationAdvance(const PlantInput& u, const RigidBodyState& body) {
+  // Saw speed by RK4 on its own equation (it does not depend on the body state).
+  const double s0 = x_.saw_speed;
+  const double a1 = sawTorques(s0, u).acc;
+  const double a2 = sawTorques(s0 + 0.5 * h_ * a1, u).acc;
+  const double a3 = sawTorques(s0 + 0.5 * h_ * a2, u).acc;
+  const double a4 = sawTorques(s0 + h_ * a3, u).acc;
+  x_.saw_speed = s0 + (h_ / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+  x_.w = stage_[2].w;  // exact ZOH of the rotor lag over the substep
+  x_.body = body;
+  t_ += h_;
 }
 
 PlantStatus Plant::step(const PlantInput& u) {

@@ -40,6 +40,21 @@ class Plant final : public Engine {
   const PlantParams& params() const override { return p_; }
   void setExternalWrench(const ExternalWrenchSource* src) override { external_ = src; }
 
+  // --- For an engine that integrates the rigid body and resolves the contacts itself (mujoco/),
+  // one substep (dt / integrator.substeps) at a time. Its state is copied into mutableState()
+  // before each substep. ---
+  /// The wrench on the body (B, about the CoM) of every source such an engine does not model:
+  /// rotors, ducts, spin-up, gyroscopic terms, saw reaction, cutting force, drag and the external
+  /// source; not gravity, ground or the saw-branch contact. Rotor speeds at the middle of the
+  /// substep (the wrench is held over it). forces() gets the same sources at its start.
+  Wrench coSimulationWrench(const PlantInput& u);
+  /// Ends the substep begun by coSimulationWrench: rotor speeds by the exact lag, the saw speed by
+  /// RK4 of its own equation, the body as the other engine integrated it; time += substep().
+  void coSimulationAdvance(const PlantInput& u, const RigidBodyState& body);
+  double substep() const { return h_; }
+  /// Kerf depth (m) along the feed for a removed cross-section `area` (m^2), Newton from `guess`.
+  double depthFromArea(double area, double guess) const;
+
   /// Saw-tip position in E (m).
   Vec3 sawTipE() const;
   /// Hover speed of each main rotor (rad/s).
@@ -63,11 +78,18 @@ class Plant final : public Engine {
   // Time derivative at stage time tau (s) into the step; fills `out` when non-null.
   X derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u, ForceBreakdown* out) const;
   void updateCut(const PlantInput& u, double h);
-  double depthFromArea(double area, double guess) const;
+  struct SawTorques {
+    double T0 = 0.0, T_R = 0.0;   // N m, no-load and motor torque
+    double F_x = 0.0, P_c = 0.0;  // N, W: cutting force and power (0 unless engaged)
+    double acc = 0.0;             // rad/s^2, blade acceleration
+  };
+  /// The saw blade's equation (eq 24-25, 28) at blade speed saw_speed with the cut state held.
+  SawTorques sawTorques(double saw_speed, const PlantInput& u) const;
 
   PlantParams p_;
   Airframe af_;
   const ExternalWrenchSource* external_ = nullptr;
+  bool cosim_ = false;       // inside coSimulationWrench: gravity, ground and contact left to the other engine
   double t_ = 0.0;
   double dt_ = 1e-3;
   double h_ = 1e-3;  // substep

@@ -58,7 +58,7 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
        "    <material name=\"steel\" rgba=\"0.75 0.75 0.78 1\" specular=\"0.8\" shininess=\"0.8\"/>\n"
        "    <material name=\"bark\" rgba=\"0.42 0.3 0.18 1\"/>\n"
        "  </asset>\n";
-  x += "  <default>\n    <geom contype=\"0\" conaffinity=\"0\" solref=\"" + solref + "\"/>\n  </default>\n";
+  x += "  <default>\n    <geom contype=\"0\" conaffinity=\"0\"/>\n  </default>\n";
   x += "  <worldbody>\n";
   x += "    <light name=\"sun\" pos=\"0 0 30\" dir=\"0.3 0.2 -1\" directional=\"true\" castshadow=\"true\" diffuse=\"0.8 0.8 0.8\"/>\n";
   x += "    <geom name=\"ground\" type=\"plane\" size=\"60 60 0.1\" material=\"ground\"" + static_contact + "/>\n";
@@ -67,10 +67,26 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
     const Vec3 base_W = toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
     // The stem: static, full height until the cut is through, then the stump (the engine resizes it).
     x += "    <geom name=\"" + std::string(kStemGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
-         num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\"" +
-         static_contact + "/>\n";
-    // The kerf bottom: moved by the engine along the cut; the saw tip is connected to it in the kerf.
-    x += "    <body name=\"" + std::string(kKerfBody) + "\" mocap=\"true\" pos=\"" + vec(base_W) + "\"/>\n";
+         num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\" solref=\"" +
+         solref + "\"" + static_contact + "/>\n";
+    // The kerf: a mocap body the engine keeps at the kerf bottom (x along the feed, z up). Its
+    // boxes collide only with the saw tip and only while the blade is in the kerf: the bottom
+    // ahead of the tip (unilateral along the feed), the roof and floor of the slot and its two
+    // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf.
+    {
+      const double r = 0.5 * p.saw.kerf, a = 0.005, L = o.kerf_slot_length;
+      const std::string kc = " contype=\"" + std::to_string(kBitKerf) + "\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
+      x += "    <body name=\"" + std::string(kKerfBody) + "\" mocap=\"true\" pos=\"" + vec(base_W) + "\">\n";
+      const Vec3 pos[5] = {Vec3(r + a, 0, 0), Vec3(-0.5 * L, 0, r + a), Vec3(-0.5 * L, 0, -r - a),
+                           Vec3(-0.5 * L, r + a, 0), Vec3(-0.5 * L, -r - a, 0)};
+      const Vec3 size[5] = {Vec3(a, 0.05, 0.05), Vec3(0.5 * L + 2 * a, 0.05, a), Vec3(0.5 * L + 2 * a, 0.05, a),
+                            Vec3(0.5 * L + 2 * a, a, r), Vec3(0.5 * L + 2 * a, a, r)};
+      for (int k = 0; k < 5; ++k) {
+        x += "      <geom name=\"" + std::string(kKerfGeoms[k]) + "\" type=\"box\" pos=\"" + vec(pos[k]) + "\" size=\"" +
+             vec(size[k]) + "\"" + kc + "/>\n";
+      }
+      x += "    </body>\n";
+    }
     // The crown: the part above the kerf, parked (welded, hidden, no contacts) until it is cut free.
     const double L = 0.5 * br.height;
     const double m_c = o.wood_density * kPi * rho * rho * L;
@@ -114,7 +130,7 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x += "      <geom name=\"blade\" type=\"cylinder\" size=\"" + num(p.saw.blade_radius) + " " + num(0.5 * p.saw.kerf) +
        "\" pos=\"" + vec(af.saw_hub_B) + "\" material=\"steel\"/>\n";
   x += "      <geom name=\"" + std::string(kSawTipGeom) + "\" type=\"sphere\" size=\"" + num(0.5 * p.saw.kerf) +
-       "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\"" + veh_contact + "/>\n";
+       "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\" solref=\"" + solref + "\"" + veh_contact + "/>\n";
   x += "      <site name=\"saw_tip\" pos=\"" + vec(af.saw_tip_B) + "\" size=\"0.01\"/>\n";
   // Landing gear: spheres whose lowest point is the gear point.
   constexpr double kGearRadius = 0.02;
@@ -129,8 +145,6 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x += "  </worldbody>\n";
   x += "  <equality>\n";
   if (br.present) {
-    x += "    <connect name=\"" + std::string(kKerfHold) + "\" body1=\"" + kVehicleBody + "\" body2=\"" + kKerfBody +
-         "\" anchor=\"" + vec(af.saw_tip_B) + "\" active=\"false\" solref=\"" + solref + "\"/>\n";
     x += "    <weld name=\"" + std::string(kCrownPark) + "\" body1=\"" + kCrownBody + "\" active=\"true\"/>\n";
   }
   x += "  </equality>\n";

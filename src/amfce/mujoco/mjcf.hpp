@@ -26,20 +26,27 @@ inline constexpr const char* kStemGeom = "stem";
 inline constexpr const char* kCrownBody = "crown";
 inline constexpr const char* kCrownGeom = "crown";
 inline constexpr const char* kKerfBody = "kerf";
-inline constexpr const char* kKerfHold = "kerf_hold";    // connect: saw tip - kerf bottom
 inline constexpr const char* kCrownPark = "crown_park";  // weld: crown held until the cut is through
+/// The kerf's geoms (boxes of the mocap body "kerf", x along the feed, z up): the kerf bottom
+/// ahead of the tip and the four walls of the slot around it.
+inline constexpr const char* kKerfGeoms[5] = {"kerf_bottom", "kerf_roof", "kerf_floor", "kerf_left", "kerf_right"};
 
 /// Contact bits (contype / conaffinity): ground and stem, vehicle, fallen crown.
 inline constexpr int kBitStatic = 1;
 inline constexpr int kBitVehicle = 2;
 inline constexpr int kBitCrown = 4;
+inline constexpr int kBitKerf = 8;
 
 struct MjcfOptions {
   double timestep = 1e-3;          // s, MuJoCo's step (the engine uses integrator.dt / substeps)
   const char* integrator = "RK4";  // MuJoCo integrator name
   double wood_density = 700.0;     // kg/m^3, green wood: mass of the crown that falls
-  double contact_time_constant = 0.02;  // s, solref[0] of the saw-branch contacts and the kerf hold
-  double contact_damping_ratio = 1.0;   // -, solref[1]
+  // Saw-branch contacts (bark and kerf): MuJoCo's contacts are mass-normalised (one natural
+  // frequency ~1/(0.95 tau) in every direction); tau = 8 ms gives the native contact's
+  // across-feed frequency (2e4 N/m on the tip's 1.3 kg: 124 rad/s). docs/engines.md.
+  double contact_time_constant = 0.008;  // s, solref[0]
+  double contact_damping_ratio = 1.0;    // -, solref[1]
+  double kerf_slot_length = 0.05;        // m, slot walls behind the kerf bottom (> diameter + release distance)
   int render_width = 1280;         // px, offscreen buffer
   int render_height = 720;         // px
 };

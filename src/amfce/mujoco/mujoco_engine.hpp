@@ -19,9 +19,11 @@ namespace amfce::mj {
 
 /// Measurements of the contact as MuJoCo resolves it (for tests and logs).
 struct ContactReadout {
-  Vec3 kerf_force_E = Vec3::Zero();  // N, the kerf hold's force on the vehicle at the tip, in E
-  Vec3 bark_force_E = Vec3::Zero();  // N, bark contacts' force on the vehicle at the tip, in E
-  int contacts = 0;                  // MuJoCo contacts this step
+  Vec3 tip_force_E = Vec3::Zero();  // N, the branch's force on the vehicle at the saw tip (bark or kerf), in E
+  double feed_force = 0.0;          // N, normal force of the kerf bottom on the tip
+  double feed_penetration = 0.0;    // m, the tip's penetration into the kerf bottom
+  bool bark = false;                // the tip touches the bark
+  int contacts = 0;                 // MuJoCo contacts this step
 };
 
 class MujocoEngine final : public Engine {
@@ -53,7 +55,10 @@ class MujocoEngine final : public Engine {
  private:
   void readBody();
   void writeBody(const RigidBodyState& s);
-  void updateCut(double h);
+  void readContacts();
+  void updateCut(const PlantInput& u);
+  void placeKerf();
+  void setKerf(bool in_kerf);
   void releaseCrown();
 
   Plant forces_model_;  // the native models of rotors, ducts, saw and cutting (its state mirrors ours)
@@ -61,7 +66,9 @@ class MujocoEngine final : public Engine {
   mjModel_* m_ = nullptr;
   mjData_* d_ = nullptr;
   int body_ = -1, tip_geom_ = -1, stem_geom_ = -1, crown_body_ = -1, crown_geom_ = -1, kerf_body_ = -1;
-  int kerf_eq_ = -1, park_eq_ = -1, crown_qpos_ = -1, crown_dof_ = -1;
+  int kerf_geom_[5] = {-1, -1, -1, -1, -1};
+  int park_eq_ = -1, crown_qpos_ = -1, crown_dof_ = -1;
+  double stem_size0_[3] = {0, 0, 0}, stem_pos0_[3] = {0, 0, 0}, stem_rbound0_ = 0.0;  // as compiled
   double t_ = 0.0, dt_ = 1e-3, h_ = 1e-3;
   int substeps_ = 1;
   PlantState x_{};

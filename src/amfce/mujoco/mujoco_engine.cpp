@@ -1,0 +1,373 @@
+#include "amfce/mujoco/mujoco_engine.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+
+namespace amfce::mj {
+namespace {
+
+// MuJoCo's default handlers print and write a log file, and its error handler exits the
+// process; a library may do neither. Errors become exceptions, warnings are read from
+// mjData::warning after each step.
+[[noreturn]] void throwError(const char* msg) { throw std::runtime_error(std::string("MuJoCo: ") + msg); }
+void ignoreWarning(const char*) {}
+
+void installHandlers() {
+  mju_user_error = throwError;
+  mju_user_warning = ignoreWarning;
+}
+
+mjModel* compile(const std::string& xml) {
+  installHandlers();
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "amfce.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
+    throw std::runtime_error("MuJoCo: cannot hold the model text in memory");
+  }
+  const int i = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
+  char err[1024] = "";
+  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
+  mj_deleteVFS(vfs.get());
+  if (m == nullptr) throw std::runtime_error(std::string("MuJoCo could not compile the generated model: ") + err);
+  return m;
+}
+
+int findId(const mjModel* m, int type, const char* name) {
+  const int id = mj_name2id(m, type, name);
+  if (id < 0) throw std::runtime_error(std::string("MuJoCo model lacks '") + name + "'");
+  return id;
+}
+
+Vec3 vec3(const mjtNum* v) { return Vec3(v[0], v[1], v[2]); }
+
+}  // namespace
+
+MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : forces_model_(p) {
+  dt_ = p.integrator.dt;
+  substeps_ = p.integrator.substeps;
+  h_ = forces_model_.substep();
+  MjcfOptions opt = o;
+  opt.timestep = h_;
+  xml_ = buildMjcf(p, opt);
+  m_ = compile(xml_);
+  d_ = mj_makeData(m_);
+  if (d_ == nullptr) {
+    mj_deleteModel(m_);
+    throw std::runtime_error("MuJoCo could not allocate the model's data");
+  }
+  body_ = findId(m_, mjOBJ_BODY, kVehicleBody);
+  tip_geom_ = findId(m_, mjOBJ_GEOM, kSawTipGeom);
+  if (p.branch.present) {
+    stem_geom_ = findId(m_, mjOBJ_GEOM, kStemGeom);
+    crown_body_ = findId(m_, mjOBJ_BODY, kCrownBody);
+    crown_geom_ = findId(m_, mjOBJ_GEOM, kCrownGeom);
+    kerf_body_ = findId(m_, mjOBJ_BODY, kKerfBody);
+    for (int k = 0; k < 5; ++k) kerf_geom_[k] = findId(m_, mjOBJ_GEOM, kKerfGeoms[k]);
+    park_eq_ = findId(m_, mjOBJ_EQUALITY, kCrownPark);
+    crown_qpos_ = m_->jnt_qposadr[m_->body_jntadr[crown_body_]];
+    crown_dof_ = m_->jnt_dofadr[m_->body_jntadr[crown_body_]];
+    for (int k = 0; k < 3; ++k) {
+      stem_size0_[k] = m_->geom_size[3 * stem_geom_ + k];
+      stem_pos0_[k] = m_->geom_pos[3 * stem_geom_ + k];
+    }
+    stem_rbound0_ = m_->geom_rbound[stem_geom_];
+  }
+  reset(RigidBodyState{}, RotorVec::Zero());
+}
+
+MujocoEngine::~MujocoEngine() {
+  mj_deleteData(d_);
+  mj_deleteModel(m_);
+}
+
+void MujocoEngine::setKerf(bool in_kerf) {
+  // In the kerf the tip collides with the kerf's boxes only (mjcf.hpp's bits), else with the
+  // bark and the ground.
+  m_->geom_contype[tip_geom_] = in_kerf ? 0 : kBitVehicle;
+  m_->geom_conaffinity[tip_geom_] = in_kerf ? kBitKerf : kBitStatic;
+}
+
+void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
+  mj_resetData(m_, d_);
+  x_ = PlantState{};
+  x_.body = s0;
+  x_.body.q_EB.normalize();
+  x_.w = w0;
+  t_ = t0;
+  d_->time = t0;
+  forces_ = ForceBreakdown{};
+  readout_ = ContactReadout{};
+  setKerf(false);
+  if (stem_geom_ >= 0) {
+    for (int k = 0; k < 3; ++k) {
+      m_->geom_size[3 * stem_geom_ + k] = stem_size0_[k];
+      m_->geom_pos[3 * stem_geom_ + k] = stem_pos0_[k];
+    }
+    m_->geom_rbound[stem_geom_] = stem_rbound0_;
+    m_->eq_active[park_eq_] = 1;
+    m_->geom_contype[crown_geom_] = 0;
+    m_->geom_conaffinity[crown_geom_] = 0;
+    m_->geom_rgba[4 * crown_geom_ + 3] = 0.0f;
+  }
+  writeBody(x_.body);
+  forces_model_.reset(x_.body, w0, t0);
+  mj_forward(m_, d_);
+}
+
+void MujocoEngine::writeBody(const RigidBodyState& s) {
+  const int qa = m_->jnt_qposadr[m_->body_jntadr[body_]];
+  const int va = m_->jnt_dofadr[m_->body_jntadr[body_]];
+  const Vec3 p_W = toWorld(s.p_EB_E), v_W = toWorld(s.v_EB_E);
+  const Quat q_WB = toWorld(s.q_EB);
+  for (int k = 0; k < 3; ++k) {
+    d_->qpos[qa + k] = p_W[k];
+    d_->qvel[va + k] = v_W[k];
+    d_->qvel[va + 3 + k] = s.omega_B[k];
+  }
+  d_->qpos[qa + 3] = q_WB.w();
+  d_->qpos[qa + 4] = q_WB.x();
+  d_->qpos[qa + 5] = q_WB.y();
+  d_->qpos[qa + 6] = q_WB.z();
+}
+
+void MujocoEngine::readBody() {
+  const int qa = m_->jnt_qposadr[m_->body_jntadr[body_]];
+  const int va = m_->jnt_dofadr[m_->body_jntadr[body_]];
+  RigidBodyState& s = x_.body;
+  s.p_EB_E = fromWorld(vec3(d_->qpos + qa));
+  s.v_EB_E = fromWorld(vec3(d_->qvel + va));
+  s.omega_B = vec3(d_->qvel + va + 3);
+  Quat q = fromWorld(Quat(d_->qpos[qa + 3], d_->qpos[qa + 4], d_->qpos[qa + 5], d_->qpos[qa + 6]));
+  // Keep the native sign convention (w >= 0 when the two differ only by sign is not required;
+  // continuity is): pick the sign nearest the previous estimate.
+  if (q.coeffs().dot(s.q_EB.coeffs()) < 0.0) q.coeffs() = -q.coeffs();
+  s.q_EB = q.normalized();
+}
+
+void MujocoEngine::readContacts() {
+  // Every MuJoCo contact of a vehicle geom, as a force on the vehicle in W: the bark and the
+  // kerf at the tip (saw-branch contact) and the ground at the gear.
+  readout_ = ContactReadout{};
+  Vec3 tip_W = Vec3::Zero();
+  Wrench ground;
+  const Mat3 R_BE = x_.body.q_EB.toRotationMatrix().transpose();
+  readout_.contacts = d_->ncon;
+  for (int i = 0; i < d_->ncon; ++i) {
+    const mjContact& c = d_->contact[i];
+    const bool v1 = m_->geom_bodyid[c.geom1] == body_, v2 = m_->geom_bodyid[c.geom2] == body_;
+    if (v1 == v2) continue;
+    mjtNum f6[6];
+    mj_contactForce(m_, d_, i, f6);
+    // The contact frame's rows are the normal (from geom1 to geom2) and two tangents; the force
+    // is the one geom1 exerts on geom2.
+    Vec3 f_W = Vec3::Zero();
+    const int ndir = c.dim >= 3 ? 3 : 1;
+    for (int k = 0; k < ndir; ++k) f_W += f6[k] * Vec3(c.frame[3 * k], c.frame[3 * k + 1], c.frame[3 * k + 2]);
+    if (v1) f_W = -f_W;
+    const int other = v1 ? c.geom2 : c.geom1;
+    const int mine = v1 ? c.geom1 : c.geom2;
+    if (mine == tip_geom_) {
+      tip_W += f_W;
+      if (other == kerf_geom_[0]) {
+        readout_.feed_force = std::max(0.0, f6[0]);
+        readout_.feed_penetration = std::max(readout_.feed_penetration, -c.dist);
+      }
+      if (other == stem_geom_) readout_.bark = true;
+    } else {
+      const Vec3 F_B = R_BE * fromWorld(f_W);
+      const Vec3 r_B = R_BE * (fromWorld(vec3(c.pos)) - x_.body.p_EB_E);
+      ground.force_B += F_B;
+      ground.torque_B += r_B.cross(F_B);
+    }
+  }
+  readout_.tip_force_E = fromWorld(tip_W);
+  const Vec3 tip_B = forces_model_.airframe().saw_tip_B;
+  forces_.contact_force_E = readout_.tip_force_E;
+  forces_.contact.force_B = R_BE * forces_.contact_force_E;
+  forces_.contact.torque_B = tip_B.cross(forces_.contact.force_B);
+  forces_.ground = ground;
+}
+
+PlantStatus MujocoEngine::step(const PlantInput& u) {
+  for (int i = 0; i < substeps_; ++i) {
+    PlantState& fm = forces_model_.mutableState();
+    fm = x_;
+    const Wrench W = forces_model_.coSimulationWrench(u);
+    const bool first = i == 0;
+    if (first) forces_ = forces_model_.forces();
+    const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
+    const Vec3 F_W = toWorld(R_EB * W.force_B), T_W = toWorld(R_EB * W.torque_B);
+    for (int k = 0; k < 3; ++k) {
+      d_->xfrc_applied[6 * body_ + k] = F_W[k];
+      d_->xfrc_applied[6 * body_ + 3 + k] = T_W[k];
+    }
+    mj_step(m_, d_);
+    for (int k = 0; k < mjNWARNING; ++k) {
+      if (d_->warning[k].number > 0 && (k == mjWARN_BADQACC || k == mjWARN_BADQVEL || k == mjWARN_BADQPOS)) {
+        return PlantStatus::NonFinite;
+      }
+    }
+    readBody();
+    if (!(x_.body.p_EB_E.allFinite() && x_.body.v_EB_E.allFinite() && x_.body.omega_B.allFinite() &&
+          x_.body.q_EB.coeffs().allFinite())) {
+      return PlantStatus::NonFinite;
+    }
+    forces_model_.coSimulationAdvance(u, x_.body);
+    x_.w = fm.w;
+    x_.saw_speed = fm.saw_speed;
+    t_ += h_;
+    readContacts();  // the constraint forces of the state at the start of this substep
+    if (first) {
+      // The breakdown: the shared models' sources plus gravity, contact and ground from MuJoCo.
+      const Mat3 R_BE = R_EB.transpose();
+      forces_.gravity.force_B = R_BE * Vec3(0.0, 0.0, forces_model_.airframe().mass * params().environment.gravity);
+      forces_.total.force_B += forces_.gravity.force_B + forces_.contact.force_B + forces_.ground.force_B;
+      forces_.total.torque_B += forces_.contact.torque_B + forces_.ground.torque_B;
+    }
+    updateCut(u);
+  }
+  return PlantStatus::Ok;
+}
+
+void MujocoEngine::placeKerf() {
+  // The kerf body at the kerf bottom, x along the feed, z up (W).
+  const CutState& cs = x_.cut;
+  const Vec3 a_W = toWorld(cs.entry_point_E + cs.depth * cs.feed_dir_E);
+  const Vec3 n_W = toWorld(cs.feed_dir_E);
+  const double yaw = std::atan2(n_W.y(), n_W.x());
+  const int mocap = m_->body_mocapid[kerf_body_];
+  for (int k = 0; k < 3; ++k) d_->mocap_pos[3 * mocap + k] = a_W[k];
+  d_->mocap_quat[4 * mocap + 0] = std::cos(0.5 * yaw);
+  d_->mocap_quat[4 * mocap + 1] = 0.0;
+  d_->mocap_quat[4 * mocap + 2] = 0.0;
+  d_->mocap_quat[4 * mocap + 3] = std::sin(0.5 * yaw);
+}
+
+void MujocoEngine::updateCut(const PlantInput& u) {
+  (void)u;
+  CutState& cs = x_.cut;
+  const PlantParams& p = params();
+  const BranchParams& br = p.branch;
+  if (!br.present) return;
+  const SawParams& sp = p.saw;
+  const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
+  const Vec3 p_T = x_.body.p_EB_E + R_EB * airframe().saw_tip_B;
+  const double rho_b = 0.5 * br.diameter;
+  const double total_area = kPi * rho_b * rho_b;
+  const bool running = x_.saw_speed > 0.5 * sp.speed_ref;
+  Vec3 d = p_T - Vec3(br.base.x(), br.base.y(), p_T.z());
+  d.z() = 0.0;
+  const double rho = d.norm();
+
+  if (cs.phase == ContactPhase::InKerf) {
+    const double behind = (p_T - cs.entry_point_E).dot(cs.feed_dir_E);
+    if (behind < -p.contact.release_distance) {  // pulled out of the kerf
+      cs.phase = ContactPhase::None;
+      setKerf(false);
+    }
+  } else if (!cs.branch_cut && readout_.bark && rho > 1e-9) {
+    // MuJoCo found the tip on the bark. With the blade turning the tip enters the kerf (one per
+    // branch: an old kerf only at its height and from its side, as in the native plant).
+    const bool old_kerf = cs.cut_area > 0.0;
+    const bool into_old_kerf = old_kerf && std::fabs(p_T.z() - cs.z_cut) <= 0.5 * sp.kerf &&
+                               (-d / rho).dot(cs.feed_dir_E) > std::cos(0.2);
+    if (running && (!old_kerf || into_old_kerf)) {
+      cs.phase = ContactPhase::InKerf;
+      if (!old_kerf) {
+        cs.feed_dir_E = -d / rho;
+        cs.entry_point_E = Vec3(br.base.x(), br.base.y(), p_T.z()) + rho_b * (d / rho);
+        cs.z_cut = p_T.z();
+        cs.depth = 0.0;
+      }
+      if (cs.t_contact < 0.0) cs.t_contact = t_;
+      placeKerf();
+      setKerf(true);
+    } else {
+      cs.phase = ContactPhase::Touching;
+    }
+  } else if (cs.phase == ContactPhase::Touching && !readout_.bark) {
+    cs.phase = ContactPhase::None;
+  }
+
+  cs.engaged = false;
+  cs.feed_ratio = 0.0;
+  if (cs.phase != ContactPhase::InKerf) return;
+  // Cut progress (eq 28-29) from the feed force MuJoCo's kerf-bottom contact carries:
+  // V_0 = P_c / K per second, kerf wide, in proportion to the feed force up to
+  // contact.engage_force. The kerf bottom never passes the tip: it advances at most by the
+  // tip's penetration into it.
+  const double speed_ratio = clamp((x_.saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+  if (readout_.feed_force > 0.0 && speed_ratio > 0.0) {
+    const double ratio = clamp(readout_.feed_force / std::max(p.contact.engage_force, 1e-9), 0.0, 1.0);
+    const double dA_max = h_ * speed_ratio * sp.cutting_power / (br.wood_constant * sp.kerf);  // m^2
+    const double chord = std::max(2.0 * std::sqrt(std::max(0.0, cs.depth * (br.diameter - cs.depth))), sp.kerf);
+    const double dA = ratio * dA_max;
+    cs.feed_ratio = dA / dA_max;
+    cs.engaged = cs.feed_ratio > 0.0;
+    cs.cut_area += dA;
+    if (cs.cut_area >= total_area) {
+      cs.cut_area = total_area;
+      cs.depth = br.diameter;
+      cs.branch_cut = true;
+      cs.t_release = t_;
+      cs.phase = ContactPhase::None;
+      cs.engaged = false;
+      cs.feed_ratio = 0.0;
+      setKerf(false);
+      releaseCrown();
+      return;
+    }
+    cs.depth = forces_model_.depthFromArea(cs.cut_area, cs.depth);
+    placeKerf();
+  }
+}
+
+void MujocoEngine::releaseCrown() {
+  // The stem becomes the stump below the kerf; the crown above it, until now parked and hidden,
+  // appears in place, is set free (its weld off) and falls under MuJoCo's gravity and contacts.
+  const BranchParams& br = params().branch;
+  const double rho = 0.5 * br.diameter, kerf = params().saw.kerf;
+  const double z_cut_up = -x_.cut.z_cut;                   // m, height of the kerf above the ground
+  const double stump = std::max(z_cut_up - kerf, 1e-3);   // as the native plant: [z_cut + kerf, 0]
+  const double bottom = z_cut_up + 0.5 * kerf;
+  const double L = std::max(br.height - bottom, 1e-3);
+  const Vec3 base_W = toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
+  m_->geom_size[3 * stem_geom_ + 1] = 0.5 * stump;
+  m_->geom_pos[3 * stem_geom_ + 2] = base_W.z() + 0.5 * stump;
+  m_->geom_rbound[stem_geom_] = std::sqrt(rho * rho + 0.25 * stump * stump);
+
+  const double m_c = MjcfOptions{}.wood_density * kPi * rho * rho * L;
+  m_->body_mass[crown_body_] = m_c;
+  m_->body_inertia[3 * crown_body_ + 0] = m_c * (3.0 * rho * rho + L * L) / 12.0;
+  m_->body_inertia[3 * crown_body_ + 1] = m_c * (3.0 * rho * rho + L * L) / 12.0;
+  m_->body_inertia[3 * crown_body_ + 2] = 0.5 * m_c * rho * rho;
+  m_->geom_size[3 * crown_geom_ + 1] = 0.5 * L;
+  m_->geom_rbound[crown_geom_] = std::sqrt(rho * rho + 0.25 * L * L);
+  m_->geom_contype[crown_geom_] = kBitCrown;
+  m_->geom_conaffinity[crown_geom_] = kBitStatic;
+  m_->geom_rgba[4 * crown_geom_ + 3] = 1.0f;
+  m_->eq_active[park_eq_] = 0;
+  mjtNum* q = d_->qpos + crown_qpos_;
+  q[0] = base_W.x();
+  q[1] = base_W.y();
+  q[2] = bottom + 0.5 * L;
+  q[3] = 1.0;
+  q[4] = q[5] = q[6] = 0.0;
+  // A straight stem balanced on its stump would stand forever; the blade's last push tips it
+  // over along the feed: 0.3 rad/s about z_W x n_W (a choice of the scene, not of the model).
+  const Vec3 n_W = toWorld(x_.cut.feed_dir_E);
+  const Vec3 axis = Vec3::UnitZ().cross(n_W).normalized();
+  mjtNum* v = d_->qvel + crown_dof_;
+  for (int k = 0; k < 3; ++k) {
+    v[k] = 0.0;
+    v[3 + k] = 0.3 * axis[k];
+  }
+}
+
+}  // namespace amfce::mj

@@ -15,6 +15,9 @@
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
+#ifdef AMFCE_WITH_MUJOCO
+#include "amfce/mujoco/mujoco_engine.hpp"
+#endif
 
 using namespace amfce;
 
@@ -48,6 +51,25 @@ const char* controllerDescription(const std::string& name) {
   if (name == "pid") return "cascaded PID in the style of PX4 (docs/baselines.md)";
   if (name == "smc") return "linear sliding mode with a boundary layer (docs/baselines.md)";
   return "";
+}
+
+int cmdExportMjcf(SetupRequest& req) {
+#ifdef AMFCE_WITH_MUJOCO
+  Setup s;
+  const auto errors = resolveSetup(req, s);
+  if (!errors.empty()) return printErrors(errors);
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+  const PlantParams truth = s.config.truth();
+  // Compiled once before printing: what is printed is a model MuJoCo accepts.
+  std::string error;
+  auto engine = makeEngine("mujoco", truth, error);
+  if (!engine) return printErrors({error});
+  std::cout << static_cast<const mj::MujocoEngine&>(*engine).mjcf();
+  return 0;
+#else
+  (void)req;
+  return printErrors({"error: export-mjcf: this build has no MuJoCo (configure with -DAMFCE_WITH_MUJOCO=ON)"});
+#endif
 }
 
 int cmdList() {
@@ -197,6 +219,11 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("list", "name the scenarios, presets and controllers");
 
+  SetupRequest mjcf_req;
+  CLI::App* mjcf = app.add_subcommand("export-mjcf", "print the MuJoCo model (MJCF) of the parameter tree");
+  addSetupOptions(mjcf, mjcf_req);
+  mjcf->add_option("--scenario", mjcf_req.scenario, "include a scenario's parameter changes (its true plant)");
+
   CLI::App* run = app.add_subcommand("run", "fly a mission and write log.csv, metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
@@ -257,6 +284,7 @@ int main(int argc, char** argv) {
   try {
     if (params->parsed()) return cmdParams(params_req);
     if (app.got_subcommand("list")) return cmdList();
+    if (mjcf->parsed()) return cmdExportMjcf(mjcf_req);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);

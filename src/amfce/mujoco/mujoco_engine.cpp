@@ -300,13 +300,14 @@ void MujocoEngine::updateCut(const PlantInput& u) {
   if (cs.phase != ContactPhase::InKerf) return;
   // Cut progress (eq 28-29) from the feed force MuJoCo's kerf-bottom contact carries:
   // V_0 = P_c / K per second, kerf wide, in proportion to the feed force up to
-  // contact.engage_force. The kerf bottom never passes the tip: it advances at most by the
-  // tip's penetration into it.
+  // contact.engage_force, advanced explicitly: the bottom may get ahead of the tip by one
+  // step's advance (6 um at mid-chord, 90 um at the bark), and the contact then stays open until
+  // the feed closes the gap. (MuJoCo holds the tip within ~1 um, so limiting the advance to the
+  // penetration, as the native plant's implicit rule does, would stall the cut.)
   const double speed_ratio = clamp((x_.saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
   if (readout_.feed_force > 0.0 && speed_ratio > 0.0) {
     const double ratio = clamp(readout_.feed_force / std::max(p.contact.engage_force, 1e-9), 0.0, 1.0);
     const double dA_max = h_ * speed_ratio * sp.cutting_power / (br.wood_constant * sp.kerf);  // m^2
-    const double chord = std::max(2.0 * std::sqrt(std::max(0.0, cs.depth * (br.diameter - cs.depth))), sp.kerf);
     const double dA = ratio * dA_max;
     cs.feed_ratio = dA / dA_max;
     cs.engaged = cs.feed_ratio > 0.0;

@@ -3,7 +3,7 @@
 # Usage: scripts/deps.sh [build|test|run|all]
 set -euo pipefail
 pkgs=(cmake make g++ pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev
-      libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
+      libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
       python3 python3-numpy python3-matplotlib)
 if [ "${1:-}" = "fuzz" ]; then pkgs+=(clang libclang-rt-14-dev); fi
 missing=()

@@ -21,7 +21,8 @@ struct Flight {
 
 /// Resolves `scenario` as `amfce run` does, flies it with `controller` and logs at `log_rate`.
 inline Flight fly(const std::string& scenario, const std::string& controller = "ndo_nftsm",
-                  const std::string& preset = "default", double log_rate = 1000.0) {
+                  const std::string& preset = "default", double log_rate = 1000.0,
+                  const std::string& engine = "native") {
   SetupRequest req;
   req.scenario = scenario;
   req.preset = preset;
@@ -33,7 +34,12 @@ inline Flight fly(const std::string& scenario, const std::string& controller = "
   EXPECT_TRUE(ctl != nullptr) << controller;
   Flight f;
   if (!ctl) return f;
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+  const PlantParams truth = s.config.truth();
+  std::string engine_error;
+  auto eng = makeEngine(engine, truth, engine_error);
+  EXPECT_TRUE(eng != nullptr) << engine_error;
+  if (!eng) return f;
+  Simulation sim(s.config, truth, s.scenario.mission, *ctl, std::move(eng));
   sim.setLogSink(&f.log);
   f.metrics = sim.run();
   for (int i = 0; i < kLogColumns; ++i) f.col[logColumns()[i]] = i;

@@ -1,0 +1,241 @@
+// Cross-validation of the two physics engines (docs/engines.md): the native RK4 plant and
+// MuJoCo, which integrates the rigid body and resolves the contacts while sharing the native
+// rotor, saw and cutting models.
+#ifdef AMFCE_WITH_MUJOCO
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "amfce/io/setup.hpp"
+#include "amfce/model/plant.hpp"
+#include "amfce/mujoco/mujoco_engine.hpp"
+#include "flight_support.hpp"
+
+namespace amfce {
+namespace {
+
+using testing_support::Flight;
+using testing_support::fly;
+
+/// Free flight 20 m up, no branch, no ground: only the integrators differ.
+PlantParams openLoopParams(double dt) {
+  PlantParams p;
+  p.branch.present = false;
+  p.ground.enabled = false;
+  p.integrator.dt = dt;
+  return p;
+}
+
+/// Hover trim plus steps on every channel (roll, pitch, yaw, thrust, ducts), rad/s.
+RotorVec openLoopCommand(double t, double w_h) {
+  RotorVec w = RotorVec::Constant(w_h);
+  w[4] = w[5] = 0.0;
+  auto in = [&](double a, double b) { return t >= a && t < b ? 1.0 : 0.0; };
+  const double roll = 6.0 * (in(0.5, 0.8) - in(0.8, 1.1));
+  const double pitch = 6.0 * (in(1.5, 1.8) - in(1.8, 2.1));
+  const double yaw = 60.0 * in(2.5, 3.5);
+  const double lift = 40.0 * (in(3.0, 3.5) - in(3.5, 4.0));
+  // Rotor k's share of U_x (+ for 3, 4), U_y (+ for 1, 4), yaw (+ for 1, 3): eq 14's signs.
+  const double sx[4] = {-1, -1, 1, 1}, sy[4] = {1, -1, -1, 1}, sz[4] = {1, -1, 1, -1};
+  for (int k = 0; k < 4; ++k) w[k] += roll * sx[k] + pitch * sy[k] + yaw * sz[k] + lift;
+  w[4] = 800.0 * in(1.0, 4.0);
+  w[5] = 600.0 * in(1.2, 4.0);
+  return w;
+}
+
+struct OpenLoopDiff {
+  double pos = 0.0, att = 0.0, rate = 0.0;  // m, rad, rad/s: largest difference over the run
+  double travel = 0.0;                      // m, largest distance from the start (native)
+  double v_max = 0.0, w_max = 0.0, wdot_max = 0.0;  // m/s, rad/s, rad/s^2: largest |v|, |omega|, |omega_dot| (native)
+};
+
+OpenLoopDiff openLoop(double dt) {
+  const PlantParams p = openLoopParams(dt);
+  Plant native(p);
+  mj::MujocoEngine mujoco(p);
+  RigidBodyState s0;
+  s0.p_EB_E = Vec3(0.0, 0.0, -20.0);
+  const double w_h = native.hoverSpeed();
+  const RotorVec w0 = openLoopCommand(0.0, w_h);
+  native.reset(s0, w0);
+  mujoco.reset(s0, w0);
+  OpenLoopDiff d;
+  const int n = static_cast<int>(std::lround(5.0 / dt));
+  Vec3 omega_prev = s0.omega_B;
+  for (int i = 0; i < n; ++i) {
+    PlantInput u;
+    u.w_cmd = openLoopCommand(native.time(), w_h);
+    u.saw_on = native.time() > 0.2;  // the blade's gyroscopic and reaction torques too
+    EXPECT_EQ(native.step(u), PlantStatus::Ok);
+    EXPECT_EQ(mujoco.step(u), PlantStatus::Ok);
+    const RigidBodyState& a = native.state().body;
+    const RigidBodyState& b = mujoco.state().body;
+    d.pos = std::max(d.pos, (a.p_EB_E - b.p_EB_E).norm());
+    d.att = std::max(d.att, a.q_EB.angularDistance(b.q_EB));
+    d.rate = std::max(d.rate, (a.omega_B - b.omega_B).norm());
+    d.travel = std::max(d.travel, (a.p_EB_E - s0.p_EB_E).norm());
+    d.v_max = std::max(d.v_max, a.v_EB_E.norm());
+    d.w_max = std::max(d.w_max, a.omega_B.norm());
+    d.wdot_max = std::max(d.wdot_max, (a.omega_B - omega_prev).norm() / dt);
+    omega_prev = a.omega_B;
+    EXPECT_NEAR(native.state().saw_speed, mujoco.state().saw_speed, 1e-6);
+    EXPECT_EQ(native.state().w, mujoco.state().w);  // the same exact rotor lag
+  }
+  return d;
+}
+
+TEST(Engines, OpenLoopAgreesAndConvergesWithTheStep) {
+  const OpenLoopDiff d1 = openLoop(1e-3), d2 = openLoop(0.5e-3);
+  std::printf("open loop 5 s, travel %.3f m, max |v| %.3f m/s |w| %.3f rad/s |w_dot| %.3f rad/s^2: dt 1 ms: "
+              "|dp| %.3e m |datt| %.3e rad |dw| %.3e rad/s; dt 0.5 ms: %.3e m %.3e rad %.3e rad/s\n",
+              d1.travel, d1.v_max, d1.w_max, d1.wdot_max, d1.pos, d1.att, d1.rate, d2.pos, d2.att, d2.rate);
+  EXPECT_GT(d1.travel, 1.0);  // the steps move the vehicle: the comparison is not of a hover
+  // Tolerances (docs/engines.md): both engines integrate the same equations, but MuJoCo holds
+  // the applied wrench over each step h, evaluated at the step's start (the rotor speeds at its
+  // middle). A held wrench acts on average h/2 late, so the two trajectories differ by about a
+  // time shift of h/2: |dp| <= (h/2) max|v|, |datt| <= (h/2) max|omega|, |domega| <=
+  // (h/2) max|omega_dot|, with 25 % for the accumulation over 5 s.
+  const double h2 = 0.5e-3;
+  EXPECT_LT(d1.pos, 1.25 * h2 * d1.v_max);
+  EXPECT_LT(d1.att, 1.25 * h2 * d1.w_max);
+  EXPECT_LT(d1.rate, 1.25 * h2 * d1.wdot_max);
+  // Halving the step halves the difference (first order, ratio 0.5; 0.6 allows the
+  // second-order part): the engines converge to one solution, so they differ by the integrator only.
+  EXPECT_LT(d2.pos, 0.6 * d1.pos);
+  EXPECT_LT(d2.att, 0.6 * d1.att);
+  EXPECT_LT(d2.rate, 0.6 * d1.rate);
+}
+
+/// The cut scenario's true plant (its saw payload included).
+PlantParams resolveCutTruth() {
+  SetupRequest req;
+  req.scenario = "cut";
+  Setup s;
+  EXPECT_TRUE(resolveSetup(req, s).empty());
+  return s.config.truth();
+}
+
+/// Least-squares rotation centre of the body over log rows [i0, i1): the body point r_B whose
+/// velocity across the feed, P (v + R (omega x r_B)), is smallest in the mean square (m, in B
+/// from the CoM). Along the feed (x_E in the cut scenario) the tip follows the kerf bottom as
+/// the cut advances, so only the across-feed motion tells the pivot.
+Vec3 rotationCentre(const Flight& f, std::size_t i0, std::size_t i1) {
+  const Mat3 P = Vec3(0.0, 1.0, 1.0).asDiagonal();
+  Mat3 AtA = Mat3::Zero();
+  Vec3 Atb = Vec3::Zero();
+  for (std::size_t i = i0; i < i1; ++i) {
+    const Euler e{f.at(i, "phi"), f.at(i, "theta"), f.at(i, "psi")};
+    const Mat3 R = rotationFromEuler(e);
+    const Vec3 v(f.at(i, "vx"), f.at(i, "vy"), f.at(i, "vz"));
+    const Vec3 w(f.at(i, "p"), f.at(i, "q"), f.at(i, "r"));
+    const Mat3 A = P * R * skew(w);  // P v_point = P v + P R (w x r) = P v + A r
+    AtA += A.transpose() * A;
+    Atb -= A.transpose() * (P * v);
+  }
+  return AtA.ldlt().solve(Atb);
+}
+
+struct EngineCase {
+  const char* scenario;
+  double pos_rms_rel, pos_rms_abs;  // free-flight position RMS: relative and absolute tolerance (-, m)
+};
+
+class ClosedLoop : public ::testing::TestWithParam<EngineCase> {};
+
+TEST_P(ClosedLoop, BothEnginesCompleteWithAgreeingMetrics) {
+  const EngineCase c = GetParam();
+  const Flight a = fly(c.scenario, "ndo_nftsm", "default", 100.0, "native");
+  const Flight b = fly(c.scenario, "ndo_nftsm", "default", 100.0, "mujoco");
+  const RunMetrics &ma = a.metrics, &mb = b.metrics;
+  std::printf("%s: free flight %.3f / %.3f mm rms, att max %.3f / %.3f deg\n", c.scenario,
+              1e3 * ma.free_flight.pos_rms_m, 1e3 * mb.free_flight.pos_rms_m, ma.free_flight.att_max_deg,
+              mb.free_flight.att_max_deg);
+  ASSERT_EQ(ma.status, RunStatus::Completed) << ma.reason;
+  ASSERT_EQ(mb.status, RunStatus::Completed) << mb.reason;
+  // Free flight: the same controller on the same equations (the ground phases differ: MuJoCo's
+  // contact settles the gear differently before take-off).
+  EXPECT_NEAR(mb.free_flight.pos_rms_m, ma.free_flight.pos_rms_m,
+              c.pos_rms_abs + c.pos_rms_rel * ma.free_flight.pos_rms_m);
+  EXPECT_NEAR(mb.free_flight.att_max_deg, ma.free_flight.att_max_deg, 0.02 + 0.05 * ma.free_flight.att_max_deg);
+  EXPECT_NEAR(mb.saturation_fraction, ma.saturation_fraction, 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(Engines, ClosedLoop,
+                         ::testing::Values(EngineCase{"hover", 0.02, 1e-4}, EngineCase{"circle", 0.10, 1e-4},
+                                           EngineCase{"cut", 0.10, 1e-4}),
+                         [](const auto& i) { return std::string(i.param.scenario); });
+
+TEST(Engines, CutThroughOnBothWithThePivotAtTheTip) {
+  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native");
+  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "mujoco");
+  const CutMetrics &ca = a.metrics.cut, &cb = b.metrics.cut;
+  std::printf("cut native / mujoco: contact %.3f / %.3f s, duration %.3f / %.3f s, roll/pitch %.3f / %.3f deg, "
+              "yaw %.3f / %.3f deg, recovery %.2f / %.2f s\n",
+              ca.t_contact_s, cb.t_contact_s, ca.duration_s, cb.duration_s, ca.max_roll_pitch_dev_deg,
+              cb.max_roll_pitch_dev_deg, ca.max_yaw_dev_deg, cb.max_yaw_dev_deg, a.metrics.recovery_time_s,
+              b.metrics.recovery_time_s);
+  ASSERT_TRUE(ca.completed);
+  ASSERT_TRUE(cb.completed);
+  // Contact: the same approach, found by MuJoCo's collision of the tip with the bark instead of
+  // the native distance test: within 50 ms.
+  EXPECT_NEAR(cb.t_contact_s, ca.t_contact_s, 0.05);
+  // The cut: MuJoCo's rigid kerf bottom opens whenever the explicit advance gets ahead of the
+  // tip (docs/engines.md), so its cut is slower; measured 5.45 s against 4.13 s.
+  EXPECT_GT(cb.duration_s, ca.duration_s);
+  EXPECT_LT(cb.duration_s, 1.5 * ca.duration_s);
+  // The paper's bound on the attitude in the cut (1 deg), with 0.1 deg for the contact model.
+  EXPECT_LT(ca.max_roll_pitch_dev_deg, 1.0);
+  EXPECT_LT(cb.max_roll_pitch_dev_deg, 1.1);
+  EXPECT_LT(cb.max_yaw_dev_deg, 1.0);
+
+  // The rotation centre (Section 2.6): in free flight it is the CoM, 2 m behind the tip; in the
+  // cut it moves to the tip in both engines. Measured: MuJoCo 1.6 cm from the tip, native
+  // 19 cm beyond it along X_B (its compliant kerf lets the tip move across the feed; see
+  // docs/engines.md). Bound: an eighth of the CoM-tip distance.
+  Airframe af = makeAirframe(resolveCutTruth());
+  for (const Flight* f : {&a, &b}) {
+    std::size_t i0 = 0, i1 = 0, j0 = 0;
+    const CutMetrics& c = f->metrics.cut;
+    for (std::size_t i = 0; i < f->log.rows().size(); ++i) {
+      const double t = f->at(i, "t");
+      if (t < c.t_contact_s - 3.0) j0 = i;
+      if (t < c.t_contact_s + 0.5) i0 = i;
+      if (t < c.t_release_s - 0.2) i1 = i;
+    }
+    const Vec3 centre = rotationCentre(*f, i0, i1);
+    const Vec3 free_centre = rotationCentre(*f, j0, j0 + 2000);
+    std::printf("rotation centre in the cut (%s): (%.3f, %.3f, %.3f) m in B, tip (%.3f, %.3f, %.3f); "
+                "before contact %.2f m from the tip\n",
+                f == &a ? "native" : "mujoco", centre.x(), centre.y(), centre.z(), af.saw_tip_B.x(),
+                af.saw_tip_B.y(), af.saw_tip_B.z(), (free_centre - af.saw_tip_B).norm());
+    EXPECT_LT((centre - af.saw_tip_B).norm(), 0.125 * af.saw_tip_B.norm());
+    EXPECT_GT((free_centre - af.saw_tip_B).norm(), 0.75 * af.saw_tip_B.norm());
+  }
+}
+
+TEST(Engines, ExportedMjcfCompilesInMuJoCosOwnCompiler) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("amfce_mjcf_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string xml = (dir / "amfce.xml").string(), mjb = (dir / "amfce.mjb").string();
+  const std::string cmd = std::string(AMFCE_BINARY) + " export-mjcf --scenario cut > " + xml;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  // mujoco-compile (libmujoco-samples, installed by scripts/deps.sh) reads the file as
+  // mujoco-simulate does and writes the binary model.
+  const std::string compile = "mujoco-compile " + xml + " " + mjb + " > /dev/null";
+  EXPECT_EQ(std::system(compile.c_str()), 0);
+  EXPECT_GT(fs::file_size(mjb), 1000u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace amfce
+
+#endif  // AMFCE_WITH_MUJOCO

@@ -186,17 +186,20 @@ TEST(Engines, CutThroughOnBothWithThePivotAtTheTip) {
   // Contact: the same approach, found by MuJoCo's collision of the tip with the bark instead of
   // the native distance test: within 50 ms.
   EXPECT_NEAR(cb.t_contact_s, ca.t_contact_s, 0.05);
-  // The cut: MuJoCo's rigid kerf bottom opens whenever the explicit advance gets ahead of the
-  // tip (docs/engines.md), so its cut is slower; measured 5.45 s against 4.13 s.
-  EXPECT_GT(cb.duration_s, ca.duration_s);
-  EXPECT_LT(cb.duration_s, 1.5 * ca.duration_s);
-  // The paper's bound on the attitude in the cut (1 deg), with 0.1 deg for the contact model.
+  // The cut: the same removal law (eq 28-29) fed by each engine's own contact force; within 10 %.
+  EXPECT_NEAR(cb.duration_s, ca.duration_s, 0.1 * ca.duration_s);
+  // The paper's bound on the attitude in the cut (1 deg) holds on the native engine; MuJoCo's
+  // stiffer kerf walls give a larger roll swing of the same 1.2-1.7 Hz yaw-roll mode (measured
+  // 1.09 deg against 0.86 deg, docs/engines.md): the engines agree within 0.3 deg.
   EXPECT_LT(ca.max_roll_pitch_dev_deg, 1.0);
-  EXPECT_LT(cb.max_roll_pitch_dev_deg, 1.1);
+  EXPECT_NEAR(cb.max_roll_pitch_dev_deg, ca.max_roll_pitch_dev_deg, 0.3);
   EXPECT_LT(cb.max_yaw_dev_deg, 1.0);
+  // Back within 2 cm of the reference after the release (the paper's recovery), within 2 s.
+  EXPECT_LT(a.metrics.recovery_time_s, 2.0);
+  EXPECT_LT(b.metrics.recovery_time_s, 2.0);
 
   // The rotation centre (Section 2.6): in free flight it is the CoM, 2 m behind the tip; in the
-  // cut it moves to the tip in both engines. Measured: MuJoCo 1.6 cm from the tip, native
+  // cut it moves to the tip in both engines. Measured: MuJoCo 0.1 cm from the tip, native
   // 19 cm beyond it along X_B (its compliant kerf lets the tip move across the feed; see
   // docs/engines.md). Bound: an eighth of the CoM-tip distance.
   Airframe af = makeAirframe(resolveCutTruth());

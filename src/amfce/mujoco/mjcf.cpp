@@ -1,6 +1,7 @@
 #include "amfce/mujoco/mjcf.hpp"
 
 #include <cstdio>
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
@@ -30,7 +31,20 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   const Mat3& J = af.inertia_B;
   const BranchParams& br = p.branch;
   const double rho = 0.5 * br.diameter;
-  const std::string solref = num(o.contact_time_constant) + " " + num(o.contact_damping_ratio);
+  // Contact parameters from the native contact's stiffness k and damping c (mjcf.hpp): for the
+  // mass m_eff a contact moves, omega = sqrt(k / m_eff) and zeta = c / (2 sqrt(k m_eff)); MuJoCo's
+  // solref (tau, zeta) gives omega = 1 / (0.95 tau zeta) and damping 2 / (0.95 tau) per unit
+  // mass (0.95: its default impedance), so tau = 2 m_eff / (0.95 c).
+  const double k = p.contact.stiffness, c = std::max(p.contact.damping, 1e-6);
+  const Vec3 tip_B = af.saw_tip_B;
+  const double r2 = tip_B.x() * tip_B.x() + tip_B.y() * tip_B.y();
+  auto solrefFor = [&](double m_eff) {
+    return num(2.0 * m_eff / (0.95 * c)) + " " + num(c / (2.0 * std::sqrt(k * m_eff)));
+  };
+  // Across the feed (kerf walls) the tip's effective mass; along it (kerf bottom, and the bark,
+  // whose normal is the approach direction) the vehicle's.
+  const std::string solref = solrefFor(1.0 / (1.0 / af.mass + r2 / J(2, 2)));
+  const std::string solref_feed = solrefFor(af.mass);
   const std::string veh_contact = " contype=\"" + std::to_string(kBitVehicle) + "\" conaffinity=\"" +
                                   std::to_string(kBitStatic) + "\"";
   const std::string static_contact = " contype=\"" + std::to_string(kBitStatic) + "\" conaffinity=\"" +
@@ -68,22 +82,30 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
     // The stem: static, full height until the cut is through, then the stump (the engine resizes it).
     x += "    <geom name=\"" + std::string(kStemGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
          num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\" solref=\"" +
-         solref + "\"" + static_contact + "/>\n";
-    // The kerf: a mocap body the engine keeps at the kerf bottom (x along the feed, z up). Its
+         solref_feed + "\" solmix=\"1e6\"" + static_contact + "/>\n";
+    // The kerf: a body the engine drives kinematically (pose and velocity set every step, its
+    // 1e6 kg not moved by the contact within a step, its weight cancelled) at the kerf bottom,
+    // x along the feed, z up. Unlike a mocap body its velocity, the cut's advance, is seen by
+    // the contact, which therefore does not damp the tip's following of the advancing bottom. Its
     // boxes collide only with the saw tip and only while the blade is in the kerf: the bottom
     // ahead of the tip (unilateral along the feed), the roof and floor of the slot and its two
     // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf.
     {
       const double r = 0.5 * p.saw.kerf, a = 0.005, L = o.kerf_slot_length;
       const std::string kc = " contype=\"" + std::to_string(kBitKerf) + "\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
-      x += "    <body name=\"" + std::string(kKerfBody) + "\" mocap=\"true\" pos=\"" + vec(base_W) + "\">\n";
+      x += "    <body name=\"" + std::string(kKerfBody) + "\" pos=\"" + vec(base_W) + "\">\n";
+      x += "      <freejoint name=\"kerf_root\"/>\n";
+      x += "      <inertial pos=\"0 0 0\" mass=\"" + num(kKerfMass) + "\" diaginertia=\"" + num(kKerfMass) + " " +
+           num(kKerfMass) + " " + num(kKerfMass) + "\"/>\n";
       const Vec3 pos[5] = {Vec3(r + a, 0, 0), Vec3(-0.5 * L, 0, r + a), Vec3(-0.5 * L, 0, -r - a),
                            Vec3(-0.5 * L, r + a, 0), Vec3(-0.5 * L, -r - a, 0)};
       const Vec3 size[5] = {Vec3(a, 0.05, 0.05), Vec3(0.5 * L + 2 * a, 0.05, a), Vec3(0.5 * L + 2 * a, 0.05, a),
                             Vec3(0.5 * L + 2 * a, a, r), Vec3(0.5 * L + 2 * a, a, r)};
       for (int k = 0; k < 5; ++k) {
+            // The bottom's solref wins the mix with the tip's (solmix), the walls take the tip's.
         x += "      <geom name=\"" + std::string(kKerfGeoms[k]) + "\" type=\"box\" pos=\"" + vec(pos[k]) + "\" size=\"" +
-             vec(size[k]) + "\"" + kc + "/>\n";
+             vec(size[k]) + "\"" + kc + (k == 0 ? " solref=\"" + solref_feed + "\" solmix=\"1e6\"" : " solref=\"" + solref + "\"") +
+             "/>\n";
       }
       x += "    </body>\n";
     }
@@ -124,13 +146,14 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
          vec(r.position_B - Vec3(0.08, 0, 0)) + " " + vec(r.position_B + Vec3(0.08, 0, 0)) + "\" material=\"duct\"/>\n";
     x += "      <site name=\"duct" + id + "\" pos=\"" + vec(r.position_B) + "\" size=\"0.02\"/>\n";
   }
-  // Saw: boom from the frame to the hub, horizontal blade about -Z_B, tip sphere (the contact).
+  // Saw: boom from the frame to the hub, horizontal blade about -Z_B, tip sphere (the contact;
+  // frictionless, condim 1, as the native bark and kerf).
   x += "      <geom name=\"saw_boom\" type=\"capsule\" size=\"0.03\" fromto=\"" + vec(o_B) + " " +
        vec(af.saw_hub_B) + "\" material=\"frame\"/>\n";
   x += "      <geom name=\"blade\" type=\"cylinder\" size=\"" + num(p.saw.blade_radius) + " " + num(0.5 * p.saw.kerf) +
        "\" pos=\"" + vec(af.saw_hub_B) + "\" material=\"steel\"/>\n";
   x += "      <geom name=\"" + std::string(kSawTipGeom) + "\" type=\"sphere\" size=\"" + num(0.5 * p.saw.kerf) +
-       "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\" solref=\"" + solref + "\"" + veh_contact + "/>\n";
+       "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\" condim=\"1\" solref=\"" + solref + "\"" + veh_contact + "/>\n";
   x += "      <site name=\"saw_tip\" pos=\"" + vec(af.saw_tip_B) + "\" size=\"0.01\"/>\n";
   // Landing gear: spheres whose lowest point is the gear point.
   constexpr double kGearRadius = 0.02;

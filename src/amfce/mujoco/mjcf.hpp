@@ -27,7 +27,8 @@ inline constexpr const char* kCrownBody = "crown";
 inline constexpr const char* kCrownGeom = "crown";
 inline constexpr const char* kKerfBody = "kerf";
 inline constexpr const char* kCrownPark = "crown_park";  // weld: crown held until the cut is through
-/// The kerf's geoms (boxes of the mocap body "kerf", x along the feed, z up): the kerf bottom
+inline constexpr double kKerfMass = 1e6;  // kg, the kinematically driven kerf body (mjcf.cpp)
+/// The kerf's geoms (boxes of the body "kerf", x along the feed, z up): the kerf bottom
 /// ahead of the tip and the four walls of the slot around it.
 inline constexpr const char* kKerfGeoms[5] = {"kerf_bottom", "kerf_roof", "kerf_floor", "kerf_left", "kerf_right"};
 
@@ -39,13 +40,13 @@ inline constexpr int kBitKerf = 8;
 
 struct MjcfOptions {
   double timestep = 1e-3;          // s, MuJoCo's step (the engine uses integrator.dt / substeps)
-  const char* integrator = "RK4";  // MuJoCo integrator name
+  const char* integrator = "RK4";  // MuJoCo integrator name (RK4 as the native plant; or "Euler")
   double wood_density = 700.0;     // kg/m^3, green wood: mass of the crown that falls
-  // Saw-branch contacts (bark and kerf): MuJoCo's contacts are mass-normalised (one natural
-  // frequency ~1/(0.95 tau) in every direction); tau = 8 ms gives the native contact's
-  // across-feed frequency (2e4 N/m on the tip's 1.3 kg: 124 rad/s). docs/engines.md.
-  double contact_time_constant = 0.008;  // s, solref[0]
-  double contact_damping_ratio = 1.0;    // -, solref[1]
+  // The saw-branch contacts (bark, kerf) take the native contact's stiffness and damping
+  // (contact.stiffness, contact.damping): MuJoCo's contacts are mass-normalised, so buildMjcf
+  // converts them for the mass each contact moves: across the feed (bark, kerf walls) the tip's
+  // effective mass 1 / (1/m + |tip|^2 / J_z) (1.3 kg), along the feed (kerf bottom) the vehicle's
+  // (19 kg). docs/engines.md.
   double kerf_slot_length = 0.05;        // m, slot walls behind the kerf bottom (> diameter + release distance)
   int render_width = 1280;         // px, offscreen buffer
   int render_height = 720;         // px

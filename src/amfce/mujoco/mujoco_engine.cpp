@@ -68,6 +68,8 @@ MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : forces_
     crown_body_ = findId(m_, mjOBJ_BODY, kCrownBody);
     crown_geom_ = findId(m_, mjOBJ_GEOM, kCrownGeom);
     kerf_body_ = findId(m_, mjOBJ_BODY, kKerfBody);
+    kerf_qpos_ = m_->jnt_qposadr[m_->body_jntadr[kerf_body_]];
+    kerf_dof_ = m_->jnt_dofadr[m_->body_jntadr[kerf_body_]];
     for (int k = 0; k < 5; ++k) kerf_geom_[k] = findId(m_, mjOBJ_GEOM, kKerfGeoms[k]);
     park_eq_ = findId(m_, mjOBJ_EQUALITY, kCrownPark);
     crown_qpos_ = m_->jnt_qposadr[m_->body_jntadr[crown_body_]];
@@ -116,6 +118,8 @@ void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0
     m_->geom_rgba[4 * crown_geom_ + 3] = 0.0f;
   }
   writeBody(x_.body);
+  kerf_speed_ = 0.0;
+  if (kerf_body_ >= 0) placeKerf();
   forces_model_.reset(x_.body, w0, t0);
   mj_forward(m_, d_);
 }
@@ -207,11 +211,23 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
       d_->xfrc_applied[6 * body_ + k] = F_W[k];
       d_->xfrc_applied[6 * body_ + 3 + k] = T_W[k];
     }
-    mj_step(m_, d_);
-    for (int k = 0; k < mjNWARNING; ++k) {
-      if (d_->warning[k].number > 0 && (k == mjWARN_BADQACC || k == mjWARN_BADQVEL || k == mjWARN_BADQPOS)) {
-        return PlantStatus::NonFinite;
-      }
+    // mj_step's work, split so that the contacts are read where the native breakdown is: the
+    // forward dynamics at the substep's start (the RK4 stages would leave the last stage's
+    // constraint forces behind), then the integrator.
+    if (kerf_body_ >= 0) placeKerf();  // the kerf body's pose and velocity are the cut's, not integrated
+    mj_forward(m_, d_);
+    readContacts();
+    if (first) {
+      // The breakdown: the shared models' sources plus gravity, contact and ground from MuJoCo.
+      const Mat3 R_BE = R_EB.transpose();
+      forces_.gravity.force_B = R_BE * Vec3(0.0, 0.0, forces_model_.airframe().mass * params().environment.gravity);
+      forces_.total.force_B += forces_.gravity.force_B + forces_.contact.force_B + forces_.ground.force_B;
+      forces_.total.torque_B += forces_.contact.torque_B + forces_.ground.torque_B;
+    }
+    if (m_->opt.integrator == mjINT_RK4) {
+      mj_RungeKutta(m_, d_, 4);
+    } else {
+      mj_Euler(m_, d_);
     }
     readBody();
     if (!(x_.body.p_EB_E.allFinite() && x_.body.v_EB_E.allFinite() && x_.body.omega_B.allFinite() &&
@@ -222,31 +238,29 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
     x_.w = fm.w;
     x_.saw_speed = fm.saw_speed;
     t_ += h_;
-    readContacts();  // the constraint forces of the state at the start of this substep
-    if (first) {
-      // The breakdown: the shared models' sources plus gravity, contact and ground from MuJoCo.
-      const Mat3 R_BE = R_EB.transpose();
-      forces_.gravity.force_B = R_BE * Vec3(0.0, 0.0, forces_model_.airframe().mass * params().environment.gravity);
-      forces_.total.force_B += forces_.gravity.force_B + forces_.contact.force_B + forces_.ground.force_B;
-      forces_.total.torque_B += forces_.contact.torque_B + forces_.ground.torque_B;
-    }
     updateCut(u);
   }
   return PlantStatus::Ok;
 }
 
 void MujocoEngine::placeKerf() {
-  // The kerf body at the kerf bottom, x along the feed, z up (W).
+  // The kerf body at the kerf bottom, x along the feed, z up (W), moving at the cut's advance
+  // rate; its weight is cancelled so that only the contact acts on it within a step.
   const CutState& cs = x_.cut;
   const Vec3 a_W = toWorld(cs.entry_point_E + cs.depth * cs.feed_dir_E);
   const Vec3 n_W = toWorld(cs.feed_dir_E);
   const double yaw = std::atan2(n_W.y(), n_W.x());
-  const int mocap = m_->body_mocapid[kerf_body_];
-  for (int k = 0; k < 3; ++k) d_->mocap_pos[3 * mocap + k] = a_W[k];
-  d_->mocap_quat[4 * mocap + 0] = std::cos(0.5 * yaw);
-  d_->mocap_quat[4 * mocap + 1] = 0.0;
-  d_->mocap_quat[4 * mocap + 2] = 0.0;
-  d_->mocap_quat[4 * mocap + 3] = std::sin(0.5 * yaw);
+  mjtNum* q = d_->qpos + kerf_qpos_;
+  mjtNum* v = d_->qvel + kerf_dof_;
+  for (int k = 0; k < 3; ++k) {
+    q[k] = a_W[k];
+    v[k] = kerf_speed_ * n_W[k];
+    v[3 + k] = 0.0;
+  }
+  q[3] = std::cos(0.5 * yaw);
+  q[4] = q[5] = 0.0;
+  q[6] = std::sin(0.5 * yaw);
+  d_->xfrc_applied[6 * kerf_body_ + 2] = kKerfMass * params().environment.gravity;
 }
 
 void MujocoEngine::updateCut(const PlantInput& u) {
@@ -300,11 +314,9 @@ void MujocoEngine::updateCut(const PlantInput& u) {
   if (cs.phase != ContactPhase::InKerf) return;
   // Cut progress (eq 28-29) from the feed force MuJoCo's kerf-bottom contact carries:
   // V_0 = P_c / K per second, kerf wide, in proportion to the feed force up to
-  // contact.engage_force, advanced explicitly: the bottom may get ahead of the tip by one
-  // step's advance (6 um at mid-chord, 90 um at the bark), and the contact then stays open until
-  // the feed closes the gap. (MuJoCo holds the tip within ~1 um, so limiting the advance to the
-  // penetration, as the native plant's implicit rule does, would stall the cut.)
+  // contact.engage_force, the kerf body moving at the advance rate (see placeKerf).
   const double speed_ratio = clamp((x_.saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+  kerf_speed_ = 0.0;
   if (readout_.feed_force > 0.0 && speed_ratio > 0.0) {
     const double ratio = clamp(readout_.feed_force / std::max(p.contact.engage_force, 1e-9), 0.0, 1.0);
     const double dA_max = h_ * speed_ratio * sp.cutting_power / (br.wood_constant * sp.kerf);  // m^2
@@ -324,8 +336,9 @@ void MujocoEngine::updateCut(const PlantInput& u) {
       releaseCrown();
       return;
     }
+    const double depth0 = cs.depth;
     cs.depth = forces_model_.depthFromArea(cs.cut_area, cs.depth);
-    placeKerf();
+    kerf_speed_ = (cs.depth - depth0) / h_;
   }
 }
 

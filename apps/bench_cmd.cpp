@@ -30,9 +30,12 @@ double median(std::vector<double> v) {
 }
 
 /// One whole mission, fresh controller and simulation (construction is not timed).
-Sample flyOnce(const Setup& s, bool log) {
+Sample flyOnce(const Setup& s, const std::string& engine, bool log) {
   auto controller = makeController("ndo_nftsm", s.config);
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
+  const PlantParams truth = s.config.truth();
+  std::string error;
+  auto eng = makeEngine(engine, truth, error);  // built (MuJoCo: compiled) before the clock starts
+  Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(eng));
   CsvLog sink;
   if (log) sim.setLogSink(&sink);
   const auto t0 = std::chrono::steady_clock::now();
@@ -53,44 +56,32 @@ Sample flyOnce(const Setup& s, bool log) {
 
 }  // namespace
 
-int runBenchCommand(const std::string& scenario, int repeats, bool with_log) {
-  if (repeats < 1) {
-    std::cerr << "error: --repeats: key 'repeats' = " << repeats << ": must be >= 1\n";
-    return 2;
-  }
-  SetupRequest req;
-  req.scenario = scenario.empty() ? "cut" : scenario;
-  Setup s;
-  const auto errors = resolveSetup(req, s);
-  if (!errors.empty()) {
-    for (const auto& e : errors) std::cerr << e << "\n";
-    return 2;
-  }
-  for (const auto& w : s.warnings) std::cerr << w << "\n";
-
-  (void)flyOnce(s, false);  // warm-up: caches, page faults, lazy library initialisation
+/// One engine's figures: median steps/s over `repeats` missions (and the logging overhead).
+static bool benchEngine(const Setup& s, const std::string& scenario, const std::string& engine, int repeats, bool with_log,
+                 std::vector<double>& rates) {
+  (void)flyOnce(s, engine, false);  // warm-up: caches, page faults, lazy library initialisation
   // The first logged run of a process also faults in the row buffer (what one `amfce run`
   // pays); the later one is the steady-state cost of logging.
   Sample first_logged;
-  if (with_log) first_logged = flyOnce(s, true);
+  if (with_log) first_logged = flyOnce(s, engine, true);
   std::vector<double> wall, rate;
   Sample last;
   bool all_completed = true;
   for (int i = 0; i < repeats; ++i) {
-    last = flyOnce(s, false);
+    last = flyOnce(s, engine, false);
     all_completed = all_completed && last.status == RunStatus::Completed;
     wall.push_back(last.wall_s);
     rate.push_back(last.wall_s > 0.0 ? last.steps / last.wall_s : 0.0);
   }
   Sample logged;
   if (with_log) {
-    logged = flyOnce(s, true);  // once, with the CsvLog sink `amfce run` uses
+    logged = flyOnce(s, engine, true);  // once, with the CsvLog sink `amfce run` uses
     all_completed = all_completed && logged.status == RunStatus::Completed;
   }
 
   const double wall_med = median(wall);
-  std::printf("bench %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", req.scenario.c_str(), last.steps,
-              last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(last.status));
+  std::printf("bench %s, engine %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", scenario.c_str(),
+              engine.c_str(), last.steps, last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(last.status));
   std::printf("  logging off: %12.0f steps/s (median), %8.3f ms per mission (median, min %.3f), real-time x%.0f\n",
               median(rate), 1e3 * wall_med, 1e3 * *std::min_element(wall.begin(), wall.end()),
               wall_med > 0.0 ? last.sim_s / wall_med : 0.0);
@@ -104,8 +95,48 @@ int runBenchCommand(const std::string& scenario, int repeats, bool with_log) {
                 pct(logged.wall_s), pct(first_logged.wall_s));
     std::printf("  formatting the rows as CSV text (CsvLog::text, after the run): %.3f ms\n", 1e3 * logged.format_s);
   }
+  rates.push_back(median(rate));
+  return all_completed;
+}
+
+int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines) {
+  if (repeats < 1) {
+    std::cerr << "error: --repeats: key 'repeats' = " << repeats << ": must be >= 1\n";
+    return 2;
+  }
+  if (engines.empty()) {
+    std::cerr << "error: --engines: key 'engines' = \"\": must name at least one engine\n";
+    return 2;
+  }
+  for (const auto& e : engines) {
+    if (const std::string err = checkEngineName(e, "--engines"); !err.empty()) {
+      std::cerr << err << "\n";
+      return 2;
+    }
+  }
+  SetupRequest req;
+  req.scenario = scenario.empty() ? "cut" : scenario;
+  Setup s;
+  const auto errors = resolveSetup(req, s);
+  if (!errors.empty()) {
+    for (const auto& e : errors) std::cerr << e << "\n";
+    return 2;
+  }
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+
+  bool ok = true;
+  std::vector<double> rates;
+  for (const std::string& engine : engines) {
+    ok = benchEngine(s, req.scenario, engine, repeats, with_log, rates) && ok;
+  }
+  if (engines.size() > 1) {
+    for (std::size_t i = 1; i < engines.size(); ++i) {
+      std::printf("  %s / %s steps per second: %.3f\n", engines[i].c_str(), engines[0].c_str(),
+                  rates[0] > 0.0 ? rates[i] / rates[0] : 0.0);
+    }
+  }
   std::printf("  (figures compare only between runs on the same machine)\n");
-  return all_completed ? 0 : 1;
+  return ok ? 0 : 1;
 }
 
 }  // namespace amfce

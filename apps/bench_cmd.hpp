@@ -1,7 +1,8 @@
-// `amfce bench`: wall-clock speed of a whole mission of the native closed loop.
+// `amfce bench`: wall-clock speed of a whole mission of the closed loop, per physics engine.
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace amfce {
 
@@ -12,6 +13,8 @@ namespace amfce {
 /// mission (Simulation::run only) and the logging overhead in % of the median (plus the time
 /// CsvLog::text takes to format the rows). Returns 0, 1 if a run did not complete, 2 on bad
 /// input. Figures compare only between runs on the same machine.
-int runBenchCommand(const std::string& scenario, int repeats, bool with_log);
+/// `engines` are measured one after the other in this one process (each with its warm-up), and
+/// their steps-per-second ratios printed.
+int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines);
 
 }  // namespace amfce

@@ -270,6 +270,8 @@ int main(int argc, char** argv) {
   bench->add_option("scenario", bench_scenario, "built-in scenario or YAML file (default cut)");
   bench->add_option("--repeats", bench_repeats, "missions per measurement (default 20)")->check(CLI::Range(1, 100000));
   bench->add_flag("--no-log", bench_no_log, "skip the logging-overhead measurement");
+  std::vector<std::string> bench_engines{"native"};
+  bench->add_option("--engines", bench_engines, "comma-separated engines to measure (default native)")->delimiter(',');
 
   try {
     app.parse(argc, argv);
@@ -300,7 +302,7 @@ int main(int argc, char** argv) {
       cmp_opt.out_given = cmp_out->count() > 0;
       return cmdCompare(cmp_req, cmp_opt);
     }
-    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log);
+    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log, bench_engines);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

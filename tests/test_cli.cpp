@@ -242,6 +242,12 @@ std::vector<BadCase> badCases() {
       {"params_misspelt_config", F{{"c.yaml", "vehicle:\n  mas: 20\n"}}, {"params", "--config", "c.yaml"},
        {"error: c.yaml: key 'vehicle.mas' = 20", "did you mean 'vehicle.mass'?"}},
       {"params_unknown_scenario", F{}, {"params", "--scenario", "nosuch"}, {"key 'scenario' = nosuch"}},
+      {"cli_unknown_engine", F{}, runWith({"--engine", "ode"}), {"error: --engine: key 'engine' = ode", "native"}},
+      {"cli_empty_engine", F{}, runWith({"--engine", ""}), {"error: --engine: key 'engine' = ", "must be one of"}},
+      {"bench_unknown_engine", F{}, {"bench", "short.yaml", "--engines", "native,ode"},
+       {"error: --engines: key 'engines' = ode", "must be one of"}},
+      {"mjcf_bad_set", F{}, {"export-mjcf", "--set", "vehicle.mass=-1"}, {"key 'vehicle.mass' = -1", "must be > 0"}},
+      {"mjcf_unknown_scenario", F{}, {"export-mjcf", "--scenario", "nosuch"}, {"key 'scenario' = nosuch"}},
   };
 }
 

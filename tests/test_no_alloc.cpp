@@ -23,6 +23,9 @@
 #include "amfce/control/nftsm.hpp"
 #include "amfce/model/allocation.hpp"
 #include "amfce/model/plant.hpp"
+#ifdef AMFCE_WITH_MUJOCO
+#include "amfce/mujoco/mujoco_engine.hpp"
+#endif
 #include "amfce/sim/config.hpp"
 #include "amfce/sim/mission.hpp"
 #include "amfce/sim/scenario.hpp"
@@ -247,6 +250,28 @@ TEST(NoAlloc, SimulationRunWithoutSink) {
   EXPECT_TRUE(m.cut.completed);
   EXPECT_EQ(allocations, 0);
 }
+
+#ifdef AMFCE_WITH_MUJOCO
+// The same with the MuJoCo engine: the engine's own step code allocates nothing (MuJoCo itself
+// works in the arena mj_makeData allocated once, and is C: malloc, not counted here).
+TEST(NoAlloc, SimulationRunWithoutSinkMujocoEngine) {
+  Scenario sc;
+  const Config cfg = scenarioConfig("cut", sc);
+  NdoNftsmController controller(cfg.controller, cfg.plant);
+  const PlantParams truth = cfg.truth();
+  Simulation sim(cfg, truth, sc.mission, controller, std::make_unique<mj::MujocoEngine>(truth));
+  long allocations = 0;
+  RunMetrics m;
+  {
+    AllocationCounter c;
+    m = sim.run();
+    allocations = c.count();
+  }
+  EXPECT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_TRUE(m.cut.completed);
+  EXPECT_EQ(allocations, 0);
+}
+#endif
 
 TEST(NoAlloc, AllocatorAllocate) {
   Scenario sc;

@@ -27,13 +27,14 @@ std::vector<std::string> engineNames() {
 #endif
 }
 
-std::string checkEngineName(const std::string& name) {
+std::string checkEngineName(const std::string& name, const std::string& option) {
   std::string names;
   for (const auto& n : engineNames()) {
     if (n == name) return "";
     names += (names.empty() ? "" : ", ") + n;
   }
-  return "error: --engine: key 'engine' = " + name + ": must be one of: " + names +
+  const std::string key = option.size() > 2 ? option.substr(2) : option;
+  return "error: " + option + ": key '" + key + "' = " + name + ": must be one of: " + names +
          (name == "mujoco" ? " (this build has no MuJoCo)" : "");
 }
 

@@ -38,7 +38,8 @@ std::vector<std::string> engineNames();
 /// The engine `name` integrating `truth`; nullptr and a one-line `error` (naming the key, the
 /// value and the rule) if the name is unknown or the engine cannot be built.
 std::unique_ptr<Engine> makeEngine(const std::string& name, const PlantParams& truth, std::string& error);
-/// The one-line error for an --engine value, empty when it names an engine of this build.
-std::string checkEngineName(const std::string& name);
+/// The one-line error for an engine name given with `option` (e.g. "--engine"), empty when it
+/// names an engine of this build.
+std::string checkEngineName(const std::string& name, const std::string& option = "--engine");
 
 }  // namespace amfce

@@ -16,6 +16,8 @@
 #include "amfce/io/setup.hpp"
 #include "amfce/model/plant.hpp"
 #include "amfce/mujoco/mujoco_engine.hpp"
+
+#include <mujoco/mujoco.h>
 #include "flight_support.hpp"
 
 namespace amfce {
@@ -221,6 +223,37 @@ TEST(Engines, CutThroughOnBothWithThePivotAtTheTip) {
     EXPECT_LT((centre - af.saw_tip_B).norm(), 0.125 * af.saw_tip_B.norm());
     EXPECT_GT((free_centre - af.saw_tip_B).norm(), 0.75 * af.saw_tip_B.norm());
   }
+}
+
+TEST(Engines, TheCutThroughCrownFallsAwayInMuJoCo) {
+  SetupRequest req;
+  req.scenario = "cut";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  auto ctl = makeController("ndo_nftsm", s.config);
+  const PlantParams truth = s.config.truth();
+  auto owned = std::make_unique<mj::MujocoEngine>(truth);
+  const mj::MujocoEngine& eng = *owned;
+  Simulation sim(s.config, truth, s.scenario.mission, *ctl, std::move(owned));
+  const RunMetrics m = sim.run();
+  ASSERT_TRUE(m.cut.completed) << m.reason;
+  // At the mission's end (15 s after the release) the crown has fallen off the stump: its CoM is
+  // below half its standing height and its axis has turned past 30 deg from the vertical
+  // (measured: 0.33 m up, leaning on the 2.1 m stump at 49 deg).
+  const mjModel* mm = eng.model();
+  const mjData* md = eng.data();
+  const int crown = mj_name2id(mm, mjOBJ_BODY, mj::kCrownBody);
+  ASSERT_GE(crown, 0);
+  const double axis_z = md->xmat[9 * crown + 8];  // z_W component of the crown's axis
+  const double z_com = md->xipos[3 * crown + 2];
+  const double cut_height = -eng.state().cut.z_cut;
+  const double standing = cut_height + 0.5 * (truth.branch.height - cut_height);
+  std::printf("crown at the end: axis tilt %.1f deg, CoM %.3f m up (standing %.3f m)\n",
+              std::acos(std::min(1.0, std::fabs(axis_z))) * kDegPerRad, z_com, standing);
+  EXPECT_LT(std::fabs(axis_z), std::cos(30.0 / kDegPerRad));
+  EXPECT_LT(z_com, 0.5 * standing);
+  // and it never touched the vehicle, which completed its recovery and landing.
+  EXPECT_EQ(m.status, RunStatus::Completed);
 }
 
 TEST(Engines, ExportedMjcfCompilesInMuJoCosOwnCompiler) {

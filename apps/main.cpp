@@ -134,6 +134,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
     CsvLog log;
     sim.setLogSink(&log);
+    sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
 
     RunInfo info{s.scenario.name, opt.controller, req.preset, "native", opt.seed};

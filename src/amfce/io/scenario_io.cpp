@@ -165,6 +165,132 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
   }
 }
 
+/// One entry of `faults:`. Time trigger `at` (s from the start) or `after_contact` (s after the
+/// saw's first contact), exactly one; per type its severity keys (docs/scenarios.md).
+void parseFault(const YAML::Node& n, const std::string& prefix, bool mission_cuts, FaultSpec& f, Ctx& c) {
+  const std::vector<std::string> types = faultTypeNames();
+  if (!n.IsMap()) {
+    c.add(prefix.substr(0, prefix.size() - 1), param_io_detail::nodeText(n),
+          "each faults entry must be a map with a 'type'");
+    return;
+  }
+  const YAML::Node tn = n["type"];
+  if (!tn) {
+    c.add(prefix + "type", kMissing, "required; one of: " + joined(types));
+    return;
+  }
+  if (!tn.IsScalar() || !faultTypeFromName(tn.Scalar(), f.type)) {
+    const std::string v = tn.IsScalar() ? tn.Scalar() : param_io_detail::nodeText(tn);
+    const std::string near = tn.IsScalar() ? closest(v, types) : std::string();
+    c.add(prefix + "type", v,
+          near.empty() ? "must be one of: " + joined(types) : "unknown fault type; did you mean '" + near + "'?");
+    return;
+  }
+  std::vector<std::string> keys{"type", "at", "after_contact"};
+  auto allow = [&keys](std::initializer_list<const char*> more) {
+    for (const char* k : more) keys.push_back(k);
+  };
+  const Bound dur = closed(0.0, kMaxDuration), short_dur{0.0, 60.0, true, false};
+  switch (f.type) {
+    case FaultType::RotorLoss: allow({"rotor", "loss", "duration"}); break;
+    case FaultType::RotorStuck: allow({"rotor", "duration"}); break;
+    case FaultType::SawJam: allow({"scale", "duration"}); break;
+    case FaultType::BranchBreak: break;
+    case FaultType::ContactLoss: allow({"duration"}); break;
+    case FaultType::Gust: allow({"speed", "direction_deg", "duration"}); break;
+    case FaultType::SensorNoise: allow({"position", "attitude_deg", "rate", "seed", "duration"}); break;
+    case FaultType::SensorBias: allow({"position", "attitude_deg", "rate", "duration"}); break;
+    case FaultType::EstimateDelay: allow({"delay", "duration"}); break;
+    case FaultType::DroppedStep: allow({"steps"}); break;
+  }
+  checkKeys(n, prefix, keys, c);
+  // Trigger.
+  const YAML::Node at = n["at"], ac = n["after_contact"];
+  if (!at && !ac) {
+    c.add(prefix + "at", kMissing, "required: the start, as at (s from t = 0) or after_contact (s after the first contact)");
+  } else if (at && ac) {
+    c.add(prefix + "after_contact", param_io_detail::nodeText(ac),
+          "give either at or after_contact, not both (at = " + param_io_detail::nodeText(at) + ")");
+  } else if (at) {
+    readNumber(n, "at", prefix, dur, f.start, c);
+  } else {
+    f.after_contact = true;
+    readNumber(n, "after_contact", prefix, closed(0.0, 3600.0), f.start, c);
+    if (!mission_cuts)
+      c.add(prefix + "after_contact", param_io_detail::nodeText(ac),
+            "needs a cut segment in the mission (the trigger counts from the saw's first contact)");
+  }
+  if (faultActsOnCut(f.type) && !mission_cuts)
+    c.add(prefix + "type", tn.Scalar(), "acts on the cut: needs a cut segment in the mission");
+  // Severity.
+  auto readRotor = [&] {
+    if (!n["rotor"]) {
+      c.add(prefix + "rotor", kMissing, "required; 1..4 main rotors, 5..6 front ducts");
+      return;
+    }
+    readLeaf(n["rotor"], prefix + "rotor", FieldInfo{closed(1.0, 6.0), "", ""}, f.rotor, c.problems);
+  };
+  double deg = 0.0;
+  Vec3 vdeg = Vec3::Zero();
+  switch (f.type) {
+    case FaultType::RotorLoss:
+      readRotor();
+      if (!n["loss"]) c.add(prefix + "loss", kMissing, "required; share of thrust and drag torque lost, in (0, 1]");
+      readNumber(n, "loss", prefix, {0.0, 1.0, true, false}, f.loss, c);
+      readNumber(n, "duration", prefix, dur, f.duration, c);
+      break;
+    case FaultType::RotorStuck:
+      readRotor();
+      readNumber(n, "duration", prefix, dur, f.duration, c);
+      break;
+    case FaultType::SawJam:
+      f.duration = 0.2;
+      readNumber(n, "scale", prefix, {0.0, 1000.0, false, false}, f.scale, c);
+      readNumber(n, "duration", prefix, short_dur, f.duration, c);
+      break;
+    case FaultType::BranchBreak: break;
+    case FaultType::ContactLoss:
+      f.duration = 0.5;
+      readNumber(n, "duration", prefix, short_dur, f.duration, c);
+      break;
+    case FaultType::Gust:
+      f.duration = 1.0;
+      deg = f.direction * kDegPerRad;
+      readNumber(n, "speed", prefix, {0.0, 30.0, true, false}, f.speed, c);
+      readNumber(n, "direction_deg", prefix, closed(-360.0, 360.0), deg, c);
+      readNumber(n, "duration", prefix, short_dur, f.duration, c);
+      f.direction = deg / kDegPerRad;
+      break;
+    case FaultType::SensorNoise: {
+      deg = 0.0;
+      int seed = 1;
+      readNumber(n, "position", prefix, closed(0.0, 1.0), f.noise_position, c);
+      readNumber(n, "attitude_deg", prefix, closed(0.0, 10.0), deg, c);
+      readNumber(n, "rate", prefix, closed(0.0, 10.0), f.noise_rate, c);
+      if (n["seed"]) readLeaf(n["seed"], prefix + "seed", FieldInfo{closed(0.0, 2147483647.0), "", ""}, seed, c.problems);
+      readNumber(n, "duration", prefix, dur, f.duration, c);
+      f.noise_attitude = deg / kDegPerRad;
+      f.seed = static_cast<std::uint64_t>(seed);
+      break;
+    }
+    case FaultType::SensorBias:
+      readVec(n, "position", prefix, closed(-10.0, 10.0), f.bias_position, c);
+      readVec(n, "attitude_deg", prefix, closed(-30.0, 30.0), vdeg, c);
+      readVec(n, "rate", prefix, closed(-10.0, 10.0), f.bias_rate, c);
+      readNumber(n, "duration", prefix, dur, f.duration, c);
+      f.bias_attitude = vdeg / kDegPerRad;
+      break;
+    case FaultType::EstimateDelay:
+      if (!n["delay"]) c.add(prefix + "delay", kMissing, "required; the estimate's lag in s, in (0, 0.5]");
+      readNumber(n, "delay", prefix, {0.0, kMaxEstimateDelay, true, false}, f.delay, c);
+      readNumber(n, "duration", prefix, dur, f.duration, c);
+      break;
+    case FaultType::DroppedStep:
+      if (n["steps"]) readLeaf(n["steps"], prefix + "steps", FieldInfo{closed(1.0, 100000.0), "", ""}, f.steps, c.problems);
+      break;
+  }
+}
+
 }  // namespace
 
 void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFile& out, std::vector<Problem>& problems) {
@@ -174,7 +300,7 @@ void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFi
     c.add("", source, "a scenario file must be a map with 'mission' (and optionally name, description, start, params)");
     return;
   }
-  checkKeys(root, "", {"name", "description", "start", "params", "mission"}, c);
+  checkKeys(root, "", {"name", "description", "start", "params", "mission", "faults"}, c);
   if (root["name"]) {
     readLeaf(root["name"], "name", FieldInfo{}, out.scenario.name, problems);
     // The name becomes the default output directory results/NAME: a plain name, no path.
@@ -220,6 +346,24 @@ void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFi
     Segment s;
     parseSegment(m[i], "mission[" + std::to_string(i) + "].", s, c);
     out.scenario.mission.segments.push_back(s);
+  }
+  out.scenario.faults.clear();
+  if (const YAML::Node fl = root["faults"]) {
+    bool cuts = false;
+    for (const Segment& sg : out.scenario.mission.segments) cuts = cuts || sg.type == SegmentType::Cut;
+    if (fl.IsNull()) {
+      // `faults:` with nothing under it: none
+    } else if (!fl.IsSequence()) {
+      c.add("faults", param_io_detail::nodeText(fl), "must be a list of faults (each a map with a 'type')");
+    } else if (fl.size() > static_cast<std::size_t>(kMaxFaults)) {
+      c.add("faults", std::to_string(fl.size()) + " faults", "must have at most " + std::to_string(kMaxFaults) + " faults");
+    } else {
+      for (std::size_t i = 0; i < fl.size(); ++i) {
+        FaultSpec f;
+        parseFault(fl[i], "faults[" + std::to_string(i) + "].", cuts, f, c);
+        out.scenario.faults.push_back(f);
+      }
+    }
   }
   if (problems.size() != before) return;
   // The whole mission too: many long segments (or a circle at a crawl) would run for days of

@@ -29,6 +29,9 @@ class Engine {
   virtual const Airframe& airframe() const = 0;
   virtual const PlantParams& params() const = 0;
   virtual void setExternalWrench(const ExternalWrenchSource* src) = 0;
+  /// Faults from now on (model/plant_types.hpp); the healthy PlantFaults{} clears them. reset()
+  /// keeps them.
+  virtual void setFaults(const PlantFaults& f) = 0;
 };
 
 }  // namespace amfce

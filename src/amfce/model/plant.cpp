@@ -90,7 +90,42 @@ Plant::Plant(const PlantParams& params) : p_(params), af_(makeAirframe(params)) 
       spin_axis_[j][k] = r.spin_axis_B[j];
     }
   }
+  thrust_coef_healthy_ = thrust_coef_;
+  drag_coef_healthy_ = drag_coef_;
   reset(RigidBodyState{}, RotorVec::Zero());
+}
+
+void Plant::setFaults(const PlantFaults& f) {
+  faults_ = f;
+  faults_.break_branch = false;
+  // Effectiveness 1 multiplies exactly: the healthy coefficients are reproduced bit for bit.
+  thrust_coef_ = thrust_coef_healthy_.cwiseProduct(f.effectiveness);
+  drag_coef_ = drag_coef_healthy_.cwiseProduct(f.effectiveness);
+  any_stuck_ = false;
+  for (int k = 0; k < kRotors; ++k) any_stuck_ = any_stuck_ || f.stuck[k];
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (f.stuck[k]) x_.w[k] = 0.0;
+  if (f.contact_lost) {
+    CutState& cs = x_.cut;
+    if (cs.phase != ContactPhase::None) cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+  }
+  if (f.break_branch) breakBranch();
+}
+
+void Plant::breakBranch() {
+  CutState& cs = x_.cut;
+  const BranchParams& br = p_.branch;
+  if (!br.present || cs.branch_cut) return;
+  if (cs.cut_area <= 0.0) cs.z_cut = clamp(sawTipE().z(), -br.height, 0.0);  // no kerf yet: breaks at the tip
+  cs.branch_cut = true;
+  cs.broken = true;
+  cs.t_release = t_;
+  cs.phase = ContactPhase::None;
+  cs.engaged = false;
+  cs.feed_ratio = 0.0;
 }
 
 void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
@@ -98,6 +133,9 @@ void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
   x_.body = s0;
   x_.body.q_EB.normalize();
   x_.w = w0;
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (faults_.stuck[k]) x_.w[k] = 0.0;
   t_ = t0;
   forces_ = ForceBreakdown{};
 }
@@ -221,7 +259,7 @@ Plant::X Plant::derivative(const X& x, double tau, const RotorStage& rs, const P
     const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
     P_c = sp.cutting_power * ratio * cs.feed_ratio;  // the power the cut takes this step
     const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
-    F_x = P_c / v_rim;
+    F_x = (P_c / v_rim) * faults_.cutting_force_scale;  // a saw jam scales it (1: exact)
     // The wood pushes the teeth against their motion: -(s x (tip - hub)) direction.
     cutting.force_B = F_x * cut_dir_B_;
     cutting.torque_B = tip_B.cross(cutting.force_B);  // eq 26-27: F_x l_s about Z_B
@@ -350,6 +388,12 @@ void Plant::updateCut(const PlantInput& u, double h) {
   CutState& cs = x_.cut;
   const BranchParams& br = p_.branch;
   if (!br.present) return;
+  if (faults_.contact_lost) {  // the branch is away from the blade: no kerf, no bark, no cut
+    cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+    return;
+  }
   if (cs.phase != ContactPhase::InKerf) {
     // Far from the branch (the tip is within |tip_B| of the CoM, so its horizontal distance to
     // the axis exceeds the radius): of all below only Touching -> None and the reset of the
@@ -440,7 +484,10 @@ void Plant::updateCut(const PlantInput& u, double h) {
 
 PlantStatus Plant::step(const PlantInput& u) {
   const int n = p_.integrator.substeps;
-  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (faults_.stuck[k]) w_cmd[k] = 0.0;  // a stopped motor: held at 0 whatever the command
   for (int i = 0; i < n; ++i) {
     w_start_ = x_.w;
     rotorStage(w_cmd, decay_none_, stage_[0]);  // tau = 0 (decay 1: w_start - w_cmd times 1, exact)

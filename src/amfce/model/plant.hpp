@@ -39,6 +39,9 @@ class Plant final : public Engine {
   const Airframe& airframe() const override { return af_; }
   const PlantParams& params() const override { return p_; }
   void setExternalWrench(const ExternalWrenchSource* src) override { external_ = src; }
+  void setFaults(const PlantFaults& f) override;
+  /// The faults in force (break_branch is never kept).
+  const PlantFaults& faults() const { return faults_; }
 
   /// Saw-tip position in E (m).
   Vec3 sawTipE() const;
@@ -63,6 +66,7 @@ class Plant final : public Engine {
   // Time derivative at stage time tau (s) into the step; fills `out` when non-null.
   X derivative(const X& x, double tau, const RotorStage& rs, const PlantInput& u, ForceBreakdown* out) const;
   void updateCut(const PlantInput& u, double h);
+  void breakBranch();
   double depthFromArea(double area, double guess) const;
 
   PlantParams p_;
@@ -76,7 +80,10 @@ class Plant final : public Engine {
   RotorVec decay_none_ = RotorVec::Ones();  // tau = 0
   // The rotors' constants across the rotors (one RotorVec per coefficient or vector component),
   // so the per-rotor arithmetic runs on whole RotorVecs; the sums over the rotors keep their order.
-  RotorVec thrust_coef_, drag_coef_, spin_inertia_;
+  RotorVec thrust_coef_, drag_coef_, spin_inertia_;  // with the faults' effectiveness applied
+  RotorVec thrust_coef_healthy_, drag_coef_healthy_;
+  PlantFaults faults_{};
+  bool any_stuck_ = false;
   std::array<RotorVec, 3> thrust_dir_, position_, spin_axis_;
   double gear_reach_ = 0.0;         // m, largest |gear_B|: no gear point is farther from the CoM
   double tip_reach_ = 0.0;          // m, |saw_tip_B|

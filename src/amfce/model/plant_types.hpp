@@ -35,6 +35,7 @@ struct CutState {
   Vec3 feed_dir_E = Vec3::UnitX();    // unit, horizontal, into the branch
   double t_contact = -1.0;       // s, first touch with the saw running
   double t_release = -1.0;       // s, cut through
+  bool broken = false;           // the branch broke off before the cut was through (a fault)
 };
 
 struct PlantState {
@@ -70,6 +71,24 @@ struct ForceBreakdown {
   double cutting_force = 0.0;           // N, F_x = P_c / v (eq 28)
   double cutting_power = 0.0;           // W, P_c
   double saw_motor_torque = 0.0;        // N m, T_R
+};
+
+/// Faults of the vehicle and of the cut, set on an engine by Engine::setFaults (the closed loop's
+/// fault schedule sets them; the default is the healthy vehicle). Every engine honours them.
+struct PlantFaults {
+  /// -, per rotor 1..6 (index 0..5): multiplies the rotor's thrust and drag torque at a given
+  /// speed (1 healthy, 0.7 a 30 % loss of effectiveness).
+  RotorVec effectiveness = RotorVec::Ones();
+  /// Per rotor: the rotor's actual speed is forced to 0 whatever its command (motor stopped).
+  std::array<bool, kRotors> stuck{};
+  /// -, multiplies the cutting force F_x and its torque on the blade (a saw jam: > 1).
+  double cutting_force_scale = 1.0;
+  /// Held: while true the branch neither holds nor is cut by the blade (the tip is out of the
+  /// kerf, as if the branch had swung away); when it clears, the kerf and bark act again.
+  bool contact_lost = false;
+  /// One-shot: the branch breaks off now, before the cut is through (applied by the call that
+  /// carries it; not kept).
+  bool break_branch = false;
 };
 
 enum class PlantStatus : std::uint8_t { Ok = 0, NonFinite = 1 };

@@ -27,13 +27,13 @@ std::vector<std::string> builtinScenarioNames() { return {"hover", "circle", "cu
 bool builtinScenario(const std::string& name, Scenario& out) {
   if (name == "hover") {
     out = {"hover", "take off to 2 m, hold, 0.5 m steps in x, y, z and a 30 deg yaw step, land", hoverMission(),
-           configureHover};
+           configureHover, {}};
   } else if (name == "circle") {
     out = {"circle", "free-flight experiment (Section 4.3): one lap of r = 4 m at 3 m around a tree, nose at the tree",
-           circleMission(), configureCircle};
+           circleMission(), configureCircle, {}};
   } else if (name == "cut") {
     out = {"cut", "outdoor cutting experiment (Section 4.4): approach, contact near 30 s, cut ~4 s, recover, land",
-           cutMission(), configureCut};
+           cutMission(), configureCut, {}};
   } else {
     return false;
   }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/fault_spec.hpp"
 #include "amfce/sim/mission.hpp"
 
 namespace amfce {
@@ -14,6 +15,7 @@ struct Scenario {
   std::string description;
   MissionSpec mission;
   void (*configure)(Config&) = nullptr;  // parameter changes of the scenario (built-ins only)
+  std::vector<FaultSpec> faults;          // faults in flight (scenario files; none in the built-ins)
 };
 
 std::vector<std::string> builtinScenarioNames();

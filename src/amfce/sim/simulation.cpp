@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "amfce/sim/faults.hpp"
+
 namespace amfce {
 namespace {
 
@@ -90,6 +92,13 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
   plant_.reset(startState(mission), RotorVec::Zero());
 }
 
+Simulation::~Simulation() = default;
+
+void Simulation::setFaults(const std::vector<FaultSpec>& faults, const ExternalWrenchSource* other_wrench) {
+  faults_ = faults;
+  other_wrench_ = other_wrench;
+}
+
 void Simulation::fillRow(LogRow& r, const ControlOutput& co, const MissionOutput& mo,
                          const std::array<double, kChannels>& d) const {
   const PlantState& x = plant_.state();
@@ -138,9 +147,19 @@ RunMetrics Simulation::run() {
   const double log_period = 1.0 / cfg_.simulation.log_rate;
   double next_log = 0.0;
 
+  StateEstimator* estimator = estimator_;
+  injector_.reset();
+  if (!faults_.empty()) {
+    injector_ = std::make_unique<FaultInjector>(faults_, plant_.params(), dt_ctrl, *estimator_, other_wrench_);
+    estimator = &injector_->estimator();
+    if (injector_->hasGust()) plant_.setExternalWrench(&injector_->wrench());
+    plant_.setFaults(PlantFaults{});
+  }
+  const ControlOutput* last_co = nullptr;  // the previous step's command (held by a dropped step)
+
   const RigidBodyState& truth = plant_.state().body;
-  estimator_->reset(truth);
-  controller_.reset(estimator_->estimate(plant_.time(), truth), plant_.state().w);
+  estimator->reset(truth);
+  controller_.reset(estimator->estimate(plant_.time(), truth), plant_.state().w);
   mission_.start(plant_.time());
 
   PhaseAcc overall, free_flight, cutting, recovery;
@@ -177,9 +196,15 @@ RunMetrics Simulation::run() {
       }
       break;
     }
-    const RigidBodyState& est = estimator_->estimate(t, truth);
+    bool drop = false;
+    if (injector_) {
+      injector_->update(t, plant_);
+      drop = injector_->dropThisStep() && last_co != nullptr;
+    }
+    const RigidBodyState& est = estimator->estimate(t, truth);
     controller_.setMode(mo.mode);
-    const ControlOutput& co = controller_.update(est, mo.ref);
+    const ControlOutput& co = drop ? *last_co : controller_.update(est, mo.ref);
+    last_co = &co;
     ++M.control_steps;
 
     // The true state before the period, for the lumped disturbance (PAPER_NOTES 4); only the

@@ -9,6 +9,7 @@
 #include "amfce/control/controller.hpp"
 #include "amfce/model/plant.hpp"
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/fault_spec.hpp"
 #include "amfce/sim/mission.hpp"
 
 namespace amfce {
@@ -74,6 +75,8 @@ struct RunMetrics {
   long control_steps = 0;
 };
 
+class FaultInjector;
+
 class Simulation {
  public:
   /// `truth` are the plant's parameters (they may differ from the controller's nominal model).
@@ -81,10 +84,18 @@ class Simulation {
   /// built from `truth`.
   Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller,
              std::unique_ptr<Engine> engine = nullptr);
+  ~Simulation();
 
   void setLogSink(LogSink* sink) { sink_ = sink; }
   void setEstimator(StateEstimator* est) { estimator_ = est; }
   Engine& engine() { return *engine_; }
+  /// Faults for run() to inject (sim/fault_spec.hpp, run by sim/faults.hpp). They act on the
+  /// engine (Engine::setFaults), on the estimate of the estimator set here (noise, bias, delay),
+  /// as a gust and as dropped control steps (the previous command is held; never the first step).
+  /// With a gust among them, run() sets the engine's external wrench to the schedule's own, which
+  /// adds `other_wrench` (give here the source you would have set on the engine). No faults: run()
+  /// is exactly as without this call.
+  void setFaults(const std::vector<FaultSpec>& faults, const ExternalWrenchSource* other_wrench = nullptr);
 
   /// Runs the mission to its end (or to an end condition).
   RunMetrics run();
@@ -106,6 +117,9 @@ class Simulation {
   PerfectEstimator perfect_;
   StateEstimator* estimator_ = &perfect_;
   LogSink* sink_ = nullptr;
+  std::vector<FaultSpec> faults_;
+  const ExternalWrenchSource* other_wrench_ = nullptr;
+  std::unique_ptr<FaultInjector> injector_;
 };
 
 }  // namespace amfce

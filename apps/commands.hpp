@@ -33,6 +33,15 @@
 //     --quiet                -> opt.quiet (flag: no table on stdout)
 //     --ranges / --range     -> as for montecarlo
 //     Exit: 0 every controller completed, 1 one did not, 2 bad input (nothing written).
+//
+//   amfce faults [SCENARIO] [--controller a,b,...] [--threads T] [--out DIR] [--force] [--quiet]
+//     positional SCENARIO    -> req.scenario (default "cut")
+//     --controller LIST      -> opt.controllers (also --controllers; comma-separated, repeatable;
+//                               default: every controllerNames())
+//     --threads T            -> opt.threads; opt.threads_given (default: the hardware thread count)
+//     --out DIR              -> opt.out; opt.out_given (default results/faults_SCENARIO)
+//     --force, --quiet       -> as for compare
+//     Exit: 0 table written (whatever the runs' outcomes), 2 bad input (nothing written).
 #pragma once
 
 #include <cstdint>
@@ -77,6 +86,20 @@ struct CompareOptions {
 /// `amfce compare`: every controller on the identical truth, gust and noise; writes
 /// compare.csv, compare.md and config.yaml; prints the table.
 int cmdCompare(SetupRequest& req, CompareOptions& opt);
+
+struct FaultsOptions {
+  std::vector<std::string> controllers;
+  long long threads = 0;
+  bool threads_given = false;
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool quiet = false;
+};
+
+/// `amfce faults`: each fault of the catalogue (sim/fault_table.hpp) at a few severities for
+/// each controller; writes faults.csv, faults.md and config.yaml; prints the table.
+int cmdFaults(SetupRequest& req, FaultsOptions& opt);
 
 // Shared by the two commands (defined in cmd_montecarlo.cpp).
 namespace cmd_detail {

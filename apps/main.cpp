@@ -226,6 +226,18 @@ int main(int argc, char** argv) {
   cmp->add_option("--ranges", cmp_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   cmp->add_option("--range", cmp_opt.range_sets, "one sampling range: key=value (repeatable)");
 
+  SetupRequest flt_req;
+  FaultsOptions flt_opt;
+  CLI::App* flt = app.add_subcommand("faults", "survival table: each fault at a few severities for each controller");
+  flt->add_option("scenario", flt_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(flt, flt_req);
+  flt->add_option("--controller,--controllers", flt_opt.controllers, "comma-separated controllers (default: all)")
+      ->delimiter(',');
+  CLI::Option* flt_threads = flt->add_option("--threads", flt_opt.threads, "worker threads (default: all cores)");
+  CLI::Option* flt_out = flt->add_option("--out", flt_opt.out, "output directory (default results/faults_SCENARIO)");
+  flt->add_flag("--force", flt_opt.force, "overwrite a non-empty output directory");
+  flt->add_flag("--quiet", flt_opt.quiet, "no table");
+
   std::string bench_scenario = "cut";
   int bench_repeats = 20;
   bool bench_no_log = false;
@@ -261,6 +273,11 @@ int main(int argc, char** argv) {
       if (cmp_req.scenario.empty()) cmp_req.scenario = "cut";
       cmp_opt.out_given = cmp_out->count() > 0;
       return cmdCompare(cmp_req, cmp_opt);
+    }
+    if (flt->parsed()) {
+      flt_opt.threads_given = flt_threads->count() > 0;
+      flt_opt.out_given = flt_out->count() > 0;
+      return cmdFaults(flt_req, flt_opt);
     }
     if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log);
   } catch (const std::exception& e) {

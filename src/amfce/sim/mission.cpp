@@ -7,6 +7,11 @@ namespace amfce {
 namespace {
 
 constexpr double kRecoveryWindow = 5.0;  // s after release counted as the recovery phase
+// s: a hold (or the hold after a step) brings the reference to rest on a quintic of at most this
+// length and then stays. A segment starts from the reference of the last update, whose velocity
+// and acceleration are small but not zero; a quintic of length T that must return to its start
+// turns them into excursions growing like T^2 (a 3600 s hold after a take-off went 40 m down).
+constexpr double kSettleMax = 10.0;
 constexpr double kIntoBark = 0.03;       // m, the approach aims this far into the bark (stopped at contact)
 constexpr double kLandSink = 0.05;       // m, the landing reference ends below the resting height
 
@@ -125,7 +130,7 @@ void Mission::beginSegment(double t) {
       break;
     case SegmentType::Hold:
     case SegmentType::Saw:
-      setQuintic(t, r.p_E, r.psi, s.duration);
+      setQuintic(t, r.p_E, r.psi, std::min(s.duration, kSettleMax));
       if (s.type == SegmentType::Saw) saw_ = s.saw_on;
       break;
     case SegmentType::Goto:
@@ -138,7 +143,7 @@ void Mission::beginSegment(double t) {
       out_.ref.v_E.setZero();
       out_.ref.a_E.setZero();
       out_.ref.psi_dot = out_.ref.psi_ddot = 0.0;
-      setQuintic(t, out_.ref.p_E, out_.ref.psi, s.duration);
+      setQuintic(t, out_.ref.p_E, out_.ref.psi, std::min(s.duration, kSettleMax));
       break;
     }
     case SegmentType::Circle: {

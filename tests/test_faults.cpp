@@ -1,0 +1,558 @@
+// Faults in flight: the scenario section, each fault's effect where it acts (plant, estimator,
+// wrench, command), the default controller's survival of the documented faults in `cut`, and a
+// one-hour soak of hover in gusty wind.
+#include <gtest/gtest.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "amfce/io/results.hpp"
+#include "amfce/io/scenario_io.hpp"
+#include "amfce/io/setup.hpp"
+#include "amfce/model/plant.hpp"
+#include "amfce/sim/fault_table.hpp"
+#include "amfce/sim/faults.hpp"
+#include "amfce/sim/montecarlo.hpp"
+#include "amfce/sim/simulation.hpp"
+
+namespace amfce {
+namespace {
+
+// --- the scenario section ---------------------------------------------------------------------
+
+TEST(FaultSpecs, ScenarioFileFaultsSectionParses) {
+  const YAML::Node doc = YAML::Load(
+      "mission:\n"
+      "  - {type: takeoff, altitude: 2, duration: 4}\n"
+      "  - {type: cut}\n"
+      "faults:\n"
+      "  - {type: rotor_loss, rotor: 2, loss: 0.3, at: 12.5}\n"
+      "  - {type: rotor_stuck, rotor: 6, after_contact: 1, duration: 0.5}\n"
+      "  - {type: saw_jam, scale: 8, after_contact: 0.5}\n"
+      "  - {type: branch_break, after_contact: 2}\n"
+      "  - {type: contact_loss, after_contact: 1, duration: 0.25}\n"
+      "  - {type: gust, speed: 4, direction_deg: -90, duration: 2, at: 10}\n"
+      "  - {type: sensor_noise, position: 0.004, attitude_deg: 0.3, rate: 0.02, seed: 9, at: 0}\n"
+      "  - {type: sensor_bias, position: [0, 0.01, 0], attitude_deg: [1, 0, 0], rate: [0, 0, 0.1], at: 3}\n"
+      "  - {type: estimate_delay, delay: 0.02, at: 5, duration: 1}\n"
+      "  - {type: dropped_step, steps: 7, at: 6}\n");
+  ScenarioFile sf;
+  std::vector<Problem> problems;
+  parseScenario(doc, "test", sf, problems);
+  ASSERT_TRUE(problems.empty()) << problems[0].key << " = " << problems[0].value << ": " << problems[0].rule;
+  const auto& f = sf.scenario.faults;
+  ASSERT_EQ(f.size(), 10u);
+  EXPECT_EQ(f[0].type, FaultType::RotorLoss);
+  EXPECT_FALSE(f[0].after_contact);
+  EXPECT_EQ(f[0].start, 12.5);
+  EXPECT_EQ(f[0].rotor, 2);
+  EXPECT_EQ(f[0].loss, 0.3);
+  EXPECT_EQ(f[0].duration, 0.0);  // permanent
+  EXPECT_EQ(f[1].type, FaultType::RotorStuck);
+  EXPECT_TRUE(f[1].after_contact);
+  EXPECT_EQ(f[1].rotor, 6);
+  EXPECT_EQ(f[1].duration, 0.5);
+  EXPECT_EQ(f[2].scale, 8.0);
+  EXPECT_EQ(f[2].duration, 0.2);  // saw_jam's default
+  EXPECT_EQ(f[3].type, FaultType::BranchBreak);
+  EXPECT_EQ(f[3].start, 2.0);
+  EXPECT_EQ(f[4].duration, 0.25);
+  EXPECT_EQ(f[5].speed, 4.0);
+  EXPECT_NEAR(f[5].direction, -0.5 * kPi, 1e-15);
+  EXPECT_EQ(f[5].duration, 2.0);
+  EXPECT_EQ(f[6].noise_position, 0.004);
+  EXPECT_NEAR(f[6].noise_attitude * kDegPerRad, 0.3, 1e-12);
+  EXPECT_EQ(f[6].noise_rate, 0.02);
+  EXPECT_EQ(f[6].seed, 9u);
+  EXPECT_EQ(f[7].bias_position, Vec3(0.0, 0.01, 0.0));
+  EXPECT_NEAR(f[7].bias_attitude.x() * kDegPerRad, 1.0, 1e-12);
+  EXPECT_EQ(f[7].bias_rate, Vec3(0.0, 0.0, 0.1));
+  EXPECT_EQ(f[8].delay, 0.02);
+  EXPECT_EQ(f[8].duration, 1.0);
+  EXPECT_EQ(f[9].steps, 7);
+}
+
+TEST(FaultSpecs, CutFaultsNeedACutSegment) {
+  const YAML::Node doc = YAML::Load(
+      "mission:\n  - {type: hold, duration: 1}\n"
+      "faults:\n  - {type: branch_break, at: 1}\n  - {type: gust, after_contact: 1}\n");
+  ScenarioFile sf;
+  std::vector<Problem> problems;
+  parseScenario(doc, "test", sf, problems);
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_EQ(problems[0].key, "faults[0].type");
+  EXPECT_NE(problems[0].rule.find("needs a cut segment"), std::string::npos);
+  EXPECT_EQ(problems[1].key, "faults[1].after_contact");
+}
+
+// --- the plant ----------------------------------------------------------------------------------
+
+PlantParams quiet() {
+  PlantParams p;
+  p.ground.enabled = false;
+  p.branch.present = false;
+  return p;
+}
+
+RigidBodyState hoverState() {
+  RigidBodyState s;
+  s.p_EB_E = Vec3(0.0, 0.0, -5.0);
+  return s;
+}
+
+TEST(PlantFaults, RotorLossReducesThatRotorsThrustAndDragByTheShare) {
+  Plant healthy(quiet()), faulty(quiet());
+  const double wh = healthy.hoverSpeed();
+  const RotorVec w0 = RotorVec::Constant(wh);
+  healthy.reset(hoverState(), w0);
+  faulty.reset(hoverState(), w0);
+  PlantFaults f;
+  f.effectiveness[0] = 0.7;  // rotor 1 loses 30 %
+  faulty.setFaults(f);
+  PlantInput u;
+  u.w_cmd = w0;
+  healthy.step(u);
+  faulty.step(u);
+  const SpinningPart& r = healthy.airframe().rotors[0];
+  const Vec3 f1 = r.thrust_coefficient * wh * wh * r.thrust_dir_B;  // rotor 1's healthy thrust
+  const Vec3 m1 = r.position_B.cross(f1) - r.drag_coefficient * wh * wh * r.spin_axis_B;
+  const Wrench& a = healthy.forces().main_rotors;
+  const Wrench& b = faulty.forces().main_rotors;
+  EXPECT_LT((a.force_B - b.force_B - 0.3 * f1).norm(), 1e-9 * f1.norm());
+  EXPECT_LT((a.torque_B - b.torque_B - 0.3 * m1).norm(), 1e-9 * (1.0 + m1.norm()));
+  // Healthy faults again: the healthy plant bit for bit.
+  faulty.setFaults(PlantFaults{});
+  healthy.reset(hoverState(), w0);
+  faulty.reset(hoverState(), w0);
+  for (int i = 0; i < 10; ++i) {
+    healthy.step(u);
+    faulty.step(u);
+  }
+  EXPECT_EQ(healthy.state().body.p_EB_E, faulty.state().body.p_EB_E);
+  EXPECT_EQ(healthy.state().body.q_EB.coeffs(), faulty.state().body.q_EB.coeffs());
+}
+
+TEST(PlantFaults, StuckRotorTurnsAtZeroWhateverItsCommand) {
+  Plant p(quiet());
+  p.reset(hoverState(), RotorVec::Constant(p.hoverSpeed()));
+  PlantFaults f;
+  f.stuck[4] = true;  // front duct 5
+  p.setFaults(f);
+  EXPECT_EQ(p.state().w[4], 0.0);
+  PlantInput u;
+  u.w_cmd = RotorVec::Constant(1500.0);
+  for (int i = 0; i < 50; ++i) {
+    p.step(u);
+    ASSERT_EQ(p.state().w[4], 0.0) << "step " << i;
+  }
+  for (int k = 0; k < kRotors; ++k)
+    if (k != 4) {
+      EXPECT_GT(p.state().w[k], 1000.0) << k;
+    }
+  p.setFaults(PlantFaults{});  // freed: it spins up towards its command
+  for (int i = 0; i < 50; ++i) p.step(u);
+  EXPECT_GT(p.state().w[4], 100.0);
+}
+
+// --- the closed loop ----------------------------------------------------------------------------
+
+struct CutRun {
+  RunMetrics m;
+  CsvLog log;
+  PlantState end;
+  long updates = 0;
+  std::vector<RotorVec> commands;  // w_cmd of every plant step
+  int col(const char* n) const {
+    for (int i = 0; i < kLogColumns; ++i)
+      if (std::string(logColumns()[i]) == n) return i;
+    return -1;
+  }
+};
+
+/// Counts the controller's updates.
+class CountingController final : public Controller {
+ public:
+  CountingController(std::unique_ptr<Controller> c, long& n) : c_(std::move(c)), n_(n) {}
+  const char* name() const override { return c_->name(); }
+  void reset(const RigidBodyState& s, const RotorVec& w) override { c_->reset(s, w); }
+  void setMode(FlightMode m) override { c_->setMode(m); }
+  const ControlOutput& update(const RigidBodyState& e, const Reference& r) override {
+    ++n_;
+    return c_->update(e, r);
+  }
+
+ private:
+  std::unique_ptr<Controller> c_;
+  long& n_;
+};
+
+/// The native plant, recording every step's command.
+class RecordingEngine final : public Engine {
+ public:
+  RecordingEngine(const PlantParams& p, std::vector<RotorVec>& cmds) : p_(p), cmds_(cmds) {}
+  const char* name() const override { return "recording"; }
+  void reset(const RigidBodyState& s, const RotorVec& w, double t0) override { p_.reset(s, w, t0); }
+  PlantStatus step(const PlantInput& u) override {
+    cmds_.push_back(u.w_cmd);
+    return p_.step(u);
+  }
+  double time() const override { return p_.time(); }
+  double dt() const override { return p_.dt(); }
+  const PlantState& state() const override { return p_.state(); }
+  const ForceBreakdown& forces() const override { return p_.forces(); }
+  const Airframe& airframe() const override { return p_.airframe(); }
+  const PlantParams& params() const override { return p_.params(); }
+  void setExternalWrench(const ExternalWrenchSource* s) override { p_.setExternalWrench(s); }
+  void setFaults(const PlantFaults& f) override { p_.setFaults(f); }
+
+ private:
+  Plant p_;
+  std::vector<RotorVec>& cmds_;
+};
+
+/// `cut` with the default controller and `faults`, logged at 1 kHz.
+CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false) {
+  SetupRequest req;
+  req.scenario = "cut";
+  req.sets = {"simulation.log_rate=1000"};
+  amfce::Setup s;
+  EXPECT_TRUE(resolveSetup(req, s).empty());
+  CutRun r;
+  CountingController ctl(makeController("ndo_nftsm", s.config), r.updates);
+  const PlantParams truth = s.config.truth();
+  std::unique_ptr<Engine> eng;
+  if (record) eng = std::make_unique<RecordingEngine>(truth, r.commands);
+  Simulation sim(s.config, truth, s.scenario.mission, ctl, std::move(eng));
+  sim.setLogSink(&r.log);
+  sim.setFaults(faults);
+  r.m = sim.run();
+  r.end = sim.engine().state();
+  return r;
+}
+
+FaultSpec afterContact(FaultType t, double s) {
+  FaultSpec f;
+  f.type = t;
+  f.after_contact = true;
+  f.start = s;
+  return f;
+}
+
+/// Index of the first log row at or after t.
+std::size_t rowAt(const CsvLog& log, double t) {
+  const auto& rows = log.rows();
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (rows[i][0] >= t - 1e-9) return i;
+  return rows.size();
+}
+
+TEST(FlightFaults, SawJamScalesTheCuttingForceForItsDuration) {
+  const CutRun h = flyCut({});
+  FaultSpec f = afterContact(FaultType::SawJam, 1.0);
+  f.scale = 5.0;
+  f.duration = 0.2;
+  const CutRun j = flyCut({f});
+  ASSERT_EQ(h.m.status, RunStatus::Completed);
+  const double t0 = j.m.cut.t_contact_s + 1.0;
+  EXPECT_EQ(h.m.cut.t_contact_s, j.m.cut.t_contact_s);
+  const int F = h.col("F_cut");
+  // The step after the control step that starts the jam: identical states, so exactly x5.
+  const std::size_t i = rowAt(j.log, t0) + 1;
+  ASSERT_GT(h.log.rows()[i][F], 0.1);
+  EXPECT_NEAR(j.log.rows()[i][F], 5.0 * h.log.rows()[i][F], 1e-9 * h.log.rows()[i][F]);
+  // After the jam the force is back to the model's F_x = P_c / v (at most what the healthy cut takes).
+  const std::size_t k = rowAt(j.log, t0 + 0.5);
+  EXPECT_LT(j.log.rows()[k][F], 1.2 * h.log.rows()[k][F]);
+}
+
+TEST(FlightFaults, EarlyBreakEndsTheCutBeforeItIsThrough) {
+  const CutRun r = flyCut({afterContact(FaultType::BranchBreak, 0.5)});
+  EXPECT_EQ(r.m.status, RunStatus::Completed) << r.m.reason;
+  EXPECT_TRUE(r.end.cut.branch_cut);
+  EXPECT_TRUE(r.end.cut.broken);
+  EXPECT_NEAR(r.m.cut.t_release_s - r.m.cut.t_contact_s, 0.5, 2e-3);
+  const double d = r.end.cut.depth, D = 0.03;
+  EXPECT_LT(d, 0.5 * D) << "half a second of a ~4 s cut cannot be half way through";
+}
+
+TEST(FlightFaults, LostContactLeavesTheKerfForItsDuration) {
+  FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+  f.duration = 0.3;
+  const CutRun r = flyCut({f});
+  const double t0 = r.m.cut.t_contact_s + 1.0;
+  const int C = r.col("contact"), E = r.col("engaged"), Fx = r.col("Fc_x"), A = r.col("cut_progress");
+  ASSERT_EQ(r.log.rows()[rowAt(r.log, t0 - 0.01)][C], 1.0) << "in the kerf before the fault";
+  const double area0 = r.log.rows()[rowAt(r.log, t0)][A];
+  for (std::size_t i = rowAt(r.log, t0) + 1; i < rowAt(r.log, t0 + 0.3); ++i) {
+    ASSERT_EQ(r.log.rows()[i][C], 0.0) << "t = " << r.log.rows()[i][0];
+    ASSERT_EQ(r.log.rows()[i][E], 0.0);
+    ASSERT_EQ(r.log.rows()[i][Fx], 0.0);
+    ASSERT_EQ(r.log.rows()[i][A], area0) << "no wood removed while out of the kerf";
+  }
+}
+
+TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
+  const CutRun h = flyCut({});
+  FaultSpec f = afterContact(FaultType::DroppedStep, 1.0);
+  f.steps = 20;
+  const CutRun r = flyCut({f}, true);
+  EXPECT_EQ(h.updates, h.m.control_steps);
+  EXPECT_EQ(r.updates, r.m.control_steps - 20);
+  // One plant step per control step (1 kHz both): the 20 steps from the fault hold the command
+  // of the step before it, which differs from the next computed one.
+  const auto k0 = static_cast<std::size_t>(std::lround((r.m.cut.t_contact_s + 1.0) / 1e-3));
+  std::size_t first = 0;
+  for (std::size_t k = k0 - 2; k < k0 + 3 && first == 0; ++k)
+    if (r.commands[k] == r.commands[k - 1]) first = k;
+  ASSERT_GT(first, 0u) << "no held command near the fault's start";
+  for (std::size_t k = first; k < first + 20; ++k) EXPECT_EQ(r.commands[k], r.commands[first - 1]) << k;
+  EXPECT_NE(r.commands[first + 20], r.commands[first - 1]);
+}
+
+// --- the estimator faults, through the injector ---------------------------------------------------
+
+TEST(EstimatorFaults, DelayDelaysByTheStatedTime) {
+  Plant plant(quiet());
+  FaultSpec f;
+  f.type = FaultType::EstimateDelay;
+  f.start = 0.05;
+  f.delay = 0.02;
+  PerfectEstimator perfect;
+  const double dt = 1e-3;
+  FaultInjector inj({f}, plant.params(), dt, perfect, nullptr);
+  RigidBodyState truth;
+  inj.estimator().reset(truth);
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * dt;
+    truth.p_EB_E.x() = t;  // the position is the time: the estimate shows how old it is
+    inj.update(t, plant);
+    const RigidBodyState& e = inj.estimator().estimate(t, truth);
+    if (t < 0.05 - 1e-9) {
+      ASSERT_EQ(e.p_EB_E.x(), t) << k;
+    } else {
+      ASSERT_NEAR(e.p_EB_E.x(), t - 0.02, 1e-12) << k;
+    }
+  }
+}
+
+TEST(EstimatorFaults, BiasAndNoiseActOnlyWhileOn) {
+  Plant plant(quiet());
+  FaultSpec b;
+  b.type = FaultType::SensorBias;
+  b.start = 0.01;
+  b.duration = 0.02;
+  b.bias_position = Vec3(0.0, 0.05, 0.0);
+  b.bias_rate = Vec3(0.0, 0.0, 0.1);
+  FaultSpec n;
+  n.type = FaultType::SensorNoise;
+  n.start = 0.05;
+  n.noise_position = 0.01;
+  PerfectEstimator perfect;
+  FaultInjector inj({b, n}, plant.params(), 1e-3, perfect, nullptr);
+  RigidBodyState truth;
+  inj.estimator().reset(truth);
+  double sum2 = 0.0;
+  int cnt = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = k * 1e-3;
+    inj.update(t, plant);
+    const RigidBodyState& e = inj.estimator().estimate(t, truth);
+    const bool bias_on = t >= 0.01 - 1e-9 && t < 0.03 - 1e-9;
+    if (t < 0.05 - 1e-9) {
+      EXPECT_NEAR(e.p_EB_E.y(), bias_on ? 0.05 : 0.0, 1e-15) << k;
+      EXPECT_NEAR(e.omega_B.z(), bias_on ? 0.1 : 0.0, 1e-15) << k;
+    } else {
+      sum2 += e.p_EB_E.squaredNorm();
+      ++cnt;
+    }
+  }
+  const double sd = std::sqrt(sum2 / (3.0 * cnt));
+  EXPECT_NEAR(sd, 0.01, 0.001);  // 1950 x 3 samples: ~1.3 % standard error
+}
+
+TEST(EstimatorFaults, GustFollowsTheOneMinusCosineFromItsStart) {
+  Plant plant(quiet());
+  FaultSpec g;
+  g.type = FaultType::Gust;
+  g.start = 1.0;
+  g.speed = 5.0;
+  g.duration = 2.0;
+  g.direction = 0.0;  // towards North
+  PerfectEstimator perfect;
+  FaultInjector inj({g}, plant.params(), 1e-3, perfect, nullptr);
+  ASSERT_TRUE(inj.hasGust());
+  RigidBodyState s;
+  Vec3 F, M;
+  inj.update(0.5, plant);
+  inj.wrench().wrench(0.5, s, F, M);
+  EXPECT_EQ(F, Vec3::Zero());
+  inj.update(1.0, plant);
+  inj.wrench().wrench(2.0, s, F, M);  // the peak
+  RunSample ref;
+  ref.gust_speed = 5.0;
+  ref.gust_start = 1.0;
+  ref.gust_duration = 2.0;
+  ref.wind_direction = 0.0;
+  const GustWrench expect(ref, plant.params());
+  Vec3 Fe, Me;
+  expect.wrench(2.0, s, Fe, Me);
+  EXPECT_GT(Fe.x(), 0.0);
+  EXPECT_EQ(F, Fe);
+  inj.wrench().wrench(3.5, s, F, M);
+  EXPECT_EQ(F, Vec3::Zero());
+}
+
+// --- survival of the default controller in `cut` ----------------------------------------------------
+
+// The documented set (docs/reliability.md): every case of `amfce faults cut` for ndo_nftsm, with
+// the outcome measured. Survived = completed with the branch off; `worst` bounds the worst
+// attitude error (deg) from the fault's start for the survivors.
+TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
+  SetupRequest req;
+  req.scenario = "cut";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  const std::vector<FaultCase> cases = faultCatalogue(true, 0.0);
+  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
+  ASSERT_EQ(rows.size(), 34u);
+  auto fails = [](const FaultRow& r) {
+    // Measured failures: a lost contact of any length (the mission keeps cutting mode, whose
+    // vertical loop relied on the kerf: the vehicle sinks and the cut is not finished), a 10 ms
+    // estimate delay (crash during landing), a 50 % rotor loss (completes, but yaw is lost: the
+    // vehicle turns continuously).
+    return r.fault.fault == "contact_loss" || (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ||
+           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
+  };
+  int survived = 0;
+  for (const FaultRow& r : rows) {
+    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
+                             r.metrics.reason;
+    if (fails(r)) {
+      EXPECT_FALSE(r.success && r.worst_att_deg < 15.0) << "documented as a failure, now survives: " << what;
+      continue;
+    }
+    EXPECT_TRUE(r.success) << what;
+    EXPECT_EQ(r.metrics.status, RunStatus::Completed) << what;
+    EXPECT_TRUE(r.metrics.cut.completed) << what;
+    EXPECT_LT(r.worst_att_deg, 15.0) << what;
+    EXPECT_LT(r.worst_pos_m, 0.5) << what;
+    if (r.fault.fault != "none") survived += r.success ? 1 : 0;
+  }
+  EXPECT_EQ(survived, 28);  // of the 33 faults
+}
+
+// --- soak -----------------------------------------------------------------------------------------------
+
+/// The Monte Carlo 1-cos gust, repeated every `period` s.
+class RepeatingGust final : public ExternalWrenchSource {
+ public:
+  RepeatingGust(const RunSample& s, const PlantParams& truth, double period) : g_(s, truth), period_(period) {}
+  void wrench(double t, const RigidBodyState& s, Vec3& f, Vec3& m) const override {
+    g_.wrench(std::fmod(t, period_), s, f, m);
+  }
+
+ private:
+  GustWrench g_;
+  double period_;
+};
+
+/// Checks every control step (the log runs at the control rate) on the engine's true state.
+class SoakMonitor final : public LogSink {
+ public:
+  explicit SoakMonitor(const Engine& e) : e_(e) {}
+  void row(const LogRow& r) override {
+    const PlantState& x = e_.state();
+    max_q_err = std::max(max_q_err, std::fabs(x.body.q_EB.norm() - 1.0));
+    for (int k = 0; k < kRotors; ++k) {
+      w_min = std::min(w_min, x.w[k]);
+      w_max = std::max(w_max, x.w[k]);
+    }
+    if (r[phase_] != static_cast<double>(MissionPhase::Flight)) return;  // hold only (airborne, not take-off)
+    ++n;
+    for (int k = 0; k < 3; ++k) {
+      dhat_att = std::max(dhat_att, std::fabs(r[dhat_ + k]));
+      dhat_pos = std::max(dhat_pos, std::fabs(r[dhat_ + 3 + k]));
+    }
+    pos_err = std::max(pos_err, (x.body.p_EB_E - Vec3(r[ref_], r[ref_ + 1], r[ref_ + 2])).norm());
+    finite = finite && r[dhat_] == r[dhat_] && x.body.p_EB_E.allFinite();
+  }
+  double max_q_err = 0.0, w_min = 1e9, w_max = 0.0, dhat_att = 0.0, dhat_pos = 0.0, pos_err = 0.0;
+  long n = 0;
+  bool finite = true;
+
+ private:
+  const Engine& e_;
+  int phase_ = col("phase"), dhat_ = col("dhat_phi"), ref_ = col("x_ref");
+  static int col(const char* name) {
+    for (int i = 0; i < kLogColumns; ++i)
+      if (std::string(logColumns()[i]) == name) return i;
+    return -1;
+  }
+};
+
+/// AMFCE_SOAK_SECONDS shortens the soak (the sanitizer build sets it, see CMakeLists.txt);
+/// default one hour.
+double soakSeconds() {
+  if (const char* v = std::getenv("AMFCE_SOAK_SECONDS")) {
+    const double s = std::atof(v);
+    if (s >= 10.0) return s;
+  }
+  return 3600.0;
+}
+
+TEST(Soak, HourOfHoverInGustyWindStaysBounded) {
+  const double hold = soakSeconds();
+  SetupRequest req;
+  req.scenario = "hover";
+  req.sets = {"simulation.log_rate=1000", "environment.wind=[3, 1, 0]"};
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  MissionSpec mission;
+  mission.segments.resize(3);
+  mission.segments[0].type = SegmentType::Takeoff;
+  mission.segments[0].altitude = 2.0;
+  mission.segments[0].duration = 5.0;
+  mission.segments[1].type = SegmentType::Hold;
+  mission.segments[1].duration = hold;
+  mission.segments[2].type = SegmentType::Land;
+  mission.segments[2].duration = 5.0;
+  auto ctl = makeController("ndo_nftsm", s.config);
+  const PlantParams truth = s.config.truth();
+  Simulation sim(s.config, truth, mission, *ctl);
+  // A 3 m/s gust across the 3.2 m/s steady wind, rising and falling over 2 s, every 7 s.
+  RunSample g;
+  g.gust_speed = 3.0;
+  g.gust_start = 1.0;
+  g.gust_duration = 2.0;
+  g.wind_direction = 0.5 * kPi;
+  RepeatingGust gust(g, truth, 7.0);
+  sim.engine().setExternalWrench(&gust);
+  SoakMonitor mon(sim.engine());
+  sim.setLogSink(&mon);
+  const RunMetrics m = sim.run();
+  EXPECT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_GE(m.sim_time_s, hold);
+  EXPECT_GT(mon.n, static_cast<long>(hold * 1000.0) - 10);
+  EXPECT_TRUE(mon.finite);
+  EXPECT_LT(mon.max_q_err, 1e-9);
+  // Rotor speeds within the motors' range (rotors.speed_min/max, ducts' own range).
+  EXPECT_GE(mon.w_min, 0.0);
+  EXPECT_LE(mon.w_max, std::max(truth.rotors.speed_max, truth.ducts.speed_max));
+  // Observer estimates: the wind and gust drag and the model error the observers find are a few N
+  // and N m; bounded by a tenth of the weight and by 0.1 N m (the weight on a 5 mm arm: 0.9 N m).
+  // Position within 5 cm of the hover point (the cut needs the tip within the 1.5 cm branch radius).
+  const double weight = truth.vehicle.mass * truth.environment.gravity;
+  EXPECT_LT(mon.dhat_pos, 0.1 * weight);
+  EXPECT_LT(mon.dhat_att, 0.1);
+  EXPECT_LT(mon.pos_err, 0.05);
+  std::printf("soak %.0f s: |q|-1 %.2e, w [%.1f, %.1f] rad/s, |dhat| pos %.3f N att %.4f N m, pos err %.4f m\n",
+              hold, mon.max_q_err, mon.w_min, mon.w_max, mon.dhat_pos, mon.dhat_att, mon.pos_err);
+}
+
+}  // namespace
+}  // namespace amfce

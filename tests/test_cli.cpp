@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
@@ -106,7 +107,10 @@ class CliTest : public ::testing::Test {
 
   RunResult amfce(const std::vector<std::string>& args) {
     std::string cmd = "cd " + quote(work_.string()) + " && " + quote(AMFCE_BINARY);
-    for (const auto& a : args) cmd += " " + quote(a);
+    for (const auto& a : args) {
+      cmd += ' ';  // (appended in two steps: GCC 12 warns falsely on " " + quote(a) here)
+      cmd += quote(a);
+    }
     cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
     const int status = std::system(cmd.c_str());
     RunResult r;
@@ -136,6 +140,9 @@ std::string binaryGarbage() {
   for (int i = 0; i < 64; ++i) s += static_cast<char>((i * 37 + 11) & 0xff);  // NUL, 0xff, ... bytes
   return s;
 }
+
+/// The short flight with a `faults:` section (the YAML lines under it).
+std::string withFaults(const std::string& entries) { return std::string(kShortScenario) + "faults:\n" + entries; }
 
 std::vector<BadCase> badCases() {
   using F = std::vector<std::pair<std::string, std::string>>;
@@ -209,6 +216,54 @@ std::vector<BadCase> badCases() {
        F{{"bad.yaml", "params:\n  uncertainty: {mass_scale: 5}\nmission:\n  - {type: hold}\n"}}, run_bad,
        {"key 'uncertainty.mass_scale' = 5", "[0.5, 2.0]"}},
       {"scn_missing_file", F{}, {"run", "gone.yaml", "--out", "out"}, {"error: gone.yaml: ", "file not found"}},
+      // The faults section of scenario files.
+      {"scn_fault_unknown_type", F{{"bad.yaml", withFaults("  - {type: rotor_los, at: 1}\n")}}, run_bad,
+       {"error: bad.yaml: key 'faults[0].type' = rotor_los", "did you mean 'rotor_loss'?"}},
+      {"scn_fault_missing_type", F{{"bad.yaml", withFaults("  - {at: 1}\n")}}, run_bad,
+       {"key 'faults[0].type' = (missing)", "rotor_loss, rotor_stuck"}},
+      {"scn_fault_no_trigger", F{{"bad.yaml", withFaults("  - {type: gust, speed: 3}\n")}}, run_bad,
+       {"key 'faults[0].at' = (missing)", "after_contact"}},
+      {"scn_fault_two_triggers", F{{"bad.yaml", withFaults("  - {type: gust, at: 1, after_contact: 2}\n")}}, run_bad,
+       {"key 'faults[0].after_contact' = 2", "either at or after_contact"}},
+      {"scn_fault_loss_above_one",
+       F{{"bad.yaml", withFaults("  - {type: rotor_loss, rotor: 1, loss: 1.5, at: 1}\n")}}, run_bad,
+       {"key 'faults[0].loss' = 1.5", "(0.0, 1.0]"}},
+      {"scn_fault_rotor_out_of_range", F{{"bad.yaml", withFaults("  - {type: rotor_stuck, rotor: 7, at: 1}\n")}},
+       run_bad, {"key 'faults[0].rotor' = 7", "[1.0, 6.0]"}},
+      {"scn_fault_rotor_not_integer",
+       F{{"bad.yaml", withFaults("  - {type: rotor_loss, rotor: 1.5, loss: 0.3, at: 1}\n")}}, run_bad,
+       {"key 'faults[0].rotor' = 1.5", "integer"}},
+      {"scn_fault_rotor_missing", F{{"bad.yaml", withFaults("  - {type: rotor_loss, loss: 0.3, at: 1}\n")}}, run_bad,
+       {"key 'faults[0].rotor' = (missing)", "1..4 main rotors"}},
+      {"scn_fault_misspelt_key", F{{"bad.yaml", withFaults("  - {type: gust, at: 1, sped: 3}\n")}}, run_bad,
+       {"key 'faults[0].sped' = 3", "did you mean 'faults[0].speed'?"}},
+      {"scn_fault_key_of_other_type", F{{"bad.yaml", withFaults("  - {type: gust, at: 1, loss: 0.3}\n")}}, run_bad,
+       {"key 'faults[0].loss' = 0.3", "unknown key"}},
+      {"scn_fault_negative_start", F{{"bad.yaml", withFaults("  - {type: gust, at: -1}\n")}}, run_bad,
+       {"key 'faults[0].at' = -1", "[0.0, 1e+05]"}},
+      {"scn_fault_contact_without_cut", F{{"bad.yaml", withFaults("  - {type: gust, after_contact: 1}\n")}}, run_bad,
+       {"key 'faults[0].after_contact' = 1", "needs a cut segment"}},
+      {"scn_fault_cut_fault_without_cut", F{{"bad.yaml", withFaults("  - {type: saw_jam, at: 1}\n")}}, run_bad,
+       {"key 'faults[0].type' = saw_jam", "needs a cut segment"}},
+      {"scn_fault_delay_too_long", F{{"bad.yaml", withFaults("  - {type: estimate_delay, delay: 1, at: 0}\n")}},
+       run_bad, {"key 'faults[0].delay' = 1", "(0.0, 0.5]"}},
+      {"scn_fault_zero_steps", F{{"bad.yaml", withFaults("  - {type: dropped_step, steps: 0, at: 1}\n")}}, run_bad,
+       {"key 'faults[0].steps' = 0", "[1.0, 1e+05]"}},
+      {"scn_fault_gust_zero_length", F{{"bad.yaml", withFaults("  - {type: gust, at: 1, duration: 0}\n")}}, run_bad,
+       {"key 'faults[0].duration' = 0", "(0.0, 60.0]"}},
+      {"scn_fault_bias_wrong_type",
+       F{{"bad.yaml", withFaults("  - {type: sensor_bias, at: 1, position: 0.01}\n")}}, run_bad,
+       {"key 'faults[0].position' = 0.01", "sequence of 3 numbers"}},
+      {"scn_faults_not_a_list", F{{"bad.yaml", withFaults("  type: gust\n")}}, run_bad,
+       {"key 'faults' = {type: gust}", "must be a list of faults"}},
+      {"scn_fault_not_a_map", F{{"bad.yaml", withFaults("  - gust\n")}}, run_bad,
+       {"key 'faults[0]' = gust", "must be a map with a 'type'"}},
+      {"faults_unknown_controller", F{}, {"faults", "short.yaml", "--controller", "lqr9", "--out", "out"},
+       {"error: --controller: key 'controller' = lqr9", "must be one of: ndo_nftsm"}},
+      {"faults_zero_threads", F{}, {"faults", "short.yaml", "--threads", "0", "--out", "out"},
+       {"error: --threads: key 'threads' = 0", "[1, 256]"}},
+      {"faults_bad_scenario_file", F{{"bad.yaml", withFaults("  - {type: gust, at: 1, sped: 3}\n")}},
+       {"faults", "bad.yaml", "--out", "out"}, {"key 'faults[0].sped' = 3"}},
       // Command lines.
       {"cli_unknown_preset", F{}, runWith({"--preset", "foo"}), {"key 'preset' = foo", "default, paper"}},
       {"cli_unknown_controller", F{}, runWith({"--controller", "lqr9"}),
@@ -444,6 +499,53 @@ TEST_F(CliTest, RerunFromSavedConfigReproducesTheRun) {
   };
   EXPECT_EQ(withoutWallTime(readAll(work_ / "r1" / "metrics.json")),
             withoutWallTime(readAll(work_ / "r2" / "metrics.json")));
+}
+
+// `amfce faults` on the short flight (no cut: the cut faults are left out, the others start
+// half way): 25 cases, one controller; the table in faults.csv and faults.md, nothing else.
+TEST_F(CliTest, FaultsWritesTheSurvivalTable) {
+  const RunResult r = amfce({"faults", "short.yaml", "--controller", "pid", "--out", "out", "--threads", "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_NE(r.out.find("rotor_loss"), std::string::npos) << r.out;
+  for (const char* f : {"faults.csv", "faults.md", "config.yaml"}) EXPECT_TRUE(fs::is_regular_file(work_ / "out" / f)) << f;
+  EXPECT_EQ(std::distance(fs::directory_iterator(work_ / "out"), fs::directory_iterator()), 3);
+  const auto csv = lines(readAll(work_ / "out" / "faults.csv"));
+  ASSERT_EQ(csv.size(), 26u);  // header, the healthy run, 8 faults x 3 severities
+  EXPECT_EQ(csv[0].rfind("fault,severity,trigger,controller,status,", 0), 0u) << csv[0];
+  EXPECT_EQ(csv[1].rfind("none,healthy,", 0), 0u) << csv[1];
+  for (const char* t : {"saw_jam", "branch_break", "contact_loss"}) EXPECT_EQ(readAll(work_ / "out" / "faults.csv").find(t), std::string::npos) << t;
+  const std::string md = readAll(work_ / "out" / "faults.md");
+  EXPECT_NE(md.find("| pid | "), std::string::npos);
+  // A second time needs --force.
+  EXPECT_EQ(amfce({"faults", "short.yaml", "--controller", "pid", "--out", "out", "--quiet"}).code, 2);
+}
+
+// A scenario file's faults act in `amfce run`: a rotor stopped for good leaves it at 0 rad/s.
+TEST_F(CliTest, RunAppliesTheScenarioFilesFaults) {
+  write("f.yaml", std::string(kShortScenario) + "faults:\n  - {type: rotor_stuck, rotor: 6, at: 0.5}\n");
+  const RunResult r = amfce({"run", "f.yaml", "--out", "out", "--quiet"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  const auto rows = lines(readAll(work_ / "out" / "log.csv"));
+  ASSERT_GT(rows.size(), 100u);
+  std::vector<std::string> head;
+  {
+    std::istringstream in(rows[0]);
+    for (std::string c; std::getline(in, c, ',');) head.push_back(c);
+  }
+  const auto w6 = std::find(head.begin(), head.end(), "w6") - head.begin();
+  const auto t = std::find(head.begin(), head.end(), "t") - head.begin();
+  int checked = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    std::vector<std::string> v;
+    std::istringstream in(rows[i]);
+    for (std::string c; std::getline(in, c, ',');) v.push_back(c);
+    if (std::stod(v[t]) > 0.51) {
+      EXPECT_EQ(std::stod(v[w6]), 0.0) << rows[i];
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
 }
 
 TEST_F(CliTest, ScenarioFileRunsLikeTheBuiltin) {

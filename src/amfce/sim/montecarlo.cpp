@@ -256,13 +256,15 @@ bool runSucceeded(const RunMetrics& m, bool cuts) {
   return m.status == RunStatus::Completed && (!cuts || m.cut.completed);
 }
 
-RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller) {
+RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
+                          const std::vector<FaultSpec>& faults) {
   const PlantParams truth = applySample(cfg, mission, s);
   Simulation sim(cfg, truth, mission, controller);
   GustWrench gust(s, truth);
   NoisyEstimator est(s);
   sim.engine().setExternalWrench(&gust);
   sim.setEstimator(&est);
+  sim.setFaults(faults, &gust);
   return sim.run();
 }
 
@@ -338,7 +340,7 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
       row.sample = drawSample(ranges, seed, static_cast<std::uint64_t>(i), duration);
       try {
         auto ctl = make(controller, cfg);
-        row.metrics = simulateSample(cfg, mission, row.sample, *ctl);
+        row.metrics = simulateSample(cfg, mission, row.sample, *ctl, scenario.faults);
       } catch (const std::exception& e) {
         row.metrics = RunMetrics{};
         row.metrics.status = RunStatus::Failed;
@@ -423,7 +425,7 @@ std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& sc
     r.controller = controllers[k];
     r.sample = sample;
     r.truth = applySample(cfg, scenario.mission, sample);
-    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k]);
+    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults);
     r.success = runSucceeded(r.metrics, cuts);
     rows.push_back(std::move(r));
   }

@@ -160,8 +160,10 @@ bool missionCuts(const Config& cfg, const MissionSpec& mission);
 bool runSucceeded(const RunMetrics& m, bool cuts);
 
 /// Flies one run: truth from the sample, the gust wrench and the noisy estimator, fresh
-/// Simulation; `controller` is used as given (reset by the simulation).
-RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller);
+/// Simulation; `controller` is used as given (reset by the simulation). `faults` (a scenario's
+/// faults: section) act on top of the sampled perturbations.
+RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
+                          const std::vector<FaultSpec>& faults = {});
 
 struct RunRow {
   long index = 0;

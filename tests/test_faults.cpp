@@ -495,8 +495,8 @@ class SoakMonitor final : public LogSink {
   }
 };
 
-/// AMFCE_SOAK_SECONDS shortens the soak (the sanitizer build sets it, see CMakeLists.txt);
-/// default one hour.
+/// The hold's length: one hour, or AMFCE_SOAK_SECONDS (>= 10) for a shorter local run
+/// (docs/reliability.md). Both the Release and the sanitizer suites run the full hour.
 double soakSeconds() {
   if (const char* v = std::getenv("AMFCE_SOAK_SECONDS")) {
     const double s = std::atof(v);

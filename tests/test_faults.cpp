@@ -446,6 +446,41 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
   EXPECT_EQ(survived, 28);  // of the 33 faults
 }
 
+// --- the simulator's end conditions --------------------------------------------------------------------
+
+RunMetrics flyHover(const std::vector<std::string>& sets, const std::vector<FaultSpec>& faults = {}) {
+  SetupRequest req;
+  req.scenario = "hover";
+  req.sets = sets;
+  amfce::Setup s;
+  EXPECT_TRUE(resolveSetup(req, s).empty());
+  auto ctl = makeController("ndo_nftsm", s.config);
+  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+  sim.setFaults(faults);
+  return sim.run();
+}
+
+TEST(EndConditions, EachEndsTheRunWithItsStatusAndReason) {
+  const RunMetrics radius = flyHover({"simulation.flight_radius=1"});  // the hover climbs to 2 m
+  EXPECT_EQ(radius.status, RunStatus::Diverged);
+  EXPECT_NE(radius.reason.find("left the flight volume"), std::string::npos) << radius.reason;
+  const RunMetrics time = flyHover({"simulation.duration_max=3"});
+  EXPECT_EQ(time.status, RunStatus::Failed);
+  EXPECT_NE(time.reason.find("time limit"), std::string::npos) << time.reason;
+  EXPECT_NEAR(time.sim_time_s, 3.0, 2e-3);
+  const RunMetrics impact = flyHover({"simulation.impact_speed=0.05"});  // the landing touches down faster
+  EXPECT_EQ(impact.status, RunStatus::Crashed);
+  EXPECT_NE(impact.reason.find("ground impact"), std::string::npos) << impact.reason;
+  FaultSpec stop;  // rotor 1 stopped in the hover: it rolls over
+  stop.type = FaultType::RotorStuck;
+  stop.rotor = 1;
+  stop.start = 10.0;
+  const RunMetrics tilt = flyHover({}, {stop});
+  EXPECT_EQ(tilt.status, RunStatus::Crashed);
+  EXPECT_NE(tilt.reason.find("beyond the limit"), std::string::npos) << tilt.reason;
+  EXPECT_LT(tilt.sim_time_s, 12.0);
+}
+
 // --- soak -----------------------------------------------------------------------------------------------
 
 /// The Monte Carlo 1-cos gust, repeated every `period` s.

@@ -24,6 +24,7 @@
 #include "amfce/model/allocation.hpp"
 #include "amfce/model/plant.hpp"
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/faults.hpp"
 #include "amfce/sim/mission.hpp"
 #include "amfce/sim/scenario.hpp"
 #include "amfce/sim/simulation.hpp"
@@ -231,6 +232,46 @@ TEST(NoAlloc, HoverAndCircleFirstPeriods) {
 }
 
 // Simulation::run without a log sink: the whole mission, metrics included.
+// Faults in flight: starting, acting and ending, every type at once, allocate nothing per step
+// (the injector sizes everything when it is built, before the loop).
+TEST(NoAlloc, FaultInjectionSteps) {
+  Scenario sc;
+  const Config cfg = scenarioConfig("cut", sc);
+  Plant plant(cfg.truth());
+  plant.reset(startState(sc.mission), RotorVec::Constant(plant.hoverSpeed()));
+  std::vector<FaultSpec> faults;
+  for (int t = 0; t < kFaultTypes; ++t) {
+    FaultSpec f;
+    f.type = static_cast<FaultType>(t);
+    f.start = 0.01 * t;
+    f.duration = 0.05;
+    f.noise_position = 0.01;
+    f.bias_position = Vec3(0.0, 0.01, 0.0);
+    f.steps = 3;
+    faults.push_back(f);
+  }
+  PerfectEstimator perfect;
+  FaultInjector inj(faults, plant.params(), plant.dt(), perfect, nullptr);
+  plant.setExternalWrench(&inj.wrench());
+  inj.estimator().reset(plant.state().body);
+  PlantInput u;
+  u.w_cmd = RotorVec::Constant(plant.hoverSpeed());
+  long allocations = 0;
+  double sum = 0.0;
+  {
+    AllocationCounter c;
+    for (int k = 0; k < 300; ++k) {
+      inj.update(plant.time(), plant);
+      sum += inj.estimator().estimate(plant.time(), plant.state().body).p_EB_E.x();
+      plant.step(u);
+    }
+    allocations = c.count();
+  }
+  EXPECT_TRUE(std::isfinite(sum));
+  EXPECT_TRUE(plant.state().cut.broken);  // the branch_break fault did act
+  EXPECT_EQ(allocations, 0);
+}
+
 TEST(NoAlloc, SimulationRunWithoutSink) {
   Scenario sc;
   const Config cfg = scenarioConfig("cut", sc);

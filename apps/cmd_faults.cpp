@@ -82,6 +82,27 @@ std::string faultsMarkdown(const std::string& scenario, const std::string& prese
     s += "| " + mdText(r.fault.fault) + " | " + mdText(r.fault.severity) + " | " + mdText(r.fault.trigger) + " | " +
          r.controller + " | " + mdText(outcome(r)) + " | " + cutText(r, cuts) + " | " +
          fixed(r.worst_att_deg, 2) + " | " + fixed(r.worst_pos_m, 3) + " |\n";
+  // The same rows as a matrix: one line per fault and severity, one column per controller.
+  s += "\n## By controller\n\n";
+  s += "Each cell: survived (`ok`) or the status, then worst attitude error (deg) / worst position "
+       "error (m) from the fault's start" + std::string(cuts ? "; `broken`: the branch broke off, `uncut`: not cut" : "") +
+       ".\n\n| fault | severity | trigger |";
+  for (const std::string& c : controllers) s += " " + c + " |";
+  s += "\n|---|---|---|";
+  for (std::size_t k = 0; k < controllers.size(); ++k) s += "---|";
+  s += "\n";
+  for (std::size_t i = 0; i < rows.size(); i += controllers.size()) {
+    const FaultCase& fc = rows[i].fault;
+    s += "| " + mdText(fc.fault) + " | " + mdText(fc.severity) + " | " + mdText(fc.trigger) + " |";
+    for (std::size_t k = 0; k < controllers.size() && i + k < rows.size(); ++k) {
+      const FaultRow& r = rows[i + k];
+      std::string cell = r.success ? "ok" : runStatusName(r.metrics.status);
+      if (cuts && r.broken) cell += ", broken";
+      if (cuts && !r.metrics.cut.completed) cell += ", uncut";
+      s += " " + cell + " " + fixed(r.worst_att_deg, 2) + " / " + fixed(r.worst_pos_m, 3) + " |";
+    }
+    s += "\n";
+  }
   s += "\n## Survived (" + std::string(cuts ? "completed and branch off" : "completed") + ") per controller\n\n";
   s += "| controller | survived | of |\n|---|---:|---:|\n";
   for (const std::string& c : controllers) {

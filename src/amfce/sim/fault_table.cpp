@@ -61,7 +61,7 @@ class ErrorSink final : public LogSink {
 
 std::vector<FaultCase> faultCatalogue(bool cuts, double t_start) {
   std::vector<FaultCase> v;
-  v.push_back({"none", "healthy", cuts ? "contact + 1 s" : "t = " + formatNumber(t_start) + " s", {}, cuts,
+  v.push_back({"none", "healthy", cuts ? "contact + " + formatNumber(1.0) + " s" : "t = " + formatNumber(t_start) + " s", {}, cuts,
                cuts ? 1.0 : t_start});
   for (double loss : {0.15, 0.30, 0.50}) {
     FaultSpec f = base(FaultType::RotorLoss, cuts, t_start);

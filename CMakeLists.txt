@@ -58,7 +58,13 @@ if(AMFCE_BUILD_TESTS)
     AMFCE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(amfce_tests amfce)
   include(GoogleTest)
-  gtest_discover_tests(amfce_tests DISCOVERY_TIMEOUT 60)
+  if(AMFCE_SANITIZE)
+    # The one-hour hover soak takes minutes under the sanitizers: ctest runs 600 s of it there
+    # (docs/reliability.md). The Release suite flies the full hour.
+    gtest_discover_tests(amfce_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "AMFCE_SOAK_SECONDS=600")
+  else()
+    gtest_discover_tests(amfce_tests DISCOVERY_TIMEOUT 60)
+  endif()
 endif()
 
 if(AMFCE_BUILD_BENCH)

@@ -530,8 +530,8 @@ class SoakMonitor final : public LogSink {
   }
 };
 
-/// The hold's length: one hour, or AMFCE_SOAK_SECONDS (>= 10) for a shorter local run
-/// (docs/reliability.md). Both the Release and the sanitizer suites run the full hour.
+/// The hold's length: one hour, or AMFCE_SOAK_SECONDS (>= 10). ctest sets 600 s in the
+/// sanitizer build only (CMakeLists.txt), where the hour takes minutes; docs/reliability.md.
 double soakSeconds() {
   if (const char* v = std::getenv("AMFCE_SOAK_SECONDS")) {
     const double s = std::atof(v);

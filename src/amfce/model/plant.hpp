@@ -39,6 +39,9 @@ class Plant final : public Engine {
   const Airframe& airframe() const override { return af_; }
   const PlantParams& params() const override { return p_; }
   void setExternalWrench(const ExternalWrenchSource* src) override { external_ = src; }
+  void setFaults(const PlantFaults& f) override;
+  /// The faults in force (break_branch is never kept).
+  const PlantFaults& faults() const { return faults_; }
 
   // --- For an engine that integrates the rigid body and resolves the contacts itself (mujoco/),
   // one substep (dt / integrator.substeps) at a time. Its state is copied into mutableState()
@@ -85,6 +88,9 @@ class Plant final : public Engine {
   };
   /// The saw blade's equation (eq 24-25, 28) at blade speed saw_speed with the cut state held.
   SawTorques sawTorques(double saw_speed, const PlantInput& u) const;
+  void breakBranch();
+  /// The rotor commands clamped to the limits, a stuck rotor's at 0 (rad/s).
+  RotorVec commandedSpeeds(const PlantInput& u) const;
 
   PlantParams p_;
   Airframe af_;
@@ -98,7 +104,10 @@ class Plant final : public Engine {
   RotorVec decay_none_ = RotorVec::Ones();  // tau = 0
   // The rotors' constants across the rotors (one RotorVec per coefficient or vector component),
   // so the per-rotor arithmetic runs on whole RotorVecs; the sums over the rotors keep their order.
-  RotorVec thrust_coef_, drag_coef_, spin_inertia_;
+  RotorVec thrust_coef_, drag_coef_, spin_inertia_;  // with the faults' effectiveness applied
+  RotorVec thrust_coef_healthy_, drag_coef_healthy_;
+  PlantFaults faults_{};
+  bool any_stuck_ = false;
   std::array<RotorVec, 3> thrust_dir_, position_, spin_axis_;
   double gear_reach_ = 0.0;         // m, largest |gear_B|: no gear point is farther from the CoM
   double tip_reach_ = 0.0;          // m, |saw_tip_B|

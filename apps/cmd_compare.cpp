@@ -210,6 +210,7 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   MonteCarloRanges ranges;
   if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
     return printErrors(errors);
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
   for (const std::string& n : names) {
@@ -227,12 +228,13 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   const double duration = expectedMissionDuration(s.config, s.scenario.mission);
   const RunSample sample = opt.nominal ? nominalSample() : drawSample(ranges, seed, 0, duration);
   const bool cuts = missionCuts(s.config, s.scenario.mission);
-  const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample);
+  const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample, engineFactory(opt.engine));
 
   std::vector<fs::path> written;
   for (const auto& [name, text] :
        {std::pair<std::string, std::string>{"compare.csv", compareCsv(rows)},
-        {"compare.md", compareMarkdown(s.scenario.name, req.preset, seed, opt.nominal, s.config, rows, cuts)},
+        {"compare.md", compareMarkdown(s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine), req.preset,
+                                       seed, opt.nominal, s.config, rows, cuts)},
         {"config.yaml", dumpYaml(s.config)}}) {
     const fs::path path = fs::path(dir) / name;
     if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {

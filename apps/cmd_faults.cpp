@@ -161,6 +161,7 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
         return printErrors({"error: --controller: key 'controller' = " + given + ": '" + names[i] + "' is named twice"});
   if (opt.threads_given && (opt.threads < 1 || opt.threads > 256))
     return printErrors({"error: --threads: key 'threads' = " + std::to_string(opt.threads) + ": must be in [1, 256]"});
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
   for (const std::string& n : names) {
@@ -180,12 +181,13 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   const std::vector<FaultCase> cases = faultCatalogue(cuts, t_start);
   const int threads = opt.threads_given ? static_cast<int>(opt.threads)
                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, names, makeController, threads);
+  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, names, makeController, threads, engineFactory(opt.engine));
 
   std::vector<fs::path> written;
   for (const auto& [name, text] :
        {std::pair<std::string, std::string>{"faults.csv", faultsCsv(rows, cuts)},
-        {"faults.md", faultsMarkdown(s.scenario.name, req.preset, rows, names, cuts)},
+        {"faults.md", faultsMarkdown(s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine), req.preset,
+                                     rows, names, cuts)},
         {"config.yaml", dumpYaml(s.config)}}) {
     const fs::path path = fs::path(dir) / name;
     if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {

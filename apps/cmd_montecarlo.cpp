@@ -131,6 +131,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   MonteCarloRanges ranges;
   if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
     return printErrors(errors);
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
   if (!makeController(opt.controller, s.config)) {
@@ -163,7 +164,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   {
     SigintGuard guard;
     r = runMonteCarlo(s.config, s.scenario, opt.controller, makeController, ranges, static_cast<long>(opt.runs),
-                      static_cast<int>(threads), seed, progress, &g_stop);
+                      static_cast<int>(threads), seed, progress, &g_stop, engineFactory(opt.engine));
   }
   if (!opt.quiet && tty) std::fprintf(stderr, "\n");
   if (r.summary.interrupted)

@@ -59,6 +59,7 @@ struct MonteCarloOptions {
   bool threads_given = false;
   std::string seed_text = "0";
   std::string controller = "ndo_nftsm";
+  std::string engine = "native";
   std::string out;
   bool out_given = false;
   bool force = false;
@@ -73,6 +74,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt);
 
 struct CompareOptions {
   std::vector<std::string> controllers;
+  std::string engine = "native";
   std::string seed_text = "0";
   std::string out;
   bool out_given = false;
@@ -89,6 +91,7 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt);
 
 struct FaultsOptions {
   std::vector<std::string> controllers;
+  std::string engine = "native";
   long long threads = 0;
   bool threads_given = false;
   std::string out;

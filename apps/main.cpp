@@ -246,6 +246,7 @@ int main(int argc, char** argv) {
   CLI::Option* mc_threads = mc->add_option("--threads", mc_opt.threads, "worker threads (default: all cores)");
   mc->add_option("--seed", mc_opt.seed_text, "campaign seed (default 0)");
   mc->add_option("--controller", mc_opt.controller, "controller (amfce list)");
+  mc->add_option("--engine", mc_opt.engine, "physics engine: native (default) | mujoco");
   CLI::Option* mc_out = mc->add_option("--out", mc_opt.out, "output directory");
   mc->add_flag("--force", mc_opt.force, "overwrite a non-empty output directory");
   mc->add_flag("--quiet", mc_opt.quiet, "no progress line and no table");
@@ -256,6 +257,7 @@ int main(int argc, char** argv) {
   cmp->add_option("scenario", cmp_req.scenario, "built-in scenario or YAML file (default cut)");
   addSetupOptions(cmp, cmp_req);
   cmp->add_option("--controllers", cmp_opt.controllers, "comma-separated controllers (default: all)")->delimiter(',');
+  cmp->add_option("--engine", cmp_opt.engine, "physics engine: native (default) | mujoco");
   cmp->add_option("--seed", cmp_opt.seed_text, "seed of the sampled truth, gust and noise (default 0)");
   CLI::Option* cmp_out = cmp->add_option("--out", cmp_opt.out, "output directory");
   cmp->add_flag("--force", cmp_opt.force, "overwrite a non-empty output directory");
@@ -271,6 +273,7 @@ int main(int argc, char** argv) {
   addSetupOptions(flt, flt_req);
   flt->add_option("--controller,--controllers", flt_opt.controllers, "comma-separated controllers (default: all)")
       ->delimiter(',');
+  flt->add_option("--engine", flt_opt.engine, "physics engine: native (default) | mujoco");
   CLI::Option* flt_threads = flt->add_option("--threads", flt_opt.threads, "worker threads (default: all cores)");
   CLI::Option* flt_out = flt->add_option("--out", flt_opt.out, "output directory (default results/faults_SCENARIO)");
   flt->add_flag("--force", flt_opt.force, "overwrite a non-empty output directory");

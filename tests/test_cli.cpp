@@ -301,6 +301,12 @@ std::vector<BadCase> badCases() {
       {"cli_empty_engine", F{}, runWith({"--engine", ""}), {"error: --engine: key 'engine' = ", "must be one of"}},
       {"bench_unknown_engine", F{}, {"bench", "short.yaml", "--engines", "native,ode"},
        {"error: --engines: key 'engines' = ode", "must be one of"}},
+      {"compare_unknown_engine", F{}, {"compare", "short.yaml", "--engine", "ode", "--out", "out"},
+       {"error: --engine: key 'engine' = ode", "must be one of"}},
+      {"montecarlo_unknown_engine", F{}, {"montecarlo", "short.yaml", "--runs", "2", "--engine", "ode", "--out", "out"},
+       {"error: --engine: key 'engine' = ode", "must be one of"}},
+      {"faults_unknown_engine", F{}, {"faults", "short.yaml", "--engine", "ode", "--out", "out"},
+       {"error: --engine: key 'engine' = ode", "must be one of"}},
       {"mjcf_bad_set", F{}, {"export-mjcf", "--set", "vehicle.mass=-1"}, {"key 'vehicle.mass' = -1", "must be > 0"}},
       {"mjcf_unknown_scenario", F{}, {"export-mjcf", "--scenario", "nosuch"}, {"key 'scenario' = nosuch"}},
   };

@@ -216,7 +216,7 @@ class RecordingEngine final : public Engine {
 };
 
 /// `cut` with the default controller and `faults`, logged at 1 kHz.
-CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false) {
+CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false, const std::string& engine = "native") {
   SetupRequest req;
   req.scenario = "cut";
   req.sets = {"simulation.log_rate=1000"};
@@ -227,6 +227,9 @@ CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false) {
   const PlantParams truth = s.config.truth();
   std::unique_ptr<Engine> eng;
   if (record) eng = std::make_unique<RecordingEngine>(truth, r.commands);
+  std::string error;
+  if (!record && engine != "native") eng = makeEngine(engine, truth, error);
+  EXPECT_TRUE(record || engine == "native" || eng != nullptr) << error;
   Simulation sim(s.config, truth, s.scenario.mission, ctl, std::move(eng));
   sim.setLogSink(&r.log);
   sim.setFaults(faults);
@@ -295,6 +298,43 @@ TEST(FlightFaults, LostContactLeavesTheKerfForItsDuration) {
     ASSERT_EQ(r.log.rows()[i][A], area0) << "no wood removed while out of the kerf";
   }
 }
+
+#ifdef AMFCE_WITH_MUJOCO
+// The MuJoCo engine honours the plant-side faults: a stopped duct through the shared rotor
+// model, an early break by releasing MuJoCo's crown, a lost contact by taking the tip out of
+// MuJoCo's collisions.
+TEST(FlightFaults, MujocoEngineHonoursThePlantFaults) {
+  {
+    FaultSpec f = afterContact(FaultType::RotorStuck, 1.0);
+    f.rotor = 5;
+    const CutRun r = flyCut({f}, false, "mujoco");
+    const double t0 = r.m.cut.t_contact_s + 1.0;
+    const int W5 = r.col("w5");
+    ASSERT_GT(r.log.rows()[rowAt(r.log, t0 - 0.01)][W5], 100.0) << "the duct pushes the feed before the fault";
+    for (std::size_t i = rowAt(r.log, t0) + 1; i < r.log.rows().size(); i += 97) ASSERT_EQ(r.log.rows()[i][W5], 0.0);
+  }
+  {
+    const CutRun r = flyCut({afterContact(FaultType::BranchBreak, 0.5)}, false, "mujoco");
+    EXPECT_EQ(r.m.status, RunStatus::Completed) << r.m.reason;
+    EXPECT_TRUE(r.end.cut.broken);
+    EXPECT_NEAR(r.m.cut.t_release_s - r.m.cut.t_contact_s, 0.5, 2e-3);
+  }
+  {
+    FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+    f.duration = 0.3;
+    const CutRun r = flyCut({f}, false, "mujoco");
+    const double t0 = r.m.cut.t_contact_s + 1.0;
+    const int C = r.col("contact"), Fx = r.col("Fc_x"), A = r.col("cut_progress");
+    ASSERT_EQ(r.log.rows()[rowAt(r.log, t0 - 0.01)][C], 1.0) << "in the kerf before the fault";
+    const double area0 = r.log.rows()[rowAt(r.log, t0)][A];
+    for (std::size_t i = rowAt(r.log, t0) + 2; i < rowAt(r.log, t0 + 0.3); ++i) {
+      ASSERT_EQ(r.log.rows()[i][C], 0.0) << "t = " << r.log.rows()[i][0];
+      ASSERT_EQ(r.log.rows()[i][Fx], 0.0) << "t = " << r.log.rows()[i][0];
+      ASSERT_EQ(r.log.rows()[i][A], area0) << "no wood removed while out of the kerf";
+    }
+  }
+}
+#endif
 
 TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
   const CutRun h = flyCut({});

@@ -210,6 +210,45 @@ TEST(MonteCarlo, GustAndNoiseModels) {
   EXPECT_NEAR(std::sqrt(sum2 / (3 * N)), n.position_noise, 0.1 * n.position_noise);
 }
 
+#ifdef AMFCE_WITH_MUJOCO
+// A campaign on the MuJoCo engine: every run builds its own MuJoCo model and data, so the runs
+// stay independent of the thread count and of each other.
+TEST(MonteCarlo, MujocoEngineCampaignIsDeterministicAcrossThreadCounts) {
+  const amfce::Setup s = setupOf("hover");
+  const EngineFactory mujoco = engineFactory("mujoco");
+  const MonteCarloResult r1 =
+      runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, MonteCarloRanges{}, 4, 1, 7, {}, nullptr, mujoco);
+  const MonteCarloResult r2 =
+      runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, MonteCarloRanges{}, 4, 2, 7, {}, nullptr, mujoco);
+  const MonteCarloResult native =
+      runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, MonteCarloRanges{}, 4, 1, 7);
+  ASSERT_EQ(r1.rows.size(), 4u);
+  EXPECT_EQ(runsCsv(r1.rows), runsCsv(r2.rows));
+  EXPECT_NE(runsCsv(r1.rows), runsCsv(native.rows)) << "the factory must reach the simulation";
+  for (std::size_t i = 0; i < r1.rows.size(); ++i) {
+    EXPECT_EQ(r1.rows[i].metrics.status, native.rows[i].metrics.status) << i;
+    EXPECT_NEAR(r1.rows[i].metrics.free_flight.pos_rms_m, native.rows[i].metrics.free_flight.pos_rms_m,
+                0.1 * native.rows[i].metrics.free_flight.pos_rms_m + 1e-3) << i;
+  }
+}
+#endif
+
+TEST(MonteCarlo, EverySampledBodyIsPhysical) {
+  // The sampled truth is a rigid body: its inertia passes the same check as a user's config.
+  const amfce::Setup s = setupOf("cut");
+  int cut_to_limit = 0;
+  for (long i = 0; i < 2000; ++i) {
+    const RunSample smp = drawSample(MonteCarloRanges{}, 3, i, 60.0);
+    const PlantParams t = applySample(s.config, s.scenario.mission, smp);
+    ProblemList problems;
+    t.vehicle.check(problems, "vehicle.");
+    ASSERT_TRUE(problems.empty()) << "run " << i << ": " << problems.items().front().rule;
+    const Vec3& J = t.vehicle.inertia;
+    if (J.y() == J.x() + J.z()) ++cut_to_limit;
+  }
+  EXPECT_GT(cut_to_limit, 0) << "the +-10 % ranges do reach the limit (why the cut exists)";
+}
+
 TEST(MonteCarlo, DeterministicAcrossThreadCounts) {
   const amfce::Setup s = setupOf("cut");
   const MonteCarloResult& r1 = cutSerial();

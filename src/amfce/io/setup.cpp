@@ -1,5 +1,7 @@
 #include "amfce/io/setup.hpp"
 
+#include <stdexcept>
+
 #include "amfce/model/plant.hpp"
 #ifdef AMFCE_WITH_MUJOCO
 #include "amfce/mujoco/mujoco_engine.hpp"
@@ -50,6 +52,16 @@ std::unique_ptr<Engine> makeEngine(const std::string& name, const PlantParams& t
   }
 #endif
   return nullptr;
+}
+
+EngineFactory engineFactory(const std::string& name) {
+  if (name == "native") return {};
+  return [name](const PlantParams& truth) {
+    std::string error;
+    auto e = makeEngine(name, truth, error);
+    if (!e) throw std::runtime_error(error);
+    return e;
+  };
 }
 
 std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm", "pid", "smc"}; }

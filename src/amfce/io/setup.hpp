@@ -9,6 +9,7 @@
 #include "amfce/model/engine.hpp"
 #include "amfce/io/scenario_io.hpp"
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/simulation.hpp"
 
 namespace amfce {
 
@@ -38,6 +39,9 @@ std::vector<std::string> engineNames();
 /// The engine `name` integrating `truth`; nullptr and a one-line `error` (naming the key, the
 /// value and the rule) if the name is unknown or the engine cannot be built.
 std::unique_ptr<Engine> makeEngine(const std::string& name, const PlantParams& truth, std::string& error);
+/// A factory for Simulation and the campaign runners; throws std::runtime_error with the
+/// one-line error if the engine cannot be built. Check the name first with checkEngineName.
+EngineFactory engineFactory(const std::string& name);
 /// The one-line error for an engine name given with `option` (e.g. "--engine"), empty when it
 /// names an engine of this build.
 std::string checkEngineName(const std::string& name, const std::string& option = "--engine");

@@ -132,7 +132,7 @@ std::vector<FaultCase> faultCatalogue(bool cuts, double t_start) {
 }
 
 FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCase& fc, const std::string& controller,
-                      const ControllerFactory& make) {
+                      const ControllerFactory& make, const EngineFactory& engine) {
   FaultRow r;
   r.fault = fc;
   r.controller = controller;
@@ -143,7 +143,8 @@ FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCa
   try {
     Config c = cfg;
     c.simulation.log_rate = c.controller.rate_inner;  // a row per control step
-    Simulation sim(c, c.truth(), scenario.mission, *ctl);
+    const PlantParams truth = c.truth();
+    Simulation sim(c, truth, scenario.mission, *ctl, engine ? engine(truth) : nullptr);
     ErrorSink sink;
     sim.setLogSink(&sink);
     sim.setFaults(specs);
@@ -170,7 +171,7 @@ FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCa
 
 std::vector<FaultRow> runFaultTable(const Config& cfg, const Scenario& scenario, const std::vector<FaultCase>& cases,
                                     const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                    int threads) {
+                                    int threads, const EngineFactory& engine) {
   if (threads < 1) throw std::invalid_argument("threads must be >= 1");
   for (const std::string& c : controllers)
     if (!make || !make(c, cfg)) throw std::invalid_argument("unknown controller '" + c + "'");
@@ -179,7 +180,8 @@ std::vector<FaultRow> runFaultTable(const Config& cfg, const Scenario& scenario,
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     for (std::size_t i = next.fetch_add(1); i < n; i = next.fetch_add(1))
-      rows[i] = flyFaultCase(cfg, scenario, cases[i / controllers.size()], controllers[i % controllers.size()], make);
+      rows[i] =
+          flyFaultCase(cfg, scenario, cases[i / controllers.size()], controllers[i % controllers.size()], make, engine);
   };
   const int nw = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(n, 1)));
   std::vector<std::thread> pool;

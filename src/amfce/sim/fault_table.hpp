@@ -47,12 +47,12 @@ struct FaultRow {
 
 /// Flies one case with one controller: the scenario's truth (cfg.truth()), no other disturbance.
 FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCase& fc, const std::string& controller,
-                      const ControllerFactory& make);
+                      const ControllerFactory& make, const EngineFactory& engine = {});
 
 /// Every case for every controller on `threads` worker threads; rows in (case, controller) order.
 /// Throws std::invalid_argument on an unknown controller or threads < 1.
 std::vector<FaultRow> runFaultTable(const Config& cfg, const Scenario& scenario, const std::vector<FaultCase>& cases,
                                     const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                    int threads);
+                                    int threads, const EngineFactory& engine = {});
 
 }  // namespace amfce

@@ -175,6 +175,11 @@ PlantParams applySample(const Config& cfg, const MissionSpec& mission, const Run
   PlantParams t = cfg.truth();
   t.vehicle.mass *= s.mass_scale;
   t.vehicle.inertia = t.vehicle.inertia.cwiseProduct(s.inertia_scale);
+  // A rigid body's principal moments satisfy J_i <= J_j + J_k. Table 1's J_y = 5.79 is within
+  // 8 % of J_x + J_z = 6.26, so independent +-10 % scales often break it (a body no mass
+  // distribution has, which MuJoCo rightly refuses): such a moment is cut to the flat-body limit.
+  Vec3& J = t.vehicle.inertia;
+  for (int i = 0; i < 3; ++i) J[i] = std::min(J[i], J[(i + 1) % 3] + J[(i + 2) % 3]);
   t.vehicle.com_offset += s.com_shift;
   const Vec3 along = approachDirection(cfg, mission);
   const Vec3 lateral(-along.y(), along.x(), 0.0);  // +90 deg yaw (NED: to the right)
@@ -257,9 +262,9 @@ bool runSucceeded(const RunMetrics& m, bool cuts) {
 }
 
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults) {
+                          const std::vector<FaultSpec>& faults, const EngineFactory& engine) {
   const PlantParams truth = applySample(cfg, mission, s);
-  Simulation sim(cfg, truth, mission, controller);
+  Simulation sim(cfg, truth, mission, controller, engine ? engine(truth) : nullptr);
   GustWrench gust(s, truth);
   NoisyEstimator est(s);
   sim.engine().setExternalWrench(&gust);
@@ -311,7 +316,8 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
 
 MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, const std::string& controller,
                                const ControllerFactory& make, const MonteCarloRanges& ranges, long runs, int threads,
-                               std::uint64_t seed, const MonteCarloProgressFn& progress, const std::atomic<bool>* stop) {
+                               std::uint64_t seed, const MonteCarloProgressFn& progress, const std::atomic<bool>* stop,
+                               const EngineFactory& engine) {
   if (runs < 1) throw std::invalid_argument("runs must be >= 1");
   if (threads < 1) throw std::invalid_argument("threads must be >= 1");
   if (!make || !make(controller, cfg)) throw std::invalid_argument("unknown controller '" + controller + "'");
@@ -340,7 +346,7 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
       row.sample = drawSample(ranges, seed, static_cast<std::uint64_t>(i), duration);
       try {
         auto ctl = make(controller, cfg);
-        row.metrics = simulateSample(cfg, mission, row.sample, *ctl, scenario.faults);
+        row.metrics = simulateSample(cfg, mission, row.sample, *ctl, scenario.faults, engine);
       } catch (const std::exception& e) {
         row.metrics = RunMetrics{};
         row.metrics.status = RunStatus::Failed;
@@ -412,7 +418,7 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
 
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                           const RunSample& sample) {
+                                           const RunSample& sample, const EngineFactory& engine) {
   std::vector<std::unique_ptr<Controller>> ctls;
   for (const std::string& name : controllers) {
     ctls.push_back(make ? make(name, cfg) : nullptr);
@@ -425,7 +431,7 @@ std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& sc
     r.controller = controllers[k];
     r.sample = sample;
     r.truth = applySample(cfg, scenario.mission, sample);
-    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults);
+    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults, engine);
     r.success = runSucceeded(r.metrics, cuts);
     rows.push_back(std::move(r));
   }

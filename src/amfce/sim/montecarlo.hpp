@@ -35,7 +35,8 @@ namespace amfce {
 /// 0 switches the perturbation off.
 struct MonteCarloRanges {
   double mass_scale = 0.05;                   // -, +- relative mass change
-  Vec3 inertia_scale{0.10, 0.10, 0.10};       // -, +- relative change of J_x, J_y, J_z
+  Vec3 inertia_scale{0.10, 0.10, 0.10};       // -, +- relative change of J_x, J_y, J_z (then cut to
+                                              //    the triangle inequality, see applySample)
   Vec3 com_shift{0.02, 0.01, 0.01};           // m, +- CoM shift along X_B, Y_B, Z_B
   double branch_diameter = 0.005;             // m, +- around the configured diameter (3 cm: 2.5-3.5 cm)
   double branch_lateral = 0.01;               // m, +- branch position across the approach direction
@@ -163,7 +164,7 @@ bool runSucceeded(const RunMetrics& m, bool cuts);
 /// Simulation; `controller` is used as given (reset by the simulation). `faults` (a scenario's
 /// faults: section) act on top of the sampled perturbations.
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults = {});
+                          const std::vector<FaultSpec>& faults = {}, const EngineFactory& engine = {});
 
 struct RunRow {
   long index = 0;
@@ -220,7 +221,7 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
 MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, const std::string& controller,
                                const ControllerFactory& make, const MonteCarloRanges& ranges, long runs, int threads,
                                std::uint64_t seed, const MonteCarloProgressFn& progress = {},
-                               const std::atomic<bool>* stop = nullptr);
+                               const std::atomic<bool>* stop = nullptr, const EngineFactory& engine = {});
 
 /// One row per controller, every controller flying the identical truth, gust and noise of
 /// `sample` (each with a fresh estimator and gust source). Throws std::invalid_argument on an
@@ -234,7 +235,7 @@ struct CompareRow {
 };
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                           const RunSample& sample);
+                                           const RunSample& sample, const EngineFactory& engine = {});
 
 /// runs.csv: a header and one line per row (numbers in shortest round-trip form, so equal text
 /// means equal values).

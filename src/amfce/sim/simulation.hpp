@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -76,6 +77,10 @@ struct RunMetrics {
 };
 
 class FaultInjector;
+
+/// Builds the engine that integrates `truth` (io/setup.hpp's engineFactory names them); an empty
+/// factory means the native plant.
+using EngineFactory = std::function<std::unique_ptr<Engine>(const PlantParams& truth)>;
 
 class Simulation {
  public:

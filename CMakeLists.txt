@@ -29,7 +29,7 @@ if(AMFCE_FUZZ)
 endif()
 
 # Layers, each a library depending only on the ones before it:
-# core -> model -> control -> sim -> io -> apps.
+# core -> model -> control -> sim -> io -> viz -> apps.
 function(amfce_layer name)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/${name}/*.cpp)
   add_library(amfce_${name} STATIC ${srcs})
@@ -56,17 +56,27 @@ endif()
 amfce_layer(control amfce_model)
 amfce_layer(sim amfce_control)
 amfce_layer(io amfce_sim ${amfce_engines} yaml-cpp)
+# Offscreen rendering (amfce render): MuJoCo's renderer in an EGL context. libEGL is opened at
+# run time, so only its headers are needed here and the binary starts without it.
+set(amfce_viz)
+if(AMFCE_WITH_MUJOCO)
+  find_package(PNG REQUIRED)
+  find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
+  amfce_layer(viz amfce_io PNG::PNG ${CMAKE_DL_LIBS})
+  target_include_directories(amfce_viz PRIVATE ${EGL_INCLUDE_DIR})
+  set(amfce_viz amfce_viz)
+endif()
 
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
 add_executable(amfce ${app_srcs})
-target_link_libraries(amfce PRIVATE amfce_io CLI11::CLI11)
+target_link_libraries(amfce PRIVATE amfce_io ${amfce_viz} CLI11::CLI11)
 
 if(AMFCE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp)
   add_executable(amfce_tests ${test_srcs})
-  target_link_libraries(amfce_tests PRIVATE amfce_io GTest::gtest GTest::gtest_main)
+  target_link_libraries(amfce_tests PRIVATE amfce_io ${amfce_viz} GTest::gtest GTest::gtest_main)
   target_compile_definitions(amfce_tests PRIVATE
     AMFCE_BINARY="$<TARGET_FILE:amfce>"
     AMFCE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -33,6 +33,16 @@
 //     --quiet                -> opt.quiet (flag: no table on stdout)
 //     --ranges / --range     -> as for montecarlo
 //     Exit: 0 every controller completed, 1 one did not, 2 bad input (nothing written).
+//
+//   amfce render [SCENARIO] --out DIR [--engine native|mujoco] [--controller NAME] [--fps F]
+//                [--width W] [--height H] [--from T0] [--to T1] [--no-video] [--strip FILE]
+//                [--force] [--quiet]
+//     positional SCENARIO    -> req.scenario (default "cut")
+//     --out DIR              -> opt.out (required); set opt.out_given = count() > 0
+//     --engine NAME          -> opt.engine ("native" default, "mujoco")
+//     --fps, --width, --height, --from, --to (set opt.to_given), --no-video, --strip, --force, --quiet
+//     Exit: 0 rendered, 1 the mission did not complete (its frames are written), 2 bad input
+//     (nothing written), 3 rendering unavailable on this machine (one line naming what is missing).
 #pragma once
 
 #include <cstdint>
@@ -77,6 +87,25 @@ struct CompareOptions {
 /// `amfce compare`: every controller on the identical truth, gust and noise; writes
 /// compare.csv, compare.md and config.yaml; prints the table.
 int cmdCompare(SetupRequest& req, CompareOptions& opt);
+
+struct RenderOptions {
+  std::string engine = "native";
+  std::string controller = "ndo_nftsm";
+  std::string out;
+  bool out_given = false;
+  double fps = 30.0;
+  int width = 1280, height = 720;
+  double from = 0.0, to = 0.0;
+  bool to_given = false;
+  bool no_video = false;
+  std::string strip;  // PNG of four frames: approach, contact, cutting, release
+  bool force = false;
+  bool quiet = false;
+};
+
+/// `amfce render`: flies the mission with the chosen engine and renders it offscreen into
+/// DIR/frames/frame_NNNNN.png, DIR/frames.csv (frame index, time, phase) and DIR/video.mp4.
+int cmdRender(SetupRequest& req, RenderOptions& opt);
 
 // Shared by the two commands (defined in cmd_montecarlo.cpp).
 namespace cmd_detail {

@@ -1,5 +1,6 @@
 // amfce: command-line front end. Exit codes: 0 success, 1 mission crashed/diverged/failed,
-// 2 bad input (one line naming the key, the value and the rule; nothing written).
+// 2 bad input (one line naming the key, the value and the rule; nothing written),
+// 3 `render` cannot run on this machine (one line naming the missing library or program).
 #include <CLI/CLI.hpp>
 
 #include <charconv>
@@ -225,6 +226,24 @@ int main(int argc, char** argv) {
   cmp->add_option("--ranges", cmp_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   cmp->add_option("--range", cmp_opt.range_sets, "one sampling range: key=value (repeatable)");
 
+  SetupRequest render_req;
+  RenderOptions render_opt;
+  CLI::App* render = app.add_subcommand("render", "fly a mission and render it offscreen: PNG frames and an MP4");
+  render->add_option("scenario", render_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(render, render_req);
+  CLI::Option* render_out = render->add_option("--out", render_opt.out, "output directory (required)");
+  render->add_option("--engine", render_opt.engine, "physics engine: native (default) | mujoco");
+  render->add_option("--controller", render_opt.controller, "controller (amfce list)");
+  render->add_option("--fps", render_opt.fps, "frames per second of flight (default 30)");
+  render->add_option("--width", render_opt.width, "frame width in pixels, even (default 1280)");
+  render->add_option("--height", render_opt.height, "frame height in pixels, even (default 720)");
+  render->add_option("--from", render_opt.from, "first frame time, s (default 0)");
+  CLI::Option* render_to = render->add_option("--to", render_opt.to, "last frame time, s; the flight stops there");
+  render->add_flag("--no-video", render_opt.no_video, "PNG frames only (no ffmpeg needed)");
+  render->add_option("--strip", render_opt.strip, "also write a PNG strip: approach, contact, cutting, release");
+  render->add_flag("--force", render_opt.force, "overwrite a non-empty output directory");
+  render->add_flag("--quiet", render_opt.quiet, "no summary");
+
   std::string bench_scenario = "cut";
   int bench_repeats = 20;
   bool bench_no_log = false;
@@ -260,6 +279,11 @@ int main(int argc, char** argv) {
       if (cmp_req.scenario.empty()) cmp_req.scenario = "cut";
       cmp_opt.out_given = cmp_out->count() > 0;
       return cmdCompare(cmp_req, cmp_opt);
+    }
+    if (render->parsed()) {
+      render_opt.out_given = render_out->count() > 0;
+      render_opt.to_given = render_to->count() > 0;
+      return cmdRender(render_req, render_opt);
     }
     if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log);
   } catch (const std::exception& e) {

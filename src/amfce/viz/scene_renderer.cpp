@@ -1,0 +1,235 @@
+#include "amfce/viz/scene_renderer.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "amfce/mujoco/mjcf.hpp"
+
+namespace amfce::viz {
+namespace {
+
+[[noreturn]] void throwMujocoError(const char* msg) { throw std::runtime_error(std::string("MuJoCo: ") + msg); }
+
+/// MuJoCo reports errors through a global handler that exits by default; inside the renderer
+/// they become exceptions (MuJoCo is built with unwind tables).
+class ErrorGuard {
+ public:
+  ErrorGuard() : prev_(mju_user_error) { mju_user_error = &throwMujocoError; }
+  ~ErrorGuard() { mju_user_error = prev_; }
+  ErrorGuard(const ErrorGuard&) = delete;
+  ErrorGuard& operator=(const ErrorGuard&) = delete;
+
+ private:
+  void (*prev_)(const char*);
+};
+
+mjModel* compile(const std::string& xml) {
+  auto vfs = std::make_unique<mjVFS>();  // large: kept off the stack
+  mj_defaultVFS(vfs.get());
+  const char* name = "amfce.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
+    throw std::runtime_error("MuJoCo: cannot hold the generated model in memory");
+  const int i = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
+  char err[1000] = "";
+  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
+  mj_deleteVFS(vfs.get());
+  if (m == nullptr) throw std::runtime_error(std::string("MuJoCo: the generated model does not compile: ") + err);
+  return m;
+}
+
+int fontScale(int height) {
+  if (height >= 1400) return mjFONTSCALE_300;
+  if (height >= 1000) return mjFONTSCALE_200;
+  if (height >= 600) return mjFONTSCALE_150;
+  if (height >= 300) return mjFONTSCALE_100;
+  return mjFONTSCALE_50;
+}
+
+}  // namespace
+
+struct SceneRenderer::Impl {
+  PlantParams p;
+  mjModel* own = nullptr;            // native: the scene drawn; MuJoCo engine: the context's copy
+  const mjModel* draw = nullptr;     // the model drawn (own, or the engine's)
+  mjData* d = nullptr;               // the data drawn (the renderer's own)
+  mjvScene scn;
+  mjvCamera cam;
+  mjvOption opt;
+  mjrContext con;
+  bool scene_made = false, context_made = false;
+  int body = -1, tip = -1, stem = -1, crown_body = -1, crown_geom = -1, park = -1;
+  int qpos_vehicle = -1, dof_vehicle = -1, qpos_crown = -1, dof_crown = -1;
+  bool released = false;
+  double t_crown = 0.0;  // s, time the crown's fall has been advanced to
+  std::vector<unsigned char> buf;
+
+  ~Impl() {
+    if (context_made) mjr_freeContext(&con);
+    if (scene_made) mjv_freeScene(&scn);
+    if (d != nullptr) mj_deleteData(d);
+    if (own != nullptr) mj_deleteModel(own);
+  }
+
+  void findIds() {
+    body = mj_name2id(draw, mjOBJ_BODY, mj::kVehicleBody);
+    tip = mj_name2id(draw, mjOBJ_GEOM, mj::kSawTipGeom);
+    stem = mj_name2id(draw, mjOBJ_GEOM, mj::kStemGeom);
+    crown_body = mj_name2id(draw, mjOBJ_BODY, mj::kCrownBody);
+    crown_geom = mj_name2id(draw, mjOBJ_GEOM, mj::kCrownGeom);
+    park = mj_name2id(draw, mjOBJ_EQUALITY, mj::kCrownPark);
+    if (body < 0 || tip < 0) throw std::runtime_error("MuJoCo: the scene has no vehicle body or saw tip");
+    qpos_vehicle = draw->jnt_qposadr[draw->body_jntadr[body]];
+    dof_vehicle = draw->jnt_dofadr[draw->body_jntadr[body]];
+    if (crown_body >= 0) {
+      qpos_crown = draw->jnt_qposadr[draw->body_jntadr[crown_body]];
+      dof_crown = draw->jnt_dofadr[draw->body_jntadr[crown_body]];
+    }
+  }
+
+  /// The cut is through: the stem becomes the stump below the kerf and the crown above it is
+  /// shown and let go, with a small push along the feed direction (the blade's), so that it
+  /// tips away from the vehicle rather than balancing on the stump.
+  void releaseCrown(const CutState& c) {
+    released = true;
+    t_crown = c.t_release;
+    if (stem < 0 || crown_body < 0 || crown_geom < 0) return;
+    const BranchParams& br = p.branch;
+    const double r = 0.5 * br.diameter;
+    const double stump = std::clamp(-c.z_cut, 0.02, br.height - 0.05);
+    const double L0 = 2.0 * own->geom_size[3 * crown_geom + 1];
+    const double Lc = br.height - stump;
+    own->geom_size[3 * stem + 1] = 0.5 * stump;
+    own->geom_pos[3 * stem + 2] = 0.5 * stump;
+    own->geom_size[3 * crown_geom + 1] = 0.5 * Lc;
+    own->geom_rgba[4 * crown_geom + 3] = 1.0f;
+    own->geom_contype[crown_geom] = mj::kBitCrown;
+    own->geom_conaffinity[crown_geom] = mj::kBitStatic;
+    const double mass = own->body_mass[crown_body] * Lc / L0;
+    own->body_mass[crown_body] = mass;
+    own->body_inertia[3 * crown_body + 0] = own->body_inertia[3 * crown_body + 1] = mass * (3 * r * r + Lc * Lc) / 12;
+    own->body_inertia[3 * crown_body + 2] = 0.5 * mass * r * r;
+    if (park >= 0) own->eq_active[park] = 0;
+    mj_setConst(own, d);
+
+    const Vec3 base_W = mj::toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
+    const Vec3 feed_W = mj::toWorld(c.feed_dir_E).normalized();
+    const Vec3 axis_W = Vec3::UnitZ().cross(feed_W);
+    mjtNum* q = d->qpos + qpos_crown;
+    q[0] = base_W.x(); q[1] = base_W.y(); q[2] = stump + 0.5 * Lc + 1e-4;
+    q[3] = 1; q[4] = q[5] = q[6] = 0;
+    mjtNum* v = d->qvel + dof_crown;
+    for (int k = 0; k < 3; ++k) {
+      v[k] = 0.2 * feed_W[k];     // m/s
+      v[3 + k] = 0.6 * axis_W[k];  // rad/s (the body frame is the world's at release)
+    }
+  }
+
+  void aimCamera() {
+    for (int k = 0; k < 3; ++k) cam.lookat[k] = 0.5 * (d->xpos[3 * body + k] + d->geom_xpos[3 * tip + k]);
+  }
+};
+
+SceneRenderer::SceneRenderer(const PlantParams& p, const RenderSettings& s, const mjModel* engine_model)
+    : impl_(std::make_unique<Impl>()), settings_(s) {
+  ErrorGuard guard;
+  Impl& I = *impl_;
+  I.p = p;
+  if (engine_model != nullptr) {
+    I.own = mj_copyModel(nullptr, engine_model);
+    I.draw = engine_model;
+  } else {
+    mj::MjcfOptions o;
+    o.render_width = s.width;
+    o.render_height = s.height;
+    I.own = compile(mj::buildMjcf(p, o));
+    I.draw = I.own;
+    // Only the crown collides in the renderer's scene; the vehicle is posed, never integrated.
+    const int vb = mj_name2id(I.own, mjOBJ_BODY, mj::kVehicleBody);
+    for (int g = 0; g < I.own->ngeom; ++g)
+      if (I.own->geom_bodyid[g] == vb) I.own->geom_contype[g] = I.own->geom_conaffinity[g] = 0;
+  }
+  I.own->vis.global.offwidth = std::max(I.own->vis.global.offwidth, s.width);
+  I.own->vis.global.offheight = std::max(I.own->vis.global.offheight, s.height);
+  I.own->vis.quality.shadowsize = s.shadow_size;
+  I.own->vis.quality.offsamples = s.samples;
+  I.d = mj_makeData(I.draw);
+  I.findIds();
+  mj_forward(I.draw, I.d);
+
+  mjv_defaultCamera(&I.cam);
+  mjv_defaultOption(&I.opt);
+  mjv_defaultScene(&I.scn);
+  mjr_defaultContext(&I.con);
+  for (int g = 0; g < mjNGROUP; ++g) I.opt.sitegroup[g] = 0;  // sites are anchors, not parts
+  mjv_makeScene(I.draw, &I.scn, 2000);
+  I.scene_made = true;
+  mjr_makeContext(I.own, &I.con, fontScale(s.height));
+  I.context_made = true;
+  mjr_setBuffer(mjFB_OFFSCREEN, &I.con);
+  if (I.con.currentBuffer != mjFB_OFFSCREEN)
+    throw std::runtime_error("MuJoCo: the OpenGL context has no offscreen framebuffer");
+  if (I.con.offWidth < s.width || I.con.offHeight < s.height)
+    throw std::runtime_error("MuJoCo: offscreen buffer " + std::to_string(I.con.offWidth) + "x" +
+                             std::to_string(I.con.offHeight) + " smaller than the frame");
+  I.cam.type = mjCAMERA_FREE;
+  I.cam.distance = s.distance;
+  I.cam.azimuth = s.azimuth;
+  I.cam.elevation = s.elevation;
+  I.buf.resize(static_cast<size_t>(3) * s.width * s.height);
+}
+
+SceneRenderer::~SceneRenderer() = default;
+
+void SceneRenderer::pose(const PlantState& s, double t) {
+  ErrorGuard guard;
+  Impl& I = *impl_;
+  if (I.draw != I.own) throw std::logic_error("SceneRenderer::pose: the scene is a MuJoCo engine's");
+  if (s.cut.branch_cut && !I.released) I.releaseCrown(s.cut);
+  if (I.released) {
+    // The crown's fall, in MuJoCo's own steps (the vehicle's pose in between is irrelevant: it
+    // collides with nothing here and is set below).
+    const double h = I.own->opt.timestep;
+    while (I.t_crown + h <= t + 1e-9) {
+      mj_step(I.own, I.d);
+      I.t_crown += h;
+    }
+  }
+  const Vec3 p_W = mj::toWorld(s.body.p_EB_E);
+  const Quat q_W = mj::toWorld(s.body.q_EB);
+  mjtNum* q = I.d->qpos + I.qpos_vehicle;
+  q[0] = p_W.x(); q[1] = p_W.y(); q[2] = p_W.z();
+  q[3] = q_W.w(); q[4] = q_W.x(); q[5] = q_W.y(); q[6] = q_W.z();
+  for (int k = 0; k < 6; ++k) I.d->qvel[I.dof_vehicle + k] = 0.0;
+  mj_forward(I.own, I.d);
+  I.aimCamera();
+}
+
+void SceneRenderer::poseFrom(const mjData* src) {
+  ErrorGuard guard;
+  Impl& I = *impl_;
+  mj_copyData(I.d, I.draw, src);
+  I.aimCamera();
+}
+
+void SceneRenderer::render(std::vector<unsigned char>& rgb, const std::string& left, const std::string& right) {
+  ErrorGuard guard;
+  Impl& I = *impl_;
+  const int w = settings_.width, h = settings_.height;
+  const mjrRect vp{0, 0, w, h};
+  mjv_updateScene(I.draw, I.d, &I.opt, nullptr, &I.cam, mjCAT_ALL, &I.scn);
+  mjr_setBuffer(mjFB_OFFSCREEN, &I.con);
+  mjr_render(vp, &I.scn, &I.con);
+  if (!left.empty() || !right.empty())
+    mjr_overlay(mjFONT_NORMAL, mjGRID_TOPLEFT, vp, left.c_str(), right.c_str(), &I.con);
+  mjr_readPixels(I.buf.data(), nullptr, vp, &I.con);
+  rgb.resize(I.buf.size());
+  const size_t row = static_cast<size_t>(3) * w;
+  for (int y = 0; y < h; ++y)  // OpenGL's rows run bottom-up
+    std::memcpy(rgb.data() + row * y, I.buf.data() + row * (h - 1 - y), row);
+}
+
+}  // namespace amfce::viz

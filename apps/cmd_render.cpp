@@ -221,10 +221,10 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     shots = {{"approach", std::max(0.0, c.t_contact - 2.5)},
              {"contact", c.t_contact + 0.2},
              {"cutting", 0.5 * (c.t_contact + c.t_release)},
-             {"release", c.t_release + 0.7}};
+             {"release", c.t_release + 0.35}};
     if (opt.to_given && opt.to < shots.back().t)
       return fail({"error: --to: key 'to' = " + num(opt.to) + ": --strip needs the mission up to " +
-                   num(shots.back().t) + " s (release + 0.7 s)"});
+                   num(shots.back().t) + " s (release + 0.35 s)"});
   }
 
   // What the machine must offer: ffmpeg (unless --no-video) and an OpenGL context.

@@ -22,10 +22,10 @@ namespace amfce::viz {
 
 struct RenderSettings {
   int width = 1280, height = 720;  // px
-  double distance = 4.5;            // m, camera to its look-at point
-  double azimuth = 115.0;           // deg, MuJoCo's convention (90: looking towards +y_W, i.e. west)
-  double elevation = -14.0;         // deg, negative: from above
-  int shadow_size = 2048;           // px, shadow map (the software rasteriser pays for it)
+  double distance = 4.2;            // m, camera to its look-at point
+  double azimuth = 100.0;          // deg, MuJoCo's convention (90: looking towards +y_W, i.e. west)
+  double elevation = -12.0;        // deg, negative: from above
+  int shadow_size = 1024;           // px, shadow map (the software rasteriser pays for it)
   int samples = 4;                  // multisampling of the offscreen buffer
 };
 

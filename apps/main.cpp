@@ -16,6 +16,9 @@
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
+#ifdef AMFCE_WITH_MUJOCO
+#include "amfce/mujoco/mujoco_engine.hpp"
+#endif
 
 using namespace amfce;
 
@@ -51,6 +54,25 @@ const char* controllerDescription(const std::string& name) {
   return "";
 }
 
+int cmdExportMjcf(SetupRequest& req) {
+#ifdef AMFCE_WITH_MUJOCO
+  Setup s;
+  const auto errors = resolveSetup(req, s);
+  if (!errors.empty()) return printErrors(errors);
+  for (const auto& w : s.warnings) std::cerr << w << "\n";
+  const PlantParams truth = s.config.truth();
+  // Compiled once before printing: what is printed is a model MuJoCo accepts.
+  std::string error;
+  auto engine = makeEngine("mujoco", truth, error);
+  if (!engine) return printErrors({error});
+  std::cout << static_cast<const mj::MujocoEngine&>(*engine).mjcf();
+  return 0;
+#else
+  (void)req;
+  return printErrors({"error: export-mjcf: this build has no MuJoCo (configure with -DAMFCE_WITH_MUJOCO=ON)"});
+#endif
+}
+
 int cmdList() {
   std::cout << "scenarios:\n";
   for (const auto& n : builtinScenarioNames()) {
@@ -66,6 +88,7 @@ int cmdList() {
 
 struct RunOptions {
   std::string controller = "ndo_nftsm";
+  std::string engine = "native";
   std::string out;
   bool out_given = false;  // --out was on the command line (an empty value is then an error)
   std::string seed_text = "0";
@@ -112,6 +135,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   const std::string controller_error =
       "error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + controller_names;
   if (!controller_known) errors.push_back(controller_error);
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) errors.push_back(e);
   Setup s;
   const auto setup_errors = resolveSetup(req, s);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
@@ -132,12 +156,19 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
 
   RunMetrics m;
   try {
-    Simulation sim(s.config, s.config.truth(), s.scenario.mission, *controller);
+    const PlantParams truth = s.config.truth();
+    std::string engine_error;
+    auto engine = makeEngine(opt.engine, truth, engine_error);
+    if (!engine) {
+      cleanUp();
+      return printErrors({engine_error});
+    }
+    Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(engine));
     CsvLog log;
     sim.setLogSink(&log);
     m = sim.run();
 
-    RunInfo info{s.scenario.name, opt.controller, req.preset, "native", opt.seed};
+    RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed};
     for (const auto& [name, text] : {std::pair<std::string, std::string>{"config.yaml", dumpYaml(s.config)},
                                      {"log.csv", log.text()},
                                      {"metrics.json", metricsJson(info, m)}}) {
@@ -153,8 +184,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     throw;
   }
   if (!opt.quiet) {
-    std::printf("%-10s %-10s %-8s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(), opt.controller.c_str(),
-                req.preset.c_str(), runStatusName(m.status), m.sim_time_s, m.wall_time_s);
+    std::printf("%-10s %-10s %-8s %-7s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(),
+                opt.controller.c_str(), req.preset.c_str(), opt.engine.c_str(), runStatusName(m.status), m.sim_time_s,
+                m.wall_time_s);
     if (!m.reason.empty()) std::printf("  reason: %s\n", m.reason.c_str());
     std::printf("  %-12s %10s %10s %11s %11s\n", "phase", "pos rms m", "pos max m", "att rms deg", "att max deg");
     auto line = [](const char* n, const PhaseMetrics& p) {
@@ -188,10 +220,16 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("list", "name the scenarios, presets and controllers");
 
+  SetupRequest mjcf_req;
+  CLI::App* mjcf = app.add_subcommand("export-mjcf", "print the MuJoCo model (MJCF) of the parameter tree");
+  addSetupOptions(mjcf, mjcf_req);
+  mjcf->add_option("--scenario", mjcf_req.scenario, "include a scenario's parameter changes (its true plant)");
+
   CLI::App* run = app.add_subcommand("run", "fly a mission and write log.csv, metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
   run->add_option("--controller", run_opt.controller, "controller (amfce list)");
+  run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)");
   run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
   CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
   run->add_option("--log-rate", run_opt.log_rate, "log rows per second (default 100)");
@@ -265,6 +303,7 @@ int main(int argc, char** argv) {
   try {
     if (params->parsed()) return cmdParams(params_req);
     if (app.got_subcommand("list")) return cmdList();
+    if (mjcf->parsed()) return cmdExportMjcf(mjcf_req);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);

@@ -18,6 +18,7 @@
 #include "amfce/sim/simulation.hpp"
 
 #if AMFCE_WITH_MUJOCO
+#include "amfce/mujoco/mujoco_engine.hpp"
 #include "amfce/viz/frame_output.hpp"
 #include "amfce/viz/gl_context.hpp"
 #include "amfce/viz/scene_renderer.hpp"
@@ -44,8 +45,7 @@ std::string num(double v) {
 /// The checks that need no setup: one line per problem.
 std::vector<std::string> checkOptions(const RenderOptions& opt) {
   std::vector<std::string> e;
-  if (opt.engine != "native" && opt.engine != "mujoco")
-    e.push_back("error: --engine: key 'engine' = " + opt.engine + ": must be one of: native, mujoco");
+  if (const std::string err = checkEngineName(opt.engine); !err.empty()) e.push_back(err);
   if (!opt.out_given)
     e.push_back("error: --out: key 'out' is required: the directory for frames/, frames.csv and video.mp4");
   else if (opt.out.empty())
@@ -87,12 +87,6 @@ std::string controllerError(const std::string& name) {
 
 #if AMFCE_WITH_MUJOCO
 
-std::unique_ptr<Engine> makeRenderEngine(const std::string& name, const PlantParams&) {
-  if (name == "native") return nullptr;  // Simulation's own native plant
-  throw std::logic_error("engine '" + name + "' not available in this build");
-}
-bool engineAvailable(const std::string& name) { return name == "native"; }
-
 struct StripShot {
   StripShot(const char* l, double at) : label(l), t(at) {}
   const char* label;
@@ -109,9 +103,9 @@ struct WriteError : std::runtime_error {
 /// Renders a frame at every log row inside the window; collects the strip's shots.
 class RenderSink final : public LogSink {
  public:
-  RenderSink(Simulation& sim, viz::SceneRenderer& r, const RenderOptions& opt, const fs::path& frames_dir,
-             viz::VideoEncoder* video, std::vector<StripShot>& shots)
-      : sim_(sim), r_(r), opt_(opt), frames_dir_(frames_dir), video_(video), shots_(shots) {
+  RenderSink(Simulation& sim, const mj::MujocoEngine* mj_engine, viz::SceneRenderer& r, const RenderOptions& opt,
+             const fs::path& frames_dir, viz::VideoEncoder* video, std::vector<StripShot>& shots)
+      : sim_(sim), mj_engine_(mj_engine), r_(r), opt_(opt), frames_dir_(frames_dir), video_(video), shots_(shots) {
     const auto& cols = logColumns();
     for (int i = 0; i < kLogColumns; ++i)
       if (std::string(cols[i]) == "phase") phase_col_ = i;
@@ -125,7 +119,10 @@ class RenderSink final : public LogSink {
     if (!in_window && !shot_due) return;
     const auto t0 = std::chrono::steady_clock::now();
     const PlantState& ps = sim_.engine().state();
-    r_.pose(ps, t);
+    if (mj_engine_ != nullptr)
+      r_.poseFrom(mj_engine_->data());
+    else
+      r_.pose(ps, t);
     const auto phase = static_cast<MissionPhase>(static_cast<int>(row[phase_col_]));
     for (auto& s : shots_) {
       if (s.taken || t < s.t - 1e-9) continue;
@@ -175,6 +172,7 @@ class RenderSink final : public LogSink {
   }
 
   Simulation& sim_;
+  const mj::MujocoEngine* mj_engine_;
   viz::SceneRenderer& r_;
   const RenderOptions& opt_;
   fs::path frames_dir_;
@@ -203,8 +201,6 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   return fail({"error: render: this build has no MuJoCo renderer (configured with AMFCE_WITH_MUJOCO=OFF)"},
               kUnavailable);
 #else
-  if (errors.empty() && !engineAvailable(opt.engine))
-    errors.push_back("error: --engine: engine '" + opt.engine + "' not available in this build");
   if (!errors.empty()) return fail(errors);
   const PlantParams truth = s.config.truth();
 
@@ -212,7 +208,10 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   std::vector<StripShot> shots;
   if (!opt.strip.empty()) {
     auto controller = makeController(opt.controller, s.config);
-    Simulation probe(s.config, truth, s.scenario.mission, *controller, makeRenderEngine(opt.engine, truth));
+    std::string engine_error;
+    auto engine = makeEngine(opt.engine, truth, engine_error);
+    if (!engine) return fail({engine_error});
+    Simulation probe(s.config, truth, s.scenario.mission, *controller, std::move(engine));
     probe.run();
     const CutState& c = probe.engine().state().cut;
     if (!c.branch_cut)
@@ -221,10 +220,10 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     shots = {{"approach", std::max(0.0, c.t_contact - 2.5)},
              {"contact", c.t_contact + 0.2},
              {"cutting", 0.5 * (c.t_contact + c.t_release)},
-             {"release", c.t_release + 0.35}};
+             {"release", c.t_release + 0.8}};
     if (opt.to_given && opt.to < shots.back().t)
       return fail({"error: --to: key 'to' = " + num(opt.to) + ": --strip needs the mission up to " +
-                   num(shots.back().t) + " s (release + 0.35 s)"});
+                   num(shots.back().t) + " s (release + 0.8 s)"});
   }
 
   // What the machine must offer: ffmpeg (unless --no-video) and an OpenGL context.
@@ -265,11 +264,20 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     cfg.simulation.log_rate = opt.fps;  // one log row per frame
     if (opt.to_given) cfg.simulation.duration_max = opt.to;
     auto controller = makeController(opt.controller, cfg);
-    Simulation sim(cfg, truth, s.scenario.mission, *controller, makeRenderEngine(opt.engine, truth));
+    std::string engine_error;
+    auto engine = makeEngine(opt.engine, truth, engine_error);
+    if (!engine) {
+      cleanUp();
+      return fail({engine_error});
+    }
+    // The MuJoCo engine's own scene is drawn as it integrates it; the native engine's state poses
+    // the renderer's copy of the same generated scene.
+    const auto* mj_engine = dynamic_cast<const mj::MujocoEngine*>(engine.get());
+    Simulation sim(cfg, truth, s.scenario.mission, *controller, std::move(engine));
     viz::RenderSettings rs;
     rs.width = opt.width;
     rs.height = opt.height;
-    viz::SceneRenderer renderer(truth, rs);
+    viz::SceneRenderer renderer(truth, rs, mj_engine != nullptr ? mj_engine->model() : nullptr);
     viz::VideoEncoder video;
     if (!opt.no_video)
       if (std::string e = video.start(ffmpeg, (stage / "video.mp4").string(), (stage / "ffmpeg.log").string(),
@@ -278,7 +286,7 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
         cleanUp();
         return fail({"error: render: " + e}, kUnavailable);
       }
-    RenderSink sink(sim, renderer, opt, stage / "frames", opt.no_video ? nullptr : &video, shots);
+    RenderSink sink(sim, mj_engine, renderer, opt, stage / "frames", opt.no_video ? nullptr : &video, shots);
     sim.setLogSink(&sink);
     const auto wall0 = std::chrono::steady_clock::now();
     const RunMetrics m = sim.run();

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -90,41 +91,47 @@ struct SceneRenderer::Impl {
     }
   }
 
-  /// The cut is through: the stem becomes the stump below the kerf and the crown above it is
-  /// shown and let go, with a small push along the feed direction (the blade's), so that it
-  /// tips away from the vehicle rather than balancing on the stump.
+  /// The cut is through: as the MuJoCo engine does it (mujoco_engine.cpp), the stem becomes the
+  /// stump below the kerf and the crown above it appears in place and is let go, tipped over
+  /// along the feed by 0.3 rad/s (a straight stem would otherwise balance on its stump).
   void releaseCrown(const CutState& c) {
     released = true;
     t_crown = c.t_release;
     if (stem < 0 || crown_body < 0 || crown_geom < 0) return;
     const BranchParams& br = p.branch;
-    const double r = 0.5 * br.diameter;
-    const double stump = std::clamp(-c.z_cut, 0.02, br.height - 0.05);
-    const double L0 = 2.0 * own->geom_size[3 * crown_geom + 1];
-    const double Lc = br.height - stump;
+    const double rho = 0.5 * br.diameter, kerf = p.saw.kerf;
+    const double z_cut_up = -c.z_cut;  // m, height of the kerf above the ground
+    const double stump = std::max(z_cut_up - kerf, 1e-3);
+    const double bottom = z_cut_up + 0.5 * kerf;
+    const double L = std::max(br.height - bottom, 1e-3);
     own->geom_size[3 * stem + 1] = 0.5 * stump;
     own->geom_pos[3 * stem + 2] = 0.5 * stump;
-    own->geom_size[3 * crown_geom + 1] = 0.5 * Lc;
-    own->geom_rgba[4 * crown_geom + 3] = 1.0f;
+    own->geom_rbound[stem] = std::sqrt(rho * rho + 0.25 * stump * stump);
+    const double L0 = 2.0 * own->geom_size[3 * crown_geom + 1];
+    const double mass = own->body_mass[crown_body] * L / L0;  // the same wood, shorter or longer
+    own->body_mass[crown_body] = mass;
+    own->body_inertia[3 * crown_body + 0] = own->body_inertia[3 * crown_body + 1] =
+        mass * (3.0 * rho * rho + L * L) / 12.0;
+    own->body_inertia[3 * crown_body + 2] = 0.5 * mass * rho * rho;
+    own->geom_size[3 * crown_geom + 1] = 0.5 * L;
+    own->geom_rbound[crown_geom] = std::sqrt(rho * rho + 0.25 * L * L);
     own->geom_contype[crown_geom] = mj::kBitCrown;
     own->geom_conaffinity[crown_geom] = mj::kBitStatic;
-    const double mass = own->body_mass[crown_body] * Lc / L0;
-    own->body_mass[crown_body] = mass;
-    own->body_inertia[3 * crown_body + 0] = own->body_inertia[3 * crown_body + 1] = mass * (3 * r * r + Lc * Lc) / 12;
-    own->body_inertia[3 * crown_body + 2] = 0.5 * mass * r * r;
+    own->geom_rgba[4 * crown_geom + 3] = 1.0f;
     if (park >= 0) own->eq_active[park] = 0;
-    mj_setConst(own, d);
 
     const Vec3 base_W = mj::toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
-    const Vec3 feed_W = mj::toWorld(c.feed_dir_E).normalized();
-    const Vec3 axis_W = Vec3::UnitZ().cross(feed_W);
+    const Vec3 axis_W = Vec3::UnitZ().cross(mj::toWorld(c.feed_dir_E)).normalized();
     mjtNum* q = d->qpos + qpos_crown;
-    q[0] = base_W.x(); q[1] = base_W.y(); q[2] = stump + 0.5 * Lc + 1e-4;
-    q[3] = 1; q[4] = q[5] = q[6] = 0;
+    q[0] = base_W.x();
+    q[1] = base_W.y();
+    q[2] = bottom + 0.5 * L;
+    q[3] = 1.0;
+    q[4] = q[5] = q[6] = 0.0;
     mjtNum* v = d->qvel + dof_crown;
     for (int k = 0; k < 3; ++k) {
-      v[k] = 0.2 * feed_W[k];     // m/s
-      v[3 + k] = 0.6 * axis_W[k];  // rad/s (the body frame is the world's at release)
+      v[k] = 0.0;
+      v[3 + k] = 0.3 * axis_W[k];  // rad/s (the crown's frame is the world's at release)
     }
   }
 

@@ -226,19 +226,6 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
                    num(shots.back().t) + " s (release + 0.8 s)"});
   }
 
-  // What the machine must offer: ffmpeg (unless --no-video) and an OpenGL context.
-  std::string ffmpeg;
-  if (!opt.no_video) {
-    ffmpeg = viz::findOnPath("ffmpeg");
-    if (ffmpeg.empty())
-      return fail({"error: render: ffmpeg not found on PATH (Debian package ffmpeg); --no-video writes the PNG "
-                   "frames only"},
-                  kUnavailable);
-  }
-  std::string gl_error;
-  const auto gl = viz::GlContext::create(gl_error);
-  if (!gl) return fail({"error: render: " + gl_error}, kUnavailable);
-
   const std::string dir = opt.out;
   const fs::path created = cmd_detail::firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return fail({"error: --out: " + e});
@@ -250,6 +237,25 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     if (!opt.strip.empty()) fs::remove(strip_tmp, ec);
     if (!created.empty()) fs::remove_all(created, ec);
   };
+  // What the machine must offer (checked after the output directory, so that bad input is
+  // reported as such on any machine): ffmpeg (unless --no-video) and an OpenGL context.
+  std::string ffmpeg;
+  if (!opt.no_video) {
+    ffmpeg = viz::findOnPath("ffmpeg");
+    if (ffmpeg.empty()) {
+      cleanUp();
+      return fail({"error: render: ffmpeg not found on PATH (Debian package ffmpeg); --no-video writes the PNG "
+                   "frames only"},
+                  kUnavailable);
+    }
+  }
+  std::string gl_error;
+  const auto gl = viz::GlContext::create(gl_error);
+  if (!gl) {
+    cleanUp();
+    return fail({"error: render: " + gl_error}, kUnavailable);
+  }
+
   std::error_code ec;
   fs::create_directories(stage / "frames", ec);
   if (ec) {
@@ -277,7 +283,14 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     viz::RenderSettings rs;
     rs.width = opt.width;
     rs.height = opt.height;
-    viz::SceneRenderer renderer(truth, rs, mj_engine != nullptr ? mj_engine->model() : nullptr);
+    std::unique_ptr<viz::SceneRenderer> scene;
+    try {
+      scene = std::make_unique<viz::SceneRenderer>(truth, rs, mj_engine != nullptr ? mj_engine->model() : nullptr);
+    } catch (const std::runtime_error& e) {  // the context cannot do what MuJoCo's renderer needs
+      cleanUp();
+      return fail({std::string("error: render: ") + e.what()}, kUnavailable);
+    }
+    viz::SceneRenderer& renderer = *scene;
     viz::VideoEncoder video;
     if (!opt.no_video)
       if (std::string e = video.start(ffmpeg, (stage / "video.mp4").string(), (stage / "ffmpeg.log").string(),

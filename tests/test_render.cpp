@@ -1,0 +1,259 @@
+// amfce render as a user meets it: the real binary, run through the shell in a fresh directory.
+// Bad input exits with 2, one `error:` line, nothing written, on any machine. What rendering
+// needs and lacks (an EGL library, ffmpeg) exits with 3 and one line naming it; those paths are
+// forced here (a library name that does not exist, an empty PATH) so that every machine tests
+// them. Where the machine can render (headless Mesa EGL is enough), tiny renders check the
+// frames themselves; where it cannot, the same tests assert the one-line message instead.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#if AMFCE_WITH_MUJOCO
+#include "amfce/viz/frame_output.hpp"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string readAll(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+  std::vector<std::string> err_lines;
+};
+
+std::map<std::string, long long> snapshot(const fs::path& dir) {
+  std::map<std::string, long long> m;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    m[fs::relative(e.path(), dir).string()] = e.is_directory() ? -1 : static_cast<long long>(e.file_size());
+  return m;
+}
+
+class RenderCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    for (char& c : name)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    base_ = fs::temp_directory_path() / ("amfce_render_" + std::to_string(::getpid()) + "_" + name);
+    fs::remove_all(base_);
+    work_ = base_ / "work";
+    cap_ = base_ / "cap";
+    fs::create_directories(work_);
+    fs::create_directories(cap_);
+  }
+  void TearDown() override { fs::remove_all(base_); }
+
+  /// Runs `amfce render ARGS` with `env` (VAR=value words) in front.
+  Result render(const std::vector<std::string>& args, const std::string& env = "") {
+    std::string cmd = "cd ";
+    cmd += quote(work_.string());
+    cmd += " && ";
+    cmd += env;
+    cmd += " ";
+    cmd += quote(AMFCE_BINARY);
+    cmd += " render";
+    for (const auto& a : args) cmd += " " + quote(a);
+    cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+    r.out = readAll(cap_ / "stdout");
+    r.err = readAll(cap_ / "stderr");
+    r.err_lines = lines(r.err);
+    return r;
+  }
+
+  /// One `error:` line containing `what`, exit `code`, nothing on stdout, `before` unchanged.
+  void expectRefusal(const Result& r, int code, const std::string& what, const std::map<std::string, long long>& before) {
+    EXPECT_EQ(r.code, code) << r.err;
+    ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
+    EXPECT_EQ(r.err_lines[0].rfind("error: ", 0), 0u) << r.err_lines[0];
+    EXPECT_NE(r.err_lines[0].find(what), std::string::npos) << "missing '" << what << "' in: " << r.err_lines[0];
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(snapshot(work_), before) << "a refused render created or changed files";
+  }
+
+  fs::path base_, work_, cap_;
+};
+
+struct BadRender {
+  std::string name;
+  std::vector<std::string> args;
+  std::string expect;
+};
+
+class RenderBadInput : public RenderCli, public ::testing::WithParamInterface<BadRender> {};
+
+TEST_P(RenderBadInput, ExitsTwoWithOneLineAndWritesNothing) {
+  const BadRender& c = GetParam();
+  std::ofstream(work_ / "afile") << "a regular file, not a directory";
+  fs::create_directories(work_ / "full");
+  std::ofstream(work_ / "full" / "old") << "a previous result";
+  const auto before = snapshot(work_);
+  expectRefusal(render(c.args), 2, c.expect, before);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Rejects, RenderBadInput,
+    ::testing::Values(
+        BadRender{"unknown_engine", {"hover", "--engine", "bullet", "--out", "o"}, "key 'engine' = bullet"},
+        BadRender{"missing_out", {"hover"}, "key 'out' is required"},
+        BadRender{"empty_out", {"hover", "--out", ""}, "key 'out' = \"\""},
+        BadRender{"out_under_a_file", {"hover", "--out", "afile/frames", "--no-video"}, "error: --out: "},
+        BadRender{"out_not_empty", {"hover", "--out", "full"}, "use --force"},
+        BadRender{"odd_width", {"hover", "--out", "o", "--width", "161"}, "key 'width' = 161"},
+        BadRender{"zero_fps", {"hover", "--out", "o", "--fps", "0"}, "key 'fps' = 0"},
+        BadRender{"window_backwards", {"hover", "--out", "o", "--from", "2", "--to", "1"}, "key 'to' = 1"},
+        BadRender{"strip_not_png", {"cut", "--out", "o", "--strip", "s.jpg"}, "key 'strip' = s.jpg"},
+        BadRender{"strip_without_cut", {"hover", "--out", "o", "--strip", "s.png"}, "does not cut the branch"},
+        BadRender{"unknown_scenario", {"nosuch", "--out", "o"}, "nosuch"},
+        BadRender{"unknown_controller", {"hover", "--out", "o", "--controller", "lqr"}, "key 'controller' = lqr"}),
+    [](const ::testing::TestParamInfo<BadRender>& i) { return i.param.name; });
+
+// --- what the machine lacks, forced ---------------------------------------------------------
+
+TEST_F(RenderCli, MissingEglLibraryIsOneLineExitThreeAndNothingWritten) {
+  const auto before = snapshot(work_);
+  const Result r = render({"hover", "--to", "0.1", "--out", "o", "--no-video"},
+                          "AMFCE_EGL_LIBRARY=libEGL-not-installed.so.9");
+#if AMFCE_WITH_MUJOCO
+  expectRefusal(r, 3, "libEGL-not-installed.so.9", before);
+  EXPECT_NE(r.err_lines.at(0).find("libegl1"), std::string::npos) << "names the Debian packages";
+#else
+  expectRefusal(r, 3, "AMFCE_WITH_MUJOCO=OFF", before);
+#endif
+}
+
+TEST_F(RenderCli, MissingFfmpegIsOneLineExitThreeAndNothingWritten) {
+  fs::create_directories(work_ / "emptybin");
+  const auto before = snapshot(work_);
+  const Result r = render({"hover", "--to", "0.1", "--out", "o"}, "PATH=" + quote((work_ / "emptybin").string()));
+#if AMFCE_WITH_MUJOCO
+  expectRefusal(r, 3, "ffmpeg not found", before);
+#else
+  expectRefusal(r, 3, "AMFCE_WITH_MUJOCO=OFF", before);
+#endif
+}
+
+// --- what the machine can do ----------------------------------------------------------------
+
+#if AMFCE_WITH_MUJOCO
+
+/// Frames that are the right size and show something (not one flat colour).
+void expectFrames(const fs::path& dir, int n_min, int width, int height) {
+  std::vector<fs::path> pngs;
+  for (const auto& e : fs::directory_iterator(dir / "frames")) pngs.push_back(e.path());
+  EXPECT_GE(static_cast<int>(pngs.size()), n_min);
+  // frames.csv: a header and one row per frame.
+  EXPECT_EQ(lines(readAll(dir / "frames.csv")).size(), pngs.size() + 1);
+  for (const auto& p : pngs) {
+    amfce::viz::Image img;
+    ASSERT_EQ(amfce::viz::readPng(p.string(), img), "") << p;
+    EXPECT_EQ(img.width, width) << p;
+    EXPECT_EQ(img.height, height) << p;
+    double mean = 0.0, var = 0.0;
+    for (const unsigned char v : img.rgb) mean += v;
+    mean /= static_cast<double>(img.rgb.size());
+    for (const unsigned char v : img.rgb) var += (v - mean) * (v - mean);
+    var /= static_cast<double>(img.rgb.size());
+    EXPECT_GT(std::sqrt(var), 10.0) << p << ": a uniform image (the scene was not drawn)";
+    // Sky above, ground below: the top row is brighter and bluer than the bottom row.
+    auto rowMean = [&](int y, int c) {
+      double s = 0.0;
+      for (int x = 0; x < img.width; ++x) s += img.rgb[3 * (static_cast<size_t>(y) * img.width + x) + c];
+      return s / img.width;
+    };
+    EXPECT_GT(rowMean(height / 8, 2), rowMean(height - 1, 2) + 30.0) << p << ": not upright (sky blue at the top)";
+  }
+}
+
+TEST_F(RenderCli, TinyHoverRenderWritesFramesOrSaysWhatIsMissing) {
+  const auto before = snapshot(work_);
+  const Result r = render({"hover", "--to", "0.1", "--width", "160", "--height", "90", "--out", "o", "--no-video"});
+  if (r.code == 3) {  // this machine cannot render: the one line must say why
+    expectRefusal(r, 3, "error: render: ", before);
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("frames 160x90"), std::string::npos) << r.out;
+  expectFrames(work_ / "o", 3, 160, 90);
+  EXPECT_FALSE(fs::exists(work_ / "o" / "video.mp4")) << "--no-video";
+  for (const auto& e : fs::directory_iterator(work_ / "o"))
+    EXPECT_EQ(e.path().filename().string().rfind(".render-partial", 0), std::string::npos) << "staging left behind";
+}
+
+TEST_F(RenderCli, VideoIsAnMp4OfTheFramesOrSaysWhatIsMissing) {
+  const auto before = snapshot(work_);
+  const Result r = render({"hover", "--to", "0.2", "--width", "160", "--height", "90", "--out", "o"});
+  if (r.code == 3) {
+    expectRefusal(r, 3, "error: render: ", before);
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectFrames(work_ / "o", 6, 160, 90);
+  const std::string mp4 = readAll(work_ / "o" / "video.mp4");
+  ASSERT_GT(mp4.size(), 1000u);
+  EXPECT_EQ(mp4.substr(4, 4), "ftyp") << "an ISO media file";
+  EXPECT_NE(mp4.find("avc1"), std::string::npos) << "H.264 video";
+}
+
+// The strip of the cut: four frames (approach, contact, cutting, release), each half size.
+TEST_F(RenderCli, CutStripHasFourHalfSizeTilesOrSaysWhatIsMissing) {
+  const auto before = snapshot(work_);
+  const Result r = render({"cut", "--fps", "5", "--from", "48", "--width", "160", "--height", "90", "--out", "o",
+                           "--no-video", "--strip", "strip.png"});
+  if (r.code == 3) {
+    expectRefusal(r, 3, "error: render: ", before);
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.err;
+  amfce::viz::Image strip;
+  ASSERT_EQ(amfce::viz::readPng((work_ / "strip.png").string(), strip), "");
+  EXPECT_EQ(strip.width, 4 * 80 + 3 * 6);
+  EXPECT_EQ(strip.height, 45);
+  // The four tiles differ (four moments, not one frame four times).
+  auto tile = [&](int i) {
+    std::string t;
+    for (int y = 0; y < 45; ++y)
+      t.append(reinterpret_cast<const char*>(strip.rgb.data()) + 3 * (static_cast<size_t>(y) * strip.width + i * 86),
+               3 * 80);
+    return t;
+  };
+  for (int i = 1; i < 4; ++i) EXPECT_NE(tile(i), tile(i - 1)) << "tile " << i;
+  expectFrames(work_ / "o", 3, 160, 90);
+}
+
+#endif  // AMFCE_WITH_MUJOCO
+
+}  // namespace

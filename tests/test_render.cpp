@@ -83,7 +83,10 @@ class RenderCli : public ::testing::Test {
     cmd += " ";
     cmd += quote(AMFCE_BINARY);
     cmd += " render";
-    for (const auto& a : args) cmd += " " + quote(a);
+    for (const auto& a : args) {
+      cmd += ' ';
+      cmd += quote(a);
+    }
     cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
     const int status = std::system(cmd.c_str());
     Result r;

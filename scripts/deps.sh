@@ -4,6 +4,7 @@
 set -euo pipefail
 pkgs=(cmake make g++ pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev
       libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
+      libpng-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg
       python3 python3-numpy python3-matplotlib)
 if [ "${1:-}" = "fuzz" ]; then pkgs+=(clang libclang-rt-14-dev); fi
 missing=()

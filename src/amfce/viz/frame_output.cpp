@@ -58,6 +58,9 @@ std::string writePng(const std::string& path, const Image& img, int level) {
   }
   png_init_io(png, f.get());
   png_set_compression_level(png, level);
+  // Fast levels (the frames): one cheap row filter, half the time of libpng's adaptive choice
+  // for 15 % more bytes; slow levels (the strip): the adaptive choice, the smallest file.
+  if (level <= 3) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_set_IHDR(png, info, img.width, img.height, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
@@ -157,7 +160,7 @@ std::string VideoEncoder::start(const std::string& ffmpeg, const std::string& pa
   const std::vector<std::string> args = {
       ffmpeg, "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
       "-f", "rawvideo", "-pix_fmt", "rgb24", "-video_size", size_text, "-framerate", fps_text, "-i", "pipe:0",
-      "-c:v", "libx264", "-preset", "medium", "-crf", "20", "-pix_fmt", "yuv420p", "-movflags", "+faststart",
+      "-c:v", "libx264", "-preset", "veryfast", "-crf", "20", "-pix_fmt", "yuv420p", "-movflags", "+faststart",
       "-f", "mp4", path};
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));

@@ -14,7 +14,8 @@ struct Image {
   std::vector<unsigned char> rgb;  // width * height * 3
 };
 
-/// Writes `img` as PNG to `path` (zlib level `level`, 0..9); empty on success, else one line.
+/// Writes `img` as PNG to `path` (zlib level `level`, 0..9: 1 for frames, 9 for figures);
+/// empty on success, else one line.
 std::string writePng(const std::string& path, const Image& img, int level = 1);
 /// Reads an 8-bit RGB PNG (tests and tools); empty on success, else one line.
 std::string readPng(const std::string& path, Image& img);

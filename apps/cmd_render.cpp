@@ -217,13 +217,13 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     if (!c.branch_cut)
       return fail({"error: --strip: scenario '" + s.scenario.name + "' does not cut the branch through, so it has "
                    "no contact and release to show"});
-    shots = {{"approach", std::max(0.0, c.t_contact - 2.5)},
+    shots = {{"approach", std::max(0.0, c.t_contact - 3.5)},
              {"contact", c.t_contact + 0.2},
              {"cutting", 0.5 * (c.t_contact + c.t_release)},
-             {"release", c.t_release + 0.8}};
+             {"release", c.t_release + 1.2}};
     if (opt.to_given && opt.to < shots.back().t)
       return fail({"error: --to: key 'to' = " + num(opt.to) + ": --strip needs the mission up to " +
-                   num(shots.back().t) + " s (release + 0.8 s)"});
+                   num(shots.back().t) + " s (release + 1.2 s)"});
   }
 
   const std::string dir = opt.out;

@@ -42,11 +42,13 @@ mjModel* compile(const std::string& xml) {
   return m;
 }
 
+/// Text about 1/24 of the frame height (readable in the strip's half-size tiles too).
 int fontScale(int height) {
-  if (height >= 1400) return mjFONTSCALE_300;
-  if (height >= 1000) return mjFONTSCALE_200;
-  if (height >= 600) return mjFONTSCALE_150;
-  if (height >= 300) return mjFONTSCALE_100;
+  if (height >= 1000) return mjFONTSCALE_300;
+  if (height >= 800) return mjFONTSCALE_250;
+  if (height >= 600) return mjFONTSCALE_200;
+  if (height >= 400) return mjFONTSCALE_150;
+  if (height >= 200) return mjFONTSCALE_100;
   return mjFONTSCALE_50;
 }
 

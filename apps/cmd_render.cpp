@@ -349,9 +349,10 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
                   cut_short ? "cut short by --to" : runStatusName(m.status));
       if (!m.reason.empty() && !cut_short) std::printf("  reason: %s\n", m.reason.c_str());
       std::printf("  %s\n", gl->description().c_str());
-      std::printf("  wall %.1f s: %.1f frames/s overall; per frame %.1f ms render, %.1f ms png, %.1f ms video\n",
-                  wall, n / wall, 1e3 * sink.renderSeconds() / n, 1e3 * sink.pngSeconds() / n,
-                  1e3 * sink.videoSeconds() / n);
+      const double per_frame = (sink.renderSeconds() + sink.pngSeconds() + sink.videoSeconds()) / n;
+      std::printf("  per frame %.1f ms render, %.1f ms png, %.1f ms to ffmpeg: %.1f frames/s; wall %.1f s in all\n",
+                  1e3 * sink.renderSeconds() / n, 1e3 * sink.pngSeconds() / n, 1e3 * sink.videoSeconds() / n,
+                  1.0 / per_frame, wall);
       std::printf("  results in %s/ (frames/, frames.csv%s)%s%s\n", dir.c_str(), opt.no_video ? "" : ", video.mp4",
                   opt.strip.empty() ? "" : ", strip ", opt.strip.c_str());
     }

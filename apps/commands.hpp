@@ -94,7 +94,7 @@ struct RenderOptions {
   std::string out;
   bool out_given = false;
   double fps = 30.0;
-  int width = 1280, height = 720;
+  int width = 960, height = 540;  // px: 1280x720 costs 1.6 times the CPU per frame (docs/engines.md)
   double from = 0.0, to = 0.0;
   bool to_given = false;
   bool no_video = false;

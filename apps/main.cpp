@@ -273,8 +273,8 @@ int main(int argc, char** argv) {
   render->add_option("--engine", render_opt.engine, "physics engine: native (default) | mujoco");
   render->add_option("--controller", render_opt.controller, "controller (amfce list)");
   render->add_option("--fps", render_opt.fps, "frames per second of flight (default 30)");
-  render->add_option("--width", render_opt.width, "frame width in pixels, even (default 1280)");
-  render->add_option("--height", render_opt.height, "frame height in pixels, even (default 720)");
+  render->add_option("--width", render_opt.width, "frame width in pixels, even (default 960)");
+  render->add_option("--height", render_opt.height, "frame height in pixels, even (default 540)");
   render->add_option("--from", render_opt.from, "first frame time, s (default 0)");
   CLI::Option* render_to = render->add_option("--to", render_opt.to, "last frame time, s; the flight stops there");
   render->add_flag("--no-video", render_opt.no_video, "PNG frames only (no ffmpeg needed)");

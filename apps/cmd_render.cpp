@@ -326,10 +326,11 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     }
     // Into place: the previous render's files go only now that the new ones are complete.
     fs::remove(stage / "ffmpeg.log", ec);
+    // (A video of an earlier render goes too when this one has none: the directory holds one render.)
     for (const char* name : {"frames", "frames.csv", "video.mp4"}) {
       const fs::path from = stage / name, to = fs::path(dir) / name;
-      if (!fs::exists(from, ec)) continue;
       fs::remove_all(to, ec);
+      if (!fs::exists(from, ec)) continue;
       fs::rename(from, to, ec);
       if (ec) throw WriteError("cannot rename into " + to.string() + ": " + ec.message());
     }

@@ -229,6 +229,16 @@ TEST_F(RenderCli, VideoIsAnMp4OfTheFramesOrSaysWhatIsMissing) {
   ASSERT_GT(mp4.size(), 1000u);
   EXPECT_EQ(mp4.substr(4, 4), "ftyp") << "an ISO media file";
   EXPECT_NE(mp4.find("avc1"), std::string::npos) << "H.264 video";
+
+  // Rendering again over it (--force) replaces the whole render: fewer frames, and no video
+  // left over from the first one.
+  const Result again = render({"hover", "--to", "0.1", "--width", "160", "--height", "90", "--out", "o", "--force",
+                               "--no-video"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_FALSE(fs::exists(work_ / "o" / "video.mp4"));
+  const auto n = std::distance(fs::directory_iterator(work_ / "o" / "frames"), fs::directory_iterator());
+  EXPECT_EQ(static_cast<size_t>(n) + 1, lines(readAll(work_ / "o" / "frames.csv")).size());
+  EXPECT_LT(n, 6);
 }
 
 // The strip of the cut: four frames (approach, contact, cutting, release), each half size.

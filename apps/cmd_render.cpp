@@ -196,16 +196,15 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   Setup s;
   const auto setup_errors = resolveSetup(req, s);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
-#if !AMFCE_WITH_MUJOCO
-  if (!errors.empty()) return fail(errors);
-  return fail({"error: render: this build has no MuJoCo renderer (configured with AMFCE_WITH_MUJOCO=OFF)"},
-              kUnavailable);
-#else
   if (!errors.empty()) return fail(errors);
   const PlantParams truth = s.config.truth();
 
   // The strip's moments come from a first, unrendered flight of the same (deterministic) mission.
-  std::vector<StripShot> shots;
+  struct Moment {
+    const char* label;
+    double t;  // s
+  };
+  std::vector<Moment> moments;
   if (!opt.strip.empty()) {
     auto controller = makeController(opt.controller, s.config);
     std::string engine_error;
@@ -217,13 +216,13 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     if (!c.branch_cut)
       return fail({"error: --strip: scenario '" + s.scenario.name + "' does not cut the branch through, so it has "
                    "no contact and release to show"});
-    shots = {{"approach", std::max(0.0, c.t_contact - 3.5)},
-             {"contact", c.t_contact + 0.2},
-             {"cutting", 0.5 * (c.t_contact + c.t_release)},
-             {"release", c.t_release + 1.2}};
-    if (opt.to_given && opt.to < shots.back().t)
+    moments = {{"approach", std::max(0.0, c.t_contact - 3.5)},
+               {"contact", c.t_contact + 0.2},
+               {"cutting", 0.5 * (c.t_contact + c.t_release)},
+               {"release", c.t_release + 1.2}};
+    if (opt.to_given && opt.to < moments.back().t)
       return fail({"error: --to: key 'to' = " + num(opt.to) + ": --strip needs the mission up to " +
-                   num(shots.back().t) + " s (release + 1.2 s)"});
+                   num(moments.back().t) + " s (release + 1.2 s)"});
   }
 
   const std::string dir = opt.out;
@@ -237,6 +236,13 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     if (!opt.strip.empty()) fs::remove(strip_tmp, ec);
     if (!created.empty()) fs::remove_all(created, ec);
   };
+#if !AMFCE_WITH_MUJOCO
+  cleanUp();
+  return fail({"error: render: this build has no MuJoCo renderer (configured with AMFCE_WITH_MUJOCO=OFF)"},
+              kUnavailable);
+#else
+  std::vector<StripShot> shots;
+  for (const auto& m : moments) shots.emplace_back(m.label, m.t);
   // What the machine must offer (checked after the output directory, so that bad input is
   // reported as such on any machine): ffmpeg (unless --no-video) and an OpenGL context.
   std::string ffmpeg;

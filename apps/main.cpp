@@ -289,6 +289,8 @@ int main(int argc, char** argv) {
   bench->add_option("scenario", bench_scenario, "built-in scenario or YAML file (default cut)");
   bench->add_option("--repeats", bench_repeats, "missions per measurement (default 20)")->check(CLI::Range(1, 100000));
   bench->add_flag("--no-log", bench_no_log, "skip the logging-overhead measurement");
+  std::vector<std::string> bench_engines{"native"};
+  bench->add_option("--engines", bench_engines, "comma-separated engines to measure (default native)")->delimiter(',');
 
   try {
     app.parse(argc, argv);
@@ -324,7 +326,7 @@ int main(int argc, char** argv) {
       render_opt.to_given = render_to->count() > 0;
       return cmdRender(render_req, render_opt);
     }
-    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log);
+    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log, bench_engines);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

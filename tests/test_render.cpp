@@ -216,6 +216,20 @@ TEST_F(RenderCli, TinyHoverRenderWritesFramesOrSaysWhatIsMissing) {
     EXPECT_EQ(e.path().filename().string().rfind(".render-partial", 0), std::string::npos) << "staging left behind";
 }
 
+// The MuJoCo engine's own model and data drawn (not the renderer's copy of the scene).
+TEST_F(RenderCli, MujocoEngineRenderWritesFramesOrSaysWhatIsMissing) {
+  const auto before = snapshot(work_);
+  const Result r = render({"hover", "--engine", "mujoco", "--to", "0.1", "--width", "160", "--height", "90", "--out",
+                           "o", "--no-video"});
+  if (r.code == 3) {
+    expectRefusal(r, 3, "error: render: ", before);
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(" mujoco "), std::string::npos) << r.out;
+  expectFrames(work_ / "o", 3, 160, 90);
+}
+
 TEST_F(RenderCli, VideoIsAnMp4OfTheFramesOrSaysWhatIsMissing) {
   const auto before = snapshot(work_);
   const Result r = render({"hover", "--to", "0.2", "--width", "160", "--height", "90", "--out", "o"});

@@ -43,6 +43,15 @@
 //     --fps, --width, --height, --from, --to (set opt.to_given), --no-video, --strip, --force, --quiet
 //     Exit: 0 rendered, 1 the mission did not complete (its frames are written), 2 bad input
 //     (nothing written), 3 rendering unavailable on this machine (one line naming what is missing).
+//
+//   amfce faults [SCENARIO] [--controller a,b,...] [--threads T] [--out DIR] [--force] [--quiet]
+//     positional SCENARIO    -> req.scenario (default "cut")
+//     --controller LIST      -> opt.controllers (also --controllers; comma-separated, repeatable;
+//                               default: every controllerNames())
+//     --threads T            -> opt.threads; opt.threads_given (default: the hardware thread count)
+//     --out DIR              -> opt.out; opt.out_given (default results/faults_SCENARIO)
+//     --force, --quiet       -> as for compare
+//     Exit: 0 table written (whatever the runs' outcomes), 2 bad input (nothing written).
 #pragma once
 
 #include <cstdint>
@@ -103,9 +112,23 @@ struct RenderOptions {
   bool quiet = false;
 };
 
+struct FaultsOptions {
+  std::vector<std::string> controllers;
+  long long threads = 0;
+  bool threads_given = false;
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool quiet = false;
+};
+
 /// `amfce render`: flies the mission with the chosen engine and renders it offscreen into
 /// DIR/frames/frame_NNNNN.png, DIR/frames.csv (frame index, time, phase) and DIR/video.mp4.
 int cmdRender(SetupRequest& req, RenderOptions& opt);
+
+/// `amfce faults`: each fault of the catalogue (sim/fault_table.hpp) at a few severities for
+/// each controller; writes faults.csv, faults.md and config.yaml; prints the table.
+int cmdFaults(SetupRequest& req, FaultsOptions& opt);
 
 // Shared by the two commands (defined in cmd_montecarlo.cpp).
 namespace cmd_detail {

@@ -166,6 +166,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(engine));
     CsvLog log;
     sim.setLogSink(&log);
+    sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
 
     RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed};
@@ -282,6 +283,18 @@ int main(int argc, char** argv) {
   render->add_flag("--force", render_opt.force, "overwrite a non-empty output directory");
   render->add_flag("--quiet", render_opt.quiet, "no summary");
 
+  SetupRequest flt_req;
+  FaultsOptions flt_opt;
+  CLI::App* flt = app.add_subcommand("faults", "survival table: each fault at a few severities for each controller");
+  flt->add_option("scenario", flt_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(flt, flt_req);
+  flt->add_option("--controller,--controllers", flt_opt.controllers, "comma-separated controllers (default: all)")
+      ->delimiter(',');
+  CLI::Option* flt_threads = flt->add_option("--threads", flt_opt.threads, "worker threads (default: all cores)");
+  CLI::Option* flt_out = flt->add_option("--out", flt_opt.out, "output directory (default results/faults_SCENARIO)");
+  flt->add_flag("--force", flt_opt.force, "overwrite a non-empty output directory");
+  flt->add_flag("--quiet", flt_opt.quiet, "no table");
+
   std::string bench_scenario = "cut";
   int bench_repeats = 20;
   bool bench_no_log = false;
@@ -325,6 +338,11 @@ int main(int argc, char** argv) {
       render_opt.out_given = render_out->count() > 0;
       render_opt.to_given = render_to->count() > 0;
       return cmdRender(render_req, render_opt);
+    }
+    if (flt->parsed()) {
+      flt_opt.threads_given = flt_threads->count() > 0;
+      flt_opt.out_given = flt_out->count() > 0;
+      return cmdFaults(flt_req, flt_opt);
     }
     if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log, bench_engines);
   } catch (const std::exception& e) {

@@ -90,7 +90,42 @@ Plant::Plant(const PlantParams& params) : p_(params), af_(makeAirframe(params)) 
       spin_axis_[j][k] = r.spin_axis_B[j];
     }
   }
+  thrust_coef_healthy_ = thrust_coef_;
+  drag_coef_healthy_ = drag_coef_;
   reset(RigidBodyState{}, RotorVec::Zero());
+}
+
+void Plant::setFaults(const PlantFaults& f) {
+  faults_ = f;
+  faults_.break_branch = false;
+  // Effectiveness 1 multiplies exactly: the healthy coefficients are reproduced bit for bit.
+  thrust_coef_ = thrust_coef_healthy_.cwiseProduct(f.effectiveness);
+  drag_coef_ = drag_coef_healthy_.cwiseProduct(f.effectiveness);
+  any_stuck_ = false;
+  for (int k = 0; k < kRotors; ++k) any_stuck_ = any_stuck_ || f.stuck[k];
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (f.stuck[k]) x_.w[k] = 0.0;
+  if (f.contact_lost) {
+    CutState& cs = x_.cut;
+    if (cs.phase != ContactPhase::None) cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+  }
+  if (f.break_branch) breakBranch();
+}
+
+void Plant::breakBranch() {
+  CutState& cs = x_.cut;
+  const BranchParams& br = p_.branch;
+  if (!br.present || cs.branch_cut) return;
+  if (cs.cut_area <= 0.0) cs.z_cut = clamp(sawTipE().z(), -br.height, 0.0);  // no kerf yet: breaks at the tip
+  cs.branch_cut = true;
+  cs.broken = true;
+  cs.t_release = t_;
+  cs.phase = ContactPhase::None;
+  cs.engaged = false;
+  cs.feed_ratio = 0.0;
 }
 
 void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
@@ -98,6 +133,9 @@ void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
   x_.body = s0;
   x_.body.q_EB.normalize();
   x_.w = w0;
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (faults_.stuck[k]) x_.w[k] = 0.0;
   t_ = t0;
   forces_ = ForceBreakdown{};
 }
@@ -185,7 +223,7 @@ Plant::SawTorques Plant::sawTorques(double saw_speed, const PlantInput& u) const
     const double ratio = clamp((saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
     st.P_c = sp.cutting_power * ratio * x_.cut.feed_ratio;  // the power the cut takes this step
     const double v_rim = std::max(saw_speed, 0.1 * sp.speed_ref) * sp.blade_radius;
-    st.F_x = st.P_c / v_rim;
+    st.F_x = (st.P_c / v_rim) * faults_.cutting_force_scale;  // a saw jam scales it (1: exact)
   }
   const double T_cut = st.F_x * sp.blade_radius;
   st.acc = (st.T_R - st.T0 - T_cut) / sp.spin_inertia;
@@ -358,6 +396,12 @@ void Plant::updateCut(const PlantInput& u, double h) {
   CutState& cs = x_.cut;
   const BranchParams& br = p_.branch;
   if (!br.present) return;
+  if (faults_.contact_lost) {  // the branch is away from the blade: no kerf, no bark, no cut
+    cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+    return;
+  }
   if (cs.phase != ContactPhase::InKerf) {
     // Far from the branch (the tip is within |tip_B| of the CoM, so its horizontal distance to
     // the axis exceeds the radius): of all below only Touching -> None and the reset of the
@@ -448,7 +492,7 @@ void Plant::updateCut(const PlantInput& u, double h) {
 
 Wrench Plant::coSimulationWrench(const PlantInput& u) {
   cosim_ = true;
-  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  const RotorVec w_cmd = commandedSpeeds(u);
   w_start_ = x_.w;
   rotorStage(w_cmd, decay_none_, stage_[0]);
   rotorStage(w_cmd, decay_half_, stage_[1]);
@@ -474,9 +518,17 @@ void Plant::coSimulationAdvance(const PlantInput& u, const RigidBodyState& body)
   t_ += h_;
 }
 
+RotorVec Plant::commandedSpeeds(const PlantInput& u) const {
+  RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  if (any_stuck_)
+    for (int k = 0; k < kRotors; ++k)
+      if (faults_.stuck[k]) w_cmd[k] = 0.0;  // a stopped motor: held at 0 whatever the command
+  return w_cmd;
+}
+
 PlantStatus Plant::step(const PlantInput& u) {
   const int n = p_.integrator.substeps;
-  const RotorVec w_cmd = u.w_cmd.cwiseMax(af_.speed_min).cwiseMin(af_.speed_max);
+  const RotorVec w_cmd = commandedSpeeds(u);
   for (int i = 0; i < n; ++i) {
     w_start_ = x_.w;
     rotorStage(w_cmd, decay_none_, stage_[0]);  // tau = 0 (decay 1: w_start - w_cmd times 1, exact)

@@ -90,9 +90,46 @@ MujocoEngine::~MujocoEngine() {
 
 void MujocoEngine::setKerf(bool in_kerf) {
   // In the kerf the tip collides with the kerf's boxes only (mjcf.hpp's bits), else with the
-  // bark and the ground.
-  m_->geom_contype[tip_geom_] = in_kerf ? 0 : kBitVehicle;
-  m_->geom_conaffinity[tip_geom_] = in_kerf ? kBitKerf : kBitStatic;
+  // bark and the ground; while the contact is lost (a fault) with nothing.
+  const bool lost = forces_model_.faults().contact_lost;
+  m_->geom_contype[tip_geom_] = lost || in_kerf ? 0 : kBitVehicle;
+  m_->geom_conaffinity[tip_geom_] = lost ? 0 : (in_kerf ? kBitKerf : kBitStatic);
+}
+
+void MujocoEngine::setFaults(const PlantFaults& f) {
+  forces_model_.setFaults(f);  // effectiveness, stuck rotors and the saw jam act in the shared models
+  for (int k = 0; k < kRotors; ++k)
+    if (f.stuck[k]) x_.w[k] = 0.0;  // a stopped motor, now (as the native plant)
+  if (f.contact_lost) {
+    CutState& cs = x_.cut;
+    cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+  }
+  setKerf(x_.cut.phase == ContactPhase::InKerf);
+  if (f.break_branch) breakBranch();
+}
+
+void MujocoEngine::breakBranch() {
+  // The branch breaks off before the cut is through: at the kerf, or at the tip's height if
+  // there is no kerf yet (as the native plant), and the crown falls.
+  CutState& cs = x_.cut;
+  const BranchParams& br = params().branch;
+  if (!br.present || cs.branch_cut) return;
+  if (cs.cut_area <= 0.0) {
+    const Vec3 p_T = x_.body.p_EB_E + x_.body.q_EB.toRotationMatrix() * airframe().saw_tip_B;
+    cs.z_cut = clamp(p_T.z(), -br.height, 0.0);
+    if (cs.feed_dir_E.norm() < 0.5) cs.feed_dir_E = Vec3::UnitX();
+  }
+  cs.branch_cut = true;
+  cs.broken = true;
+  cs.t_release = t_;
+  cs.phase = ContactPhase::None;
+  cs.engaged = false;
+  cs.feed_ratio = 0.0;
+  kerf_speed_ = 0.0;
+  setKerf(false);
+  releaseCrown();
 }
 
 void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
@@ -270,6 +307,13 @@ void MujocoEngine::updateCut(const PlantInput& u) {
   const BranchParams& br = p.branch;
   if (!br.present) return;
   const SawParams& sp = p.saw;
+  if (forces_model_.faults().contact_lost) {  // the branch is away from the blade (a fault)
+    cs.phase = ContactPhase::None;
+    cs.engaged = false;
+    cs.feed_ratio = 0.0;
+    kerf_speed_ = 0.0;
+    return;
+  }
   const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
   const Vec3 p_T = x_.body.p_EB_E + R_EB * airframe().saw_tip_B;
   const double rho_b = 0.5 * br.diameter;

@@ -44,6 +44,9 @@ class MujocoEngine final : public Engine {
   const Airframe& airframe() const override { return forces_model_.airframe(); }
   const PlantParams& params() const override { return forces_model_.params(); }
   void setExternalWrench(const ExternalWrenchSource* src) override { forces_model_.setExternalWrench(src); }
+  /// Rotor and saw faults act through the shared native models; a lost contact takes the tip
+  /// out of MuJoCo's collisions, an early break releases the crown.
+  void setFaults(const PlantFaults& f) override;
 
   const ContactReadout& contact() const { return readout_; }
   /// The compiled model and its data (read-only: the renderer draws them).
@@ -60,6 +63,7 @@ class MujocoEngine final : public Engine {
   void placeKerf();
   void setKerf(bool in_kerf);
   void releaseCrown();
+  void breakBranch();
 
   Plant forces_model_;  // the native models of rotors, ducts, saw and cutting (its state mirrors ours)
   std::string xml_;

@@ -120,12 +120,7 @@ void Plant::breakBranch() {
   const BranchParams& br = p_.branch;
   if (!br.present || cs.branch_cut) return;
   if (cs.cut_area <= 0.0) cs.z_cut = clamp(sawTipE().z(), -br.height, 0.0);  // no kerf yet: breaks at the tip
-  cs.branch_cut = true;
-  cs.broken = true;
-  cs.t_release = t_;
-  cs.phase = ContactPhase::None;
-  cs.engaged = false;
-  cs.feed_ratio = 0.0;
+  cs.release(t_, true);
 }
 
 void Plant::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
@@ -478,11 +473,7 @@ void Plant::updateCut(const PlantInput& u, double h) {
       if (cs.cut_area >= total_area) {
         cs.cut_area = total_area;
         cs.depth = br.diameter;
-        cs.branch_cut = true;
-        cs.t_release = t_;
-        cs.phase = ContactPhase::None;
-        cs.engaged = false;
-        cs.feed_ratio = 0.0;
+        cs.release(t_, false);
         return;
       }
       cs.depth = depthFromArea(cs.cut_area, cs.depth);

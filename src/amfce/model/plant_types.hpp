@@ -36,6 +36,15 @@ struct CutState {
   double t_contact = -1.0;       // s, first touch with the saw running
   double t_release = -1.0;       // s, cut through
   bool broken = false;           // the branch broke off before the cut was through (a fault)
+  /// The branch is off at time t (s): cut through, or broken off before the cut was (`broke`).
+  void release(double t, bool broke) {
+    branch_cut = true;
+    broken = broke;
+    t_release = t;
+    phase = ContactPhase::None;
+    engaged = false;
+    feed_ratio = 0.0;
+  }
 };
 
 struct PlantState {

@@ -121,12 +121,7 @@ void MujocoEngine::breakBranch() {
     cs.z_cut = clamp(p_T.z(), -br.height, 0.0);
     if (cs.feed_dir_E.norm() < 0.5) cs.feed_dir_E = Vec3::UnitX();
   }
-  cs.branch_cut = true;
-  cs.broken = true;
-  cs.t_release = t_;
-  cs.phase = ContactPhase::None;
-  cs.engaged = false;
-  cs.feed_ratio = 0.0;
+  cs.release(t_, true);
   kerf_speed_ = 0.0;
   setKerf(false);
   releaseCrown();
@@ -371,11 +366,7 @@ void MujocoEngine::updateCut(const PlantInput& u) {
     if (cs.cut_area >= total_area) {
       cs.cut_area = total_area;
       cs.depth = br.diameter;
-      cs.branch_cut = true;
-      cs.t_release = t_;
-      cs.phase = ContactPhase::None;
-      cs.engaged = false;
-      cs.feed_ratio = 0.0;
+      cs.release(t_, false);
       setKerf(false);
       releaseCrown();
       return;

@@ -3,6 +3,8 @@
 // one-hour soak of hover in gusty wind.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -488,16 +490,66 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 
 // --- the simulator's end conditions --------------------------------------------------------------------
 
-RunMetrics flyHover(const std::vector<std::string>& sets, const std::vector<FaultSpec>& faults = {}) {
+RunMetrics flyHover(const std::vector<std::string>& sets, const std::vector<FaultSpec>& faults = {},
+                    const ExternalWrenchSource* push = nullptr, const std::string& engine = "native") {
   SetupRequest req;
   req.scenario = "hover";
   req.sets = sets;
   amfce::Setup s;
   EXPECT_TRUE(resolveSetup(req, s).empty());
   auto ctl = makeController("ndo_nftsm", s.config);
-  Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+  const PlantParams truth = s.config.truth();
+  std::string error;
+  Simulation sim(s.config, truth, s.scenario.mission, *ctl, makeEngine(engine, truth, error));
   sim.setFaults(faults);
+  if (push != nullptr) sim.engine().setExternalWrench(push);
   return sim.run();
+}
+
+/// From t0 on: a force (E) and a torque (B), which may be NaN.
+class Push final : public ExternalWrenchSource {
+ public:
+  Push(double t0, const Vec3& f_E, const Vec3& m_B) : t0_(t0), f_(f_E), m_(m_B) {}
+  void wrench(double t, const RigidBodyState&, Vec3& f, Vec3& m) const override {
+    f = t >= t0_ ? f_ : Vec3::Zero();
+    m = t >= t0_ ? m_ : Vec3::Zero();
+  }
+
+ private:
+  double t0_;
+  Vec3 f_, m_;
+};
+
+TEST(EndConditions, NonFiniteAndRunawayStatesEndAsDivergedNamingTheQuantity) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> engines{"native"};
+#ifdef AMFCE_WITH_MUJOCO
+  engines.push_back("mujoco");
+#endif
+  for (const std::string& e : engines) {
+    const Push nan_force(12.0, Vec3(nan, 0.0, 0.0), Vec3::Zero());
+    const RunMetrics f = flyHover({}, {}, &nan_force, e);
+    EXPECT_EQ(f.status, RunStatus::Diverged) << e;
+    // The reason lists every quantity that is not finite after the step (within one RK4 step a
+    // non-finite force reaches the position and, through the stages, the rates too).
+    EXPECT_EQ(f.reason.rfind("non-finite velocity, ", 0), 0u) << e << ": " << f.reason;
+    EXPECT_NE(f.reason.find("position at t = 12.00"), std::string::npos) << e << ": " << f.reason;
+    const Push nan_torque(12.0, Vec3::Zero(), Vec3(0.0, nan, 0.0));
+    const RunMetrics m = flyHover({}, {}, &nan_torque, e);
+    EXPECT_EQ(m.status, RunStatus::Diverged) << e;
+    EXPECT_NE(m.reason.find("body rate, attitude"), std::string::npos) << e << ": " << m.reason;
+    EXPECT_NE(m.reason.find("at t = 12.00"), std::string::npos) << e << ": " << m.reason;
+    // 500 N m about Z_B spins the vehicle up at ~90 rad/s^2 without tilting it.
+    const Push spin(12.0, Vec3::Zero(), Vec3(0.0, 0.0, 500.0));
+    const RunMetrics r = flyHover({}, {}, &spin, e);
+    EXPECT_EQ(r.status, RunStatus::Diverged) << e;
+    EXPECT_NE(r.reason.find("runaway body rate"), std::string::npos) << e << ": " << r.reason;
+    EXPECT_LT(r.sim_time_s, 13.0) << e;
+    const Push shove(12.0, Vec3(2e4, 0.0, 0.0), Vec3::Zero());  // 1000 m/s^2 along x
+    const RunMetrics v = flyHover({}, {}, &shove, e);
+    EXPECT_EQ(v.status, RunStatus::Diverged) << e;
+    EXPECT_NE(v.reason.find("runaway velocity"), std::string::npos) << e << ": " << v.reason;
+  }
 }
 
 TEST(EndConditions, EachEndsTheRunWithItsStatusAndReason) {

@@ -32,6 +32,8 @@ class Engine {
   /// Faults from now on (model/plant_types.hpp); the healthy PlantFaults{} clears them. reset()
   /// keeps them.
   virtual void setFaults(const PlantFaults& f) = 0;
+  /// After a step returned NonFinite: which quantities were not finite ("velocity, position").
+  virtual const char* nonFiniteQuantity() const { return "state"; }
 };
 
 }  // namespace amfce

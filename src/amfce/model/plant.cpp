@@ -531,7 +531,13 @@ PlantStatus Plant::step(const PlantInput& u) {
     const X k3 = derivative(x0 + 0.5 * h_ * k2, 0.5 * h_, stage_[1], u, nullptr);
     const X k4 = derivative(x0 + h_ * k3, h_, stage_[2], u, nullptr);
     const X x1 = x0 + (h_ / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    if (!x1.allFinite()) return PlantStatus::NonFinite;
+    if (!x1.allFinite()) [[unlikely]] {
+      const PlantState kept = x_;
+      unpack(x1);  // only to name the quantity; the state before the step is kept
+      non_finite_ = nonFiniteNames(x_.body, x_.saw_speed);
+      x_ = kept;
+      return PlantStatus::NonFinite;
+    }
     unpack(x1);
     x_.w = stage_[2].w;  // exact ZOH discretisation: w_cmd + (w_start - w_cmd) exp(-h/T)
     t_ += h_;

@@ -40,6 +40,7 @@ class Plant final : public Engine {
   const PlantParams& params() const override { return p_; }
   void setExternalWrench(const ExternalWrenchSource* src) override { external_ = src; }
   void setFaults(const PlantFaults& f) override;
+  const char* nonFiniteQuantity() const override { return non_finite_.text.data(); }
   /// The faults in force (break_branch is never kept).
   const PlantFaults& faults() const { return faults_; }
 
@@ -95,6 +96,7 @@ class Plant final : public Engine {
   PlantParams p_;
   Airframe af_;
   const ExternalWrenchSource* external_ = nullptr;
+  NonFiniteNames non_finite_{};  // after a NonFinite step: which quantities
   bool cosim_ = false;       // inside coSimulationWrench: gravity, ground and contact left to the other engine
   double t_ = 0.0;
   double dt_ = 1e-3;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "amfce/model/state.hpp"
@@ -101,5 +102,30 @@ struct PlantFaults {
 };
 
 enum class PlantStatus : std::uint8_t { Ok = 0, NonFinite = 1 };
+
+/// Names of the state's quantities that are not finite ("velocity, body rate, ..."), written
+/// into `out` (no allocation: the step's failure path); an empty name when all are finite.
+/// The rates come first: a non-finite force spoils the velocity, then the position; a torque
+/// the body rate, then the attitude and, through the thrust's direction, the velocity.
+struct NonFiniteNames {
+  std::array<char, 64> text{};
+  bool any() const { return text[0] != '\0'; }
+};
+inline NonFiniteNames nonFiniteNames(const RigidBodyState& s, double saw_speed) {
+  NonFiniteNames n;
+  std::size_t k = 0;
+  auto add = [&](bool bad, const char* name) {
+    if (!bad) return;
+    if (k > 0) { n.text[k++] = ','; n.text[k++] = ' '; }
+    for (const char* c = name; *c != '\0' && k + 1 < n.text.size(); ++c) n.text[k++] = *c;
+  };
+  add(!s.v_EB_E.allFinite(), "velocity");
+  add(!s.omega_B.allFinite(), "body rate");
+  add(!std::isfinite(saw_speed), "saw speed");
+  add(!s.q_EB.coeffs().allFinite(), "attitude");
+  add(!s.p_EB_E.allFinite(), "position");
+  n.text[k] = '\0';
+  return n;
+}
 
 }  // namespace amfce

@@ -261,9 +261,11 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
     } else {
       mj_Euler(m_, d_);
     }
+    const RigidBodyState before = x_.body;
     readBody();
-    if (!(x_.body.p_EB_E.allFinite() && x_.body.v_EB_E.allFinite() && x_.body.omega_B.allFinite() &&
-          x_.body.q_EB.coeffs().allFinite())) {
+    if (const NonFiniteNames bad = nonFiniteNames(x_.body, x_.saw_speed); bad.any()) [[unlikely]] {
+      non_finite_ = bad;
+      x_.body = before;  // as the native plant: the state before the step is kept
       return PlantStatus::NonFinite;
     }
     forces_model_.coSimulationAdvance(u, x_.body);

@@ -47,6 +47,7 @@ class MujocoEngine final : public Engine {
   /// Rotor and saw faults act through the shared native models; a lost contact takes the tip
   /// out of MuJoCo's collisions, an early break releases the crown.
   void setFaults(const PlantFaults& f) override;
+  const char* nonFiniteQuantity() const override { return non_finite_.text.data(); }
 
   const ContactReadout& contact() const { return readout_; }
   /// The compiled model and its data (read-only: the renderer draws them).
@@ -72,7 +73,8 @@ class MujocoEngine final : public Engine {
   int body_ = -1, tip_geom_ = -1, stem_geom_ = -1, crown_body_ = -1, crown_geom_ = -1, kerf_body_ = -1;
   int kerf_geom_[5] = {-1, -1, -1, -1, -1};
   int park_eq_ = -1, crown_qpos_ = -1, crown_dof_ = -1, kerf_qpos_ = -1, kerf_dof_ = -1;
-  double kerf_speed_ = 0.0;  // m/s, the kerf bottom's advance along the feed
+  double kerf_speed_ = 0.0;
+  NonFiniteNames non_finite_{};  // m/s, the kerf bottom's advance along the feed
   double stem_size0_[3] = {0, 0, 0}, stem_pos0_[3] = {0, 0, 0}, stem_rbound0_ = 0.0;  // as compiled
   double t_ = 0.0, dt_ = 1e-3, h_ = 1e-3;
   int substeps_ = 1;

@@ -15,6 +15,8 @@ struct SimulationParams {
   double tilt_limit = 1.0472;   // rad, 60 deg: beyond it the run counts as crashed
   double impact_speed = 2.0;    // m/s, vertical speed at ground contact that counts as a crash
   double flight_radius = 500.0; // m, leaving this distance from the origin counts as diverged
+  double speed_limit = 100.0;   // m/s, a faster vehicle is a runaway: diverged (5x its ~20 m/s)
+  double rate_limit = 60.0;     // rad/s, a faster body rate is a runaway: diverged (~10 rev/s)
 
   template <class V>
   void visit(V& v) {
@@ -23,6 +25,8 @@ struct SimulationParams {
     v.field("tilt_limit", tilt_limit, {open(0.0, 1.5708), "rad", "default"});
     v.field("impact_speed", impact_speed, {positive(), "m/s", "default"});
     v.field("flight_radius", flight_radius, {positive(), "m", "default"});
+    v.field("speed_limit", speed_limit, {positive(), "m/s", "default"});
+    v.field("rate_limit", rate_limit, {positive(), "rad/s", "default"});
   }
   void check(ProblemList&, const std::string&) const {}
 };

@@ -24,6 +24,11 @@ Vec3 eulerRates(const RigidBodyState& s, const Euler& e) { return eulerRateMatri
   M.reason = r + std::to_string(t) + " s";
 }
 
+[[gnu::cold, gnu::noinline]] void endNonFinite(RunMetrics& M, const char* quantity, double t) {
+  M.status = RunStatus::Diverged;
+  M.reason = std::string("non-finite ") + quantity + " at t = " + std::to_string(t) + " s";
+}
+
 [[gnu::cold, gnu::noinline]] void endRun(RunMetrics& M, RunStatus status, const char* reason) {
   M.status = status;
   M.reason = reason;
@@ -217,7 +222,7 @@ RunMetrics Simulation::run() {
     PlantStatus st = PlantStatus::Ok;
     for (int k = 0; k < n_ctrl && st == PlantStatus::Ok; ++k) st = plant_.step(u);
     if (st != PlantStatus::Ok) {
-      endRun(M, RunStatus::Diverged, "non-finite plant state at t = ", nullptr, "", plant_.time());
+      endNonFinite(M, plant_.nonFiniteQuantity(), plant_.time());
       break;
     }
     const Mat3 R1 = truth.q_EB.toRotationMatrix();
@@ -281,6 +286,17 @@ RunMetrics Simulation::run() {
     if (was_airborne && on_ground && truth.v_EB_E.z() > cfg_.simulation.impact_speed) {
       const double vz = truth.v_EB_E.z();
       endRun(M, RunStatus::Crashed, "ground impact at ", &vz, " m/s at t = ", plant_.time());
+      break;
+    }
+    // A runaway before anything is non-finite: far faster than the vehicle can fly or turn.
+    if (const double speed = truth.v_EB_E.norm(); speed > cfg_.simulation.speed_limit) {
+      endRun(M, RunStatus::Diverged, "runaway velocity ", &speed, " m/s (simulation.speed_limit) at t = ",
+             plant_.time());
+      break;
+    }
+    if (const double rate = truth.omega_B.norm(); rate > cfg_.simulation.rate_limit) {
+      endRun(M, RunStatus::Diverged, "runaway body rate ", &rate, " rad/s (simulation.rate_limit) at t = ",
+             plant_.time());
       break;
     }
     if (truth.p_EB_E.norm() > cfg_.simulation.flight_radius) {

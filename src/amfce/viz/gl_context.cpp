@@ -139,8 +139,10 @@ GlContext::~GlContext() {
   if (!impl_) return;
   impl_->makeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   impl_->destroyContext(impl_->display, impl_->context);
-  impl_->terminate(impl_->display);
-  // The library stays loaded: MuJoCo keeps GL function pointers resolved through it.
+  // No eglTerminate: it makes Mesa unload its driver, whose few blocks still allocated then
+  // count as leaks (LeakSanitizer in `make test`); the display stays initialised for the next
+  // context (eglInitialize on it again is a no-op) and the process's exit frees it. The library
+  // stays loaded too: MuJoCo keeps GL function pointers resolved through it.
 }
 
 }  // namespace amfce::viz

@@ -137,40 +137,15 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   if (req.scenario.empty()) req.scenario = "cut";
   if (opt.out_given && opt.out.empty())
     return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for results/faults_SCENARIO)"});
-  std::vector<std::string> names;
-  std::string given;
-  for (const std::string& e : opt.controllers) {
-    given += (given.empty() ? "" : ",") + e;
-    std::size_t a = 0;
-    while (a <= e.size()) {
-      std::size_t b = e.find(',', a);
-      if (b == std::string::npos) b = e.size();
-      std::string n = e.substr(a, b - a);
-      const auto l = n.find_first_not_of(" \t"), r = n.find_last_not_of(" \t");
-      n = l == std::string::npos ? "" : n.substr(l, r - l + 1);
-      if (!n.empty()) names.push_back(n);
-      a = b + 1;
-    }
-  }
-  if (!opt.controllers.empty() && names.empty())
-    return printErrors({"error: --controller: key 'controller' = \"" + given + "\": must name at least one controller"});
-  if (names.empty()) names = controllerNames();
-  for (std::size_t i = 0; i < names.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (names[i] == names[j])
-        return printErrors({"error: --controller: key 'controller' = " + given + ": '" + names[i] + "' is named twice"});
   if (opt.threads_given && (opt.threads < 1 || opt.threads > 256))
     return printErrors({"error: --threads: key 'threads' = " + std::to_string(opt.threads) + ": must be in [1, 256]"});
   if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
-  for (const std::string& n : names) {
-    if (!makeController(n, s.config)) {
-      std::string known;
-      for (const auto& k : controllerNames()) known += (known.empty() ? "" : ", ") + k;
-      return printErrors({"error: --controller: key 'controller' = " + n + ": must be one of: " + known});
-    }
-  }
+  std::vector<std::string> names;
+  if (const std::string e = cmd_detail::parseControllerList(opt.controllers, "--controller", s.config, names);
+      !e.empty())
+    return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/faults_" + s.scenario.name : opt.out;
   const fs::path created = cmd_detail::firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});

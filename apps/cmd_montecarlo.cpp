@@ -63,6 +63,40 @@ std::string firstMissingDir(const std::string& dir) {
   return created.string();
 }
 
+std::string parseControllerList(const std::vector<std::string>& given_opts, const std::string& option, const Config& cfg,
+                                std::vector<std::string>& names) {
+  const std::string key = option.substr(2);
+  names.clear();
+  std::string given;
+  for (const std::string& e : given_opts) {
+    given += (given.empty() ? "" : ",") + e;
+    std::size_t a = 0;
+    while (a <= e.size()) {
+      std::size_t b = e.find(',', a);
+      if (b == std::string::npos) b = e.size();
+      std::string n = e.substr(a, b - a);
+      const auto l = n.find_first_not_of(" \t"), r = n.find_last_not_of(" \t");
+      n = l == std::string::npos ? "" : n.substr(l, r - l + 1);
+      if (!n.empty()) names.push_back(n);
+      a = b + 1;
+    }
+  }
+  const std::string head = "error: " + option + ": key '" + key + "' = ";
+  if (!given_opts.empty() && names.empty()) return head + "\"" + given + "\": must name at least one controller";
+  if (names.empty()) names = controllerNames();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (names[i] == names[j]) return head + given + ": '" + names[i] + "' is named twice";
+  for (const std::string& n : names) {
+    if (!makeController(n, cfg)) {
+      std::string known;
+      for (const auto& k : controllerNames()) known += (known.empty() ? "" : ", ") + k;
+      return head + n + ": must be one of: " + known;
+    }
+  }
+  return "";
+}
+
 }  // namespace cmd_detail
 
 namespace {

@@ -142,6 +142,11 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
                                        MonteCarloRanges& ranges);
 /// The top-most missing directory on the way to `dir` (what creating it adds), or empty.
 std::string firstMissingDir(const std::string& dir);
+/// A list of controllers given with `option` (entries may themselves hold comma-separated
+/// names; spaces trimmed) into `names`, every controller when none is given; each must be
+/// known (for `cfg`) and named once. Returns the one-line error, empty on success.
+std::string parseControllerList(const std::vector<std::string>& given, const std::string& option, const Config& cfg,
+                                std::vector<std::string>& names);
 }  // namespace cmd_detail
 
 }  // namespace amfce

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "amfce/core/text.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "commands.hpp"
@@ -22,22 +23,6 @@ std::string num(double x, int digits = 9) {
   char buf[32];
   const auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, digits);
   return std::string(buf, res.ptr);
-}
-
-std::string fixed(double x, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
-  return buf;
-}
-
-std::string csvText(const std::string& x) {
-  if (x.find_first_of(",\"\n\r") == std::string::npos) return x;
-  std::string s = "\"";
-  for (char c : x) {
-    if (c == '"') s += '"';
-    s += (c == '\n' || c == '\r') ? ' ' : c;
-  }
-  return s + "\"";
 }
 
 std::string outcome(const CompareRow& r, bool cuts) {

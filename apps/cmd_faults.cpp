@@ -4,6 +4,7 @@
 #include <iostream>
 #include <thread>
 
+#include "amfce/core/text.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/sim/fault_table.hpp"
@@ -15,22 +16,6 @@ namespace {
 int printErrors(const std::vector<std::string>& errors) {
   for (const auto& e : errors) std::cerr << e << "\n";
   return 2;
-}
-
-std::string fixed(double x, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, x);
-  return buf;
-}
-
-std::string csvText(const std::string& x) {
-  if (x.find_first_of(",\"\n\r") == std::string::npos) return x;
-  std::string s = "\"";
-  for (char c : x) {
-    if (c == '"') s += '"';
-    s += (c == '\n' || c == '\r') ? ' ' : c;
-  }
-  return s + "\"";
 }
 
 std::string mdText(std::string x) {

@@ -275,11 +275,18 @@ TEST(NoAlloc, FaultInjectionSteps) {
   EXPECT_EQ(allocations, 0);
 }
 
-TEST(NoAlloc, SimulationRunWithoutSink) {
+/// Simulation::run of the cut mission on the native or the MuJoCo engine, counting allocations.
+void expectCutRunAllocatesNothing(bool mujoco) {
   Scenario sc;
   const Config cfg = scenarioConfig("cut", sc);
   NdoNftsmController controller(cfg.controller, cfg.plant);
-  Simulation sim(cfg, cfg.truth(), sc.mission, controller);
+  const PlantParams truth = cfg.truth();
+  std::unique_ptr<Engine> engine;
+#ifdef AMFCE_WITH_MUJOCO
+  if (mujoco) engine = std::make_unique<mj::MujocoEngine>(truth);
+#endif
+  ASSERT_EQ(mujoco, engine != nullptr);
+  Simulation sim(cfg, truth, sc.mission, controller, std::move(engine));
   long allocations = 0;
   RunMetrics m;
   {
@@ -292,26 +299,12 @@ TEST(NoAlloc, SimulationRunWithoutSink) {
   EXPECT_EQ(allocations, 0);
 }
 
+TEST(NoAlloc, SimulationRunWithoutSink) { expectCutRunAllocatesNothing(false); }
+
 #ifdef AMFCE_WITH_MUJOCO
 // The same with the MuJoCo engine: the engine's own step code allocates nothing (MuJoCo itself
 // works in the arena mj_makeData allocated once, and is C: malloc, not counted here).
-TEST(NoAlloc, SimulationRunWithoutSinkMujocoEngine) {
-  Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
-  NdoNftsmController controller(cfg.controller, cfg.plant);
-  const PlantParams truth = cfg.truth();
-  Simulation sim(cfg, truth, sc.mission, controller, std::make_unique<mj::MujocoEngine>(truth));
-  long allocations = 0;
-  RunMetrics m;
-  {
-    AllocationCounter c;
-    m = sim.run();
-    allocations = c.count();
-  }
-  EXPECT_EQ(m.status, RunStatus::Completed) << m.reason;
-  EXPECT_TRUE(m.cut.completed);
-  EXPECT_EQ(allocations, 0);
-}
+TEST(NoAlloc, SimulationRunWithoutSinkMujocoEngine) { expectCutRunAllocatesNothing(true); }
 #endif
 
 TEST(NoAlloc, AllocatorAllocate) {

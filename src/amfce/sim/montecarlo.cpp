@@ -1,3 +1,4 @@
+#include "amfce/core/text.hpp"
 #include "amfce/sim/montecarlo.hpp"
 
 #include <algorithm>
@@ -51,16 +52,6 @@ std::string jstr(const std::string& x) {
     } else {
       s += c;
     }
-  }
-  return s + "\"";
-}
-
-std::string csvText(const std::string& x) {
-  if (x.find_first_of(",\"\n\r") == std::string::npos) return x;
-  std::string s = "\"";
-  for (char c : x) {
-    if (c == '"') s += '"';
-    s += (c == '\n' || c == '\r') ? ' ' : c;
   }
   return s + "\"";
 }

@@ -179,30 +179,23 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
       !e.empty())
     return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/compare_" + s.scenario.name : opt.out;
-  const fs::path created = cmd_detail::firstMissingDir(dir);
+  const std::string created = firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   const double duration = expectedMissionDuration(s.config, s.scenario.mission);
   const RunSample sample = opt.nominal ? nominalSample() : drawSample(ranges, seed, 0, duration);
   const bool cuts = missionCuts(s.config, s.scenario.mission);
-  const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample, engineFactory(opt.engine));
+  const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample,
+                                                          engineFactory(opt.engine));
 
-  std::vector<fs::path> written;
-  for (const auto& [name, text] :
-       {std::pair<std::string, std::string>{"compare.csv", compareCsv(rows)},
-        {"compare.md", compareMarkdown(s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine), req.preset,
-                                       seed, opt.nominal, s.config, rows, cuts)},
-        {"config.yaml", dumpYaml(s.config)}}) {
-    const fs::path path = fs::path(dir) / name;
-    if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
-      std::error_code ec;
-      for (const auto& f : written) fs::remove(f, ec);
-      if (!created.empty()) fs::remove_all(created, ec);
-      return printErrors({"error: --out: " + e});
-    }
-    written.push_back(path);
-  }
+  const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
+  const std::vector<std::pair<std::string, std::string>> files{
+      {"compare.csv", compareCsv(rows)},
+      {"compare.md", compareMarkdown(title, req.preset, seed, opt.nominal, s.config, rows, cuts)},
+      {"config.yaml", dumpYaml(s.config)}};
+  // All files or none.
+  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
   if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);
   for (const CompareRow& r : rows)
     if (r.metrics.status != RunStatus::Completed) return 1;

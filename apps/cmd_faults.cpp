@@ -132,7 +132,7 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
       !e.empty())
     return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/faults_" + s.scenario.name : opt.out;
-  const fs::path created = cmd_detail::firstMissingDir(dir);
+  const std::string created = firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
@@ -141,23 +141,16 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   const std::vector<FaultCase> cases = faultCatalogue(cuts, t_start);
   const int threads = opt.threads_given ? static_cast<int>(opt.threads)
                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, names, makeController, threads, engineFactory(opt.engine));
+  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, names, makeController, threads,
+                                                     engineFactory(opt.engine));
 
-  std::vector<fs::path> written;
-  for (const auto& [name, text] :
-       {std::pair<std::string, std::string>{"faults.csv", faultsCsv(rows, cuts)},
-        {"faults.md", faultsMarkdown(s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine), req.preset,
-                                     rows, names, cuts)},
-        {"config.yaml", dumpYaml(s.config)}}) {
-    const fs::path path = fs::path(dir) / name;
-    if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
-      std::error_code ec;
-      for (const auto& f : written) fs::remove(f, ec);
-      if (!created.empty()) fs::remove_all(created, ec);
-      return printErrors({"error: --out: " + e});
-    }
-    written.push_back(path);
-  }
+  const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
+  const std::vector<std::pair<std::string, std::string>> files{
+      {"faults.csv", faultsCsv(rows, cuts)},
+      {"faults.md", faultsMarkdown(title, req.preset, rows, names, cuts)},
+      {"config.yaml", dumpYaml(s.config)}};
+  // All files or none.
+  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
   if (!opt.quiet) printTable(s.scenario.name, rows, cuts, dir);
   return 0;
 }

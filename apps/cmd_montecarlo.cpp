@@ -51,18 +51,6 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
   return errors;
 }
 
-std::string firstMissingDir(const std::string& dir) {
-  namespace fs = std::filesystem;
-  fs::path created;
-  std::error_code ec;
-  for (fs::path p = fs::path(dir).lexically_normal();
-       !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
-    created = p;
-    if (p == p.parent_path()) break;
-  }
-  return created.string();
-}
-
 std::string parseControllerList(const std::vector<std::string>& given_opts, const std::string& option, const Config& cfg,
                                 std::vector<std::string>& names) {
   const std::string key = option.substr(2);
@@ -174,7 +162,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
     return printErrors({"error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + names});
   }
   const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
-  const fs::path created = cmd_detail::firstMissingDir(dir);
+  const std::string created = firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
@@ -204,21 +192,13 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   if (r.summary.interrupted)
     std::cerr << "interrupted: " << r.summary.finished << " of " << r.summary.requested << " runs finished, written\n";
 
-  std::vector<fs::path> written;
-  for (const auto& [name, text] :
-       {std::pair<std::string, std::string>{"runs.csv", runsCsv(r.rows)},
-        {"summary.json", summaryJson(r, ranges, req.preset)},
-        {"config.yaml", dumpYaml(s.config)},
-        {"ranges.yaml", dumpYaml(ranges)}}) {
-    const fs::path path = fs::path(dir) / name;
-    if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
-      std::error_code ec;
-      for (const auto& f : written) fs::remove(f, ec);
-      if (!created.empty()) fs::remove_all(created, ec);
-      return printErrors({"error: --out: " + e});
-    }
-    written.push_back(path);
-  }
+  const std::vector<std::pair<std::string, std::string>> files{
+      {"runs.csv", runsCsv(r.rows)},
+      {"summary.json", summaryJson(r, ranges, req.preset)},
+      {"config.yaml", dumpYaml(s.config)},
+      {"ranges.yaml", dumpYaml(ranges)}};
+  // All files or none.
+  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
 
   if (!opt.quiet) {
     const MonteCarloSummary& S = r.summary;

@@ -226,7 +226,7 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   }
 
   const std::string dir = opt.out;
-  const fs::path created = cmd_detail::firstMissingDir(dir);
+  const fs::path created = firstMissingDir(dir);
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return fail({"error: --out: " + e});
   const fs::path stage = fs::path(dir) / (".render-partial." + std::to_string(::getpid()));
   const std::string strip_tmp = opt.strip + ".tmp." + std::to_string(::getpid());

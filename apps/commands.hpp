@@ -140,8 +140,6 @@ std::string parseSeed(const std::string& text, std::uint64_t& seed);
 /// Defaults -> --ranges files -> --range overrides, then validation; one-line errors.
 std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
                                        MonteCarloRanges& ranges);
-/// The top-most missing directory on the way to `dir` (what creating it adds), or empty.
-std::string firstMissingDir(const std::string& dir);
 /// A list of controllers given with `option` (entries may themselves hold comma-separated
 /// names; spaces trimmed) into `names`, every controller when none is given; each must be
 /// known (for `cfg`) and named once. Returns the one-line error, empty on success.

@@ -98,19 +98,6 @@ struct RunOptions {
   bool quiet = false;
 };
 
-/// The top-most missing directory on the way to `dir` (what creating it adds), or empty.
-std::filesystem::path firstMissing(const std::string& dir) {
-  namespace fs = std::filesystem;
-  fs::path created;
-  std::error_code ec;
-  for (fs::path p = fs::path(dir).lexically_normal();
-       !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
-    created = p;
-    if (p == p.parent_path()) break;
-  }
-  return created;
-}
-
 int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (req.scenario.empty()) req.scenario = "cut";
   std::vector<std::string> errors;
@@ -144,12 +131,10 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (!controller) return printErrors({controller_error});
   const std::string dir = opt.out.empty() ? "results/" + s.scenario.name : opt.out;
   namespace fs = std::filesystem;
-  const fs::path created = firstMissing(dir);  // removed again if the run cannot write its results
+  const std::string created = firstMissingDir(dir);  // removed again if the run cannot write its results
   if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
-  std::vector<fs::path> written;
-  auto cleanUp = [&] {
+  auto cleanUp = [&] {  // before any result is written: only the directories this run made
     std::error_code ec;
-    for (const auto& f : written) fs::remove(f, ec);
     if (!created.empty()) fs::remove_all(created, ec);
   };
   for (const auto& w : s.warnings) std::cerr << w << "\n";
@@ -170,16 +155,12 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     m = sim.run();
 
     RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed};
-    for (const auto& [name, text] : {std::pair<std::string, std::string>{"config.yaml", dumpYaml(s.config)},
-                                     {"log.csv", log.text()},
-                                     {"metrics.json", metricsJson(info, m)}}) {
-      const fs::path path = fs::path(dir) / name;
-      if (const std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
-        cleanUp();  // no partial result set: all three files or none
-        return printErrors({"error: --out: " + e});
-      }
-      written.push_back(path);
-    }
+    // No partial result set: all three files or none.
+    if (const std::string e = writeResultSet(
+            dir, {{"config.yaml", dumpYaml(s.config)}, {"log.csv", log.text()}, {"metrics.json", metricsJson(info, m)}},
+            created);
+        !e.empty())
+      return printErrors({"error: --out: " + e});
   } catch (...) {
     cleanUp();
     throw;

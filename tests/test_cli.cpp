@@ -17,6 +17,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -25,10 +26,12 @@
 #include "amfce/control/gains.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/sim/config.hpp"
+#include "cli_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using namespace amfce::testing_support;
 
 // Takeoff to 1 m in 1 s, hold 0.5 s, land in 1 s (+1 s settling): 3.5 s simulated.
 const char* const kShortScenario =
@@ -38,63 +41,22 @@ const char* const kShortScenario =
     "  - {type: hold, duration: 0.5}\n"
     "  - {type: land, duration: 1.0}\n";
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string readAll(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) out.push_back(l);
-  return out;
-}
-
 std::string joinLines(const std::vector<std::string>& ls) {
   std::string s;
   for (const auto& l : ls) s += "  | " + l + "\n";
   return s;
 }
 
-struct RunResult {
-  int code = -1;  // exit code; -1 if the process did not exit normally (signal)
-  std::string out, err;
-  std::vector<std::string> err_lines;
-};
-
-/// Every entry under `dir` (relative path -> size, -1 for directories).
-std::map<std::string, long long> snapshot(const fs::path& dir) {
-  std::map<std::string, long long> m;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    const std::string rel = fs::relative(e.path(), dir).string();
-    m[rel] = e.is_directory() ? -1 : static_cast<long long>(e.file_size());
-  }
-  return m;
-}
 
 class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->test_suite_name();
-    name += "_";
-    name += ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    for (char& c : name)
-      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    base_ = fs::temp_directory_path() / ("amfce_cli_" + std::to_string(::getpid()) + "_" + name);
-    fs::remove_all(base_);
-    work_ = base_ / "work";  // the binary's working directory: everything it writes lands here
-    cap_ = base_ / "cap";    // captured stdout and stderr, outside work_
-    fs::create_directories(work_);
-    fs::create_directories(cap_);
+    scratch_ = std::make_unique<Scratch>("amfce_cli_");
+    work_ = scratch_->work;  // the binary's working directory: everything it writes lands here
+    cap_ = scratch_->cap;    // captured stdout and stderr, outside work_
     write("short.yaml", kShortScenario);
   }
-  void TearDown() override { fs::remove_all(base_); }
+  void TearDown() override { scratch_.reset(); }
 
   /// Writes a file in the working directory; a name ending in '/' makes a directory.
   void write(const std::string& name, const std::string& text) {
@@ -105,23 +67,10 @@ class CliTest : public ::testing::Test {
     std::ofstream(work_ / name, std::ios::binary) << text;
   }
 
-  RunResult amfce(const std::vector<std::string>& args) {
-    std::string cmd = "cd " + quote(work_.string()) + " && " + quote(AMFCE_BINARY);
-    for (const auto& a : args) {
-      cmd += ' ';  // (appended in two steps: GCC 12 warns falsely on " " + quote(a) here)
-      cmd += quote(a);
-    }
-    cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
-    r.out = readAll(cap_ / "stdout");
-    r.err = readAll(cap_ / "stderr");
-    r.err_lines = lines(r.err);
-    return r;
-  }
+  RunResult amfce(const std::vector<std::string>& args) { return runAmfce(*scratch_, args); }
 
-  fs::path base_, work_, cap_;
+  std::unique_ptr<Scratch> scratch_;
+  fs::path work_, cap_;
 };
 
 // --- the battery of bad inputs ----------------------------------------------------------------

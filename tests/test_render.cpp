@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,78 +24,29 @@
 #if AMFCE_WITH_MUJOCO
 #include "amfce/viz/frame_output.hpp"
 #endif
+#include "cli_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using namespace amfce::testing_support;
 
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string readAll(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
-std::vector<std::string> lines(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  for (std::string l; std::getline(in, l);) out.push_back(l);
-  return out;
-}
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-  std::vector<std::string> err_lines;
-};
-
-std::map<std::string, long long> snapshot(const fs::path& dir) {
-  std::map<std::string, long long> m;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    m[fs::relative(e.path(), dir).string()] = e.is_directory() ? -1 : static_cast<long long>(e.file_size());
-  return m;
-}
+using Result = RunResult;
 
 class RenderCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    for (char& c : name)
-      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    base_ = fs::temp_directory_path() / ("amfce_render_" + std::to_string(::getpid()) + "_" + name);
-    fs::remove_all(base_);
-    work_ = base_ / "work";
-    cap_ = base_ / "cap";
-    fs::create_directories(work_);
-    fs::create_directories(cap_);
+    scratch_ = std::make_unique<Scratch>("amfce_render_");
+    work_ = scratch_->work;
+    cap_ = scratch_->cap;
   }
-  void TearDown() override { fs::remove_all(base_); }
+  void TearDown() override { scratch_.reset(); }
 
   /// Runs `amfce render ARGS` with `env` (VAR=value words) in front.
   Result render(const std::vector<std::string>& args, const std::string& env = "") {
-    std::string cmd = "cd ";
-    cmd += quote(work_.string());
-    cmd += " && ";
-    cmd += env;
-    cmd += " ";
-    cmd += quote(AMFCE_BINARY);
-    cmd += " render";
-    for (const auto& a : args) {
-      cmd += ' ';
-      cmd += quote(a);
-    }
-    cmd += " < /dev/null > " + quote((cap_ / "stdout").string()) + " 2> " + quote((cap_ / "stderr").string());
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
-    r.out = readAll(cap_ / "stdout");
-    r.err = readAll(cap_ / "stderr");
-    r.err_lines = lines(r.err);
-    return r;
+    std::vector<std::string> a{"render"};
+    a.insert(a.end(), args.begin(), args.end());
+    return runAmfce(*scratch_, a, env);
   }
 
   /// One `error:` line containing `what`, exit `code`, nothing on stdout, `before` unchanged.
@@ -107,7 +59,8 @@ class RenderCli : public ::testing::Test {
     EXPECT_EQ(snapshot(work_), before) << "a refused render created or changed files";
   }
 
-  fs::path base_, work_, cap_;
+  std::unique_ptr<Scratch> scratch_;
+  fs::path work_, cap_;
 };
 
 struct BadRender {

@@ -126,6 +126,35 @@ std::string writeFileAtomic(const std::string& path, const std::string& text) {
   return "";
 }
 
+std::string firstMissingDir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::path created;
+  std::error_code ec;
+  for (fs::path p = fs::path(dir).lexically_normal();
+       !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
+    created = p;
+    if (p == p.parent_path()) break;
+  }
+  return created.string();
+}
+
+std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
+                           const std::string& created) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> written;
+  for (const auto& [name, text] : files) {
+    const fs::path path = fs::path(dir) / name;
+    if (std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
+      std::error_code ec;
+      for (const auto& f : written) fs::remove(f, ec);
+      if (!created.empty()) fs::remove_all(created, ec);
+      return e;
+    }
+    written.push_back(path);
+  }
+  return "";
+}
+
 std::string prepareOutputDir(const std::string& dir, bool force) {
   namespace fs = std::filesystem;
   std::error_code ec;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "amfce/sim/simulation.hpp"
@@ -31,6 +32,16 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m);
 /// Writes `text` to `path` atomically (temporary file in the same directory, then rename).
 /// Returns an empty string on success, else the reason.
 std::string writeFileAtomic(const std::string& path, const std::string& text);
+
+/// The top-most directory on the way to `dir` that does not exist yet (what creating `dir`
+/// adds, for removing again), or empty.
+std::string firstMissingDir(const std::string& dir);
+
+/// A result set: every (file name, text) written into `dir`, each atomically. On the first
+/// failure the files already written and `created` (see firstMissingDir) are removed, so the
+/// set is whole or absent. Returns an empty string on success, else the reason.
+std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
+                           const std::string& created);
 
 /// Prepares an output directory: creates it; refuses a non-empty one unless `force`.
 /// Returns an empty string on success, else a one-line reason.

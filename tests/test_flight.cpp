@@ -14,6 +14,8 @@
 using namespace amfce;
 using amfce::testing_support::Flight;
 using amfce::testing_support::fly;
+using amfce::testing_support::hoverSteps;
+using amfce::testing_support::StepResponse;
 
 namespace {
 
@@ -26,35 +28,13 @@ double rad2deg(double r) { return r * kDegPerRad; }
 TEST(Flight, HoverSettlesAndStepsDoNotOvershoot) {
   const Flight f = fly("hover");
   ASSERT_EQ(f.metrics.status, RunStatus::Completed) << f.metrics.reason;
-  const auto& rows = f.log.rows();
-  struct Axis { const char* v; const char* ref; };
-  const Axis axes[] = {{"x", "x_ref"}, {"y", "y_ref"}, {"z", "z_ref"}, {"psi", "psi_ref"}};
-  int steps = 0;
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    for (const Axis& a : axes) {
-      const double r0 = f.at(i - 1, a.ref), r1 = f.at(i, a.ref);
-      if (std::fabs(r1 - r0) < 0.2) continue;  // a reference step (0.5 m or 0.52 rad)
-      ++steps;
-      const double size = r1 - r0;
-      double overshoot = 0.0, max_pos = 0.0, max_att = 0.0;
-      // The step is held 6 s; it must be settled from 4 s on (until just before the next step).
-      for (std::size_t j = i; j < rows.size() && f.at(j, "t") < f.at(i, "t") + 5.9; ++j) {
-        overshoot = std::max(overshoot, (f.at(j, a.v) - r1) / size);
-        if (f.at(j, "t") < f.at(i, "t") + 4.0) continue;
-        const double dp = std::hypot(std::hypot(f.at(j, "x") - f.at(j, "x_ref"), f.at(j, "y") - f.at(j, "y_ref")),
-                                     f.at(j, "z") - f.at(j, "z_ref"));
-        const double da = std::max({std::fabs(f.at(j, "phi") - f.at(j, "phi_ref")),
-                                    std::fabs(f.at(j, "theta") - f.at(j, "theta_ref")),
-                                    std::fabs(wrapAngle(f.at(j, "psi") - f.at(j, "psi_ref")))});
-        max_pos = std::max(max_pos, dp);
-        max_att = std::max(max_att, da);
-      }
-      EXPECT_LT(overshoot, 0.10) << a.v << " step at t = " << f.at(i, "t");
-      EXPECT_LT(max_pos, 0.01) << a.v << " step at t = " << f.at(i, "t");
-      EXPECT_LT(rad2deg(max_att), 0.1) << a.v << " step at t = " << f.at(i, "t");
-    }
+  const std::vector<StepResponse> steps = hoverSteps(f);
+  for (const StepResponse& s : steps) {
+    EXPECT_LT(s.overshoot, 0.10) << s.axis << " step at t = " << s.t;
+    EXPECT_LT(s.max_pos, 0.01) << s.axis << " step at t = " << s.t;
+    EXPECT_LT(rad2deg(s.max_att), 0.1) << s.axis << " step at t = " << s.t;
   }
-  EXPECT_EQ(steps, 4);
+  EXPECT_EQ(steps.size(), 4u);
 }
 
 // circle (Section 4.3): RMS position error over the lap at most 5 cm, attitude tracking error

@@ -481,15 +481,17 @@ void Plant::updateCut(const PlantInput& u, double h) {
   }
 }
 
-Wrench Plant::coSimulationWrench(const PlantInput& u) {
+Wrench Plant::coSimulationWrench(const PlantInput& u, bool breakdown) {
   cosim_ = true;
   const RotorVec w_cmd = commandedSpeeds(u);
   w_start_ = x_.w;
-  rotorStage(w_cmd, decay_none_, stage_[0]);
   rotorStage(w_cmd, decay_half_, stage_[1]);
   rotorStage(w_cmd, decay_full_, stage_[2]);
   const X x0 = pack();
-  derivative(x0, 0.0, stage_[0], u, &forces_);  // the breakdown at the start of the substep
+  if (breakdown) {  // the breakdown at the start of the substep
+    rotorStage(w_cmd, decay_none_, stage_[0]);
+    derivative(x0, 0.0, stage_[0], u, &forces_);
+  }
   ForceBreakdown mid;
   derivative(x0, 0.5 * h_, stage_[1], u, &mid);  // the rotors at mid-substep: a held wrench of 2nd order
   cosim_ = false;

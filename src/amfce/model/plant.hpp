@@ -50,8 +50,9 @@ class Plant final : public Engine {
   /// The wrench on the body (B, about the CoM) of every source such an engine does not model:
   /// rotors, ducts, spin-up, gyroscopic terms, saw reaction, cutting force, drag and the external
   /// source; not gravity, ground or the saw-branch contact. Rotor speeds at the middle of the
-  /// substep (the wrench is held over it). forces() gets the same sources at its start.
-  Wrench coSimulationWrench(const PlantInput& u);
+  /// substep (the wrench is held over it). With `breakdown`, forces() gets the same sources at
+  /// its start.
+  Wrench coSimulationWrench(const PlantInput& u, bool breakdown);
   /// Ends the substep begun by coSimulationWrench: rotor speeds by the exact lag, the saw speed by
   /// RK4 of its own equation, the body as the other engine integrated it; time += substep().
   void coSimulationAdvance(const PlantInput& u, const RigidBodyState& body);

@@ -234,8 +234,8 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
   for (int i = 0; i < substeps_; ++i) {
     PlantState& fm = forces_model_.mutableState();
     fm = x_;
-    const Wrench W = forces_model_.coSimulationWrench(u);
-    const bool first = i == 0;
+    const bool first = i == 0;  // the breakdown is the first substep's, as the native plant's
+    const Wrench W = forces_model_.coSimulationWrench(u, first);
     if (first) forces_ = forces_model_.forces();
     const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
     const Vec3 F_W = toWorld(R_EB * W.force_B), T_W = toWorld(R_EB * W.torque_B);

@@ -301,6 +301,42 @@ void expectCutRunAllocatesNothing(bool mujoco) {
 
 TEST(NoAlloc, SimulationRunWithoutSink) { expectCutRunAllocatesNothing(false); }
 
+/// Counts the rows (allocates nothing).
+class CountingSink final : public LogSink {
+ public:
+  void row(const LogRow& r) override {
+    ++rows;
+    last_t = r[0];
+  }
+  long rows = 0;
+  double last_t = -1.0;
+};
+
+// The cut mission one Simulation::step at a time, logging into a sink that keeps nothing: the
+// steps (metrics, end conditions and the log rows included) allocate nothing. The run's set-up
+// (reset) and finish are outside the count.
+TEST(NoAlloc, SimulationStepByStepWithLogRows) {
+  Scenario sc;
+  const Config cfg = scenarioConfig("cut", sc);
+  NdoNftsmController controller(cfg.controller, cfg.plant);
+  Simulation sim(cfg, cfg.truth(), sc.mission, controller);
+  CountingSink sink;
+  sim.setLogSink(&sink);
+  sim.reset();
+  long allocations = 0;
+  {
+    AllocationCounter c;
+    while (!sim.step().ended) {
+    }
+    allocations = c.count();
+  }
+  const RunMetrics m = sim.finish();
+  EXPECT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_TRUE(m.cut.completed);
+  EXPECT_GT(sink.rows, 1000);
+  EXPECT_EQ(allocations, 0);
+}
+
 #ifdef AMFCE_WITH_MUJOCO
 // The same with the MuJoCo engine: the engine's own step code allocates nothing (MuJoCo itself
 // works in the arena mj_makeData allocated once, and is C: malloc, not counted here).

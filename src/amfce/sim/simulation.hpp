@@ -1,17 +1,26 @@
-// Closed-loop simulation: plant + state estimate + mission + controller, with per-step
-// logging rows, end conditions and metrics. No I/O: rows go to a LogSink.
+// Closed-loop simulation: plant (engine) + state estimate + mission + controller, advanced one
+// control period per step(); metrics, end conditions and the log are observers of each step
+// (docs/api.md, "One control step"). No I/O: rows go to a LogSink.
 #pragma once
 
-#include <array>
+#include <chrono>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "amfce/control/controller.hpp"
 #include "amfce/model/plant.hpp"
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/end_conditions.hpp"
 #include "amfce/sim/fault_spec.hpp"
+#include "amfce/sim/log_columns.hpp"
+#include "amfce/sim/log_observer.hpp"
+#include "amfce/sim/metrics_observer.hpp"
 #include "amfce/sim/mission.hpp"
+#include "amfce/sim/run_metrics.hpp"
+#include "amfce/sim/step_observer.hpp"
 
 namespace amfce {
 
@@ -35,45 +44,11 @@ class PerfectEstimator final : public StateEstimator {
   RigidBodyState s_{};
 };
 
-/// One row of log.csv (SI units); column names in logColumns().
-inline constexpr int kLogColumns = 64;
-using LogRow = std::array<double, kLogColumns>;
-const std::array<const char*, kLogColumns>& logColumns();
-
-class LogSink {
- public:
-  virtual ~LogSink() = default;
-  virtual void row(const LogRow& r) = 0;
-};
-
-enum class RunStatus { Completed, Crashed, Diverged, Failed };
-const char* runStatusName(RunStatus s);
-
-struct PhaseMetrics {
-  double pos_rms_m = 0.0, pos_max_m = 0.0, att_rms_deg = 0.0, att_max_deg = 0.0;
-  long samples = 0;
-};
-
-struct CutMetrics {
-  bool completed = false;
-  double t_contact_s = -1.0, t_release_s = -1.0, duration_s = 0.0;
-  double max_roll_pitch_dev_deg = 0.0;  // from the attitude held just before contact
-  double max_yaw_dev_deg = 0.0;         // from the yaw reference
-  double max_pos_dev_m = 0.0;           // from the position reference
-};
-
-struct RunMetrics {
-  RunStatus status = RunStatus::Completed;
-  std::string reason;
-  double sim_time_s = 0.0;
-  double wall_time_s = 0.0;
-  PhaseMetrics overall, free_flight, cutting, recovery;
-  CutMetrics cut;
-  double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays below 2 cm
-  double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
-  double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps
-  double max_rotor_speed = 0.0;      // rad/s
-  long control_steps = 0;
+/// What step() reports.
+struct StepResult {
+  bool ended = false;                       // the run is over; further steps do nothing
+  RunStatus status = RunStatus::Completed;  // how it ended (Completed while running)
+  long steps = 0;                           // control steps this call took (controlSteps() grew by this)
 };
 
 class FaultInjector;
@@ -86,45 +61,101 @@ class Simulation {
  public:
   /// `truth` are the plant's parameters (they may differ from the controller's nominal model).
   /// `engine` integrates them; null means the native plant. An engine given here must have been
-  /// built from `truth`.
+  /// built from `truth`. The engine is placed at the mission's start pose.
   Simulation(const Config& cfg, const PlantParams& truth, const MissionSpec& mission, Controller& controller,
              std::unique_ptr<Engine> engine = nullptr);
   ~Simulation();
 
-  void setLogSink(LogSink* sink) { sink_ = sink; }
+  // Set-up. The estimator, the faults and added observers take effect at the start of a run (the
+  // first step, reset() or run()); the log sink from the next step on.
+  void setLogSink(LogSink* sink) { log_.setSink(sink); }
   void setEstimator(StateEstimator* est) { estimator_ = est; }
   Engine& engine() { return *engine_; }
-  /// Faults for run() to inject (sim/fault_spec.hpp, run by sim/faults.hpp). They act on the
-  /// engine (Engine::setFaults), on the estimate of the estimator set here (noise, bias, delay),
-  /// as a gust and as dropped control steps (the previous command is held; never the first step).
-  /// With a gust among them, run() sets the engine's external wrench to the schedule's own, which
-  /// adds `other_wrench` (give here the source you would have set on the engine). No faults: run()
-  /// is exactly as without this call.
+  const Engine& engine() const { return *engine_; }
+  /// Faults to inject (sim/fault_spec.hpp, run by sim/faults.hpp). They act on the engine
+  /// (Engine::setFaults), on the estimate of the estimator set here (noise, bias, delay), as a
+  /// gust and as dropped control steps (the previous command is held; never the first step).
+  /// With a gust among them, a run sets the engine's external wrench to the schedule's own, which
+  /// adds `other_wrench` (give here the source you would have set on the engine). No faults: a
+  /// run is exactly as without this call.
   void setFaults(const std::vector<FaultSpec>& faults, const ExternalWrenchSource* other_wrench = nullptr);
+  /// Another observer of every step, notified after the metrics, the end conditions and the log;
+  /// it does not see a step that an end condition ended. Not owned; must outlive the runs.
+  void addObserver(StepObserver& observer) { observers_.push_back(&observer); }
 
-  /// Runs the mission to its end (or to an end condition).
+  // Stepping. A run starts at the first step() (or reset(), or run()) after construction.
+  /// Back to the scenario start: engine at the start pose (its faults kept, see Engine::reset),
+  /// then estimator, controller, mission, faults and observers reset. Random seeds are the
+  /// estimator's and the fault schedule's own.
+  void reset();
+  /// One control period: the mission's reference and mode, the estimate, the controller's
+  /// command, the engine advanced by the period (rate_inner), then the observers. A step that
+  /// finds the mission done or the time limit passed ends the run without advancing.
+  StepResult step() { return step(1); }
+  /// Up to n steps, fewer if the run ends first.
+  StepResult step(long n);
+  bool ended() const { return stage_ == Stage::Ended; }
+  /// The metrics so far; status and reason are final once ended(), wall time counts from the
+  /// start of the run.
+  RunMetrics metrics() const;
+  /// The final metrics. A run not yet ended is ended here as Failed ("stopped before the mission
+  /// ended").
+  RunMetrics finish();
+  /// The whole mission: reset (unless the run has just started and taken no step), steps until
+  /// the run ends, finish().
   RunMetrics run();
 
+  // Reading (valid between steps).
+  const PlantState& truth() const { return engine_->state(); }
+  double time() const { return engine_->time(); }  // s
+  /// The estimate taken in the last step (before the first: the one the controller was reset from).
+  const RigidBodyState& estimate() const { return est_ != nullptr ? *est_ : engine_->state().body; }
+  const Reference& reference() const { return mission_.output().ref; }
+  MissionPhase phase() const { return mission_.output().phase; }
+  FlightMode mode() const { return mission_.output().mode; }
+  /// The command applied in the last step (all zero before the first).
+  const ControlOutput& control() const { return last_co_ != nullptr ? *last_co_ : no_control_; }
+  long controlSteps() const { return steps_; }
+  double controlPeriod() const { return dt_ctrl_; }  // s
+
  private:
-  struct PhaseAcc {
-    long n = 0;
-    double pos2 = 0.0, pos_max = 0.0, att2 = 0.0, att_max = 0.0;
-    void add(double pos, double att_deg);
-    PhaseMetrics result() const;
-  };
-  void fillRow(LogRow& r, const ControlOutput& co, const MissionOutput& mo, const std::array<double, kChannels>& d) const;
+  enum class Stage : std::uint8_t { Idle, Ready, Running, Ended };
+  void begin();
+  void beginFaults();
+  /// One control period; false once the run has ended.
+  bool advance();
+  bool notify(const StepRecord& rec);
+  bool stop();
 
   Config cfg_;
   std::unique_ptr<Engine> engine_;
   Engine& plant_;  // *engine_
+  RigidBodyState start_;
   Mission mission_;
   Controller& controller_;
+  int n_ctrl_;      // engine steps per control step
+  double dt_ctrl_;  // s
   PerfectEstimator perfect_;
   StateEstimator* estimator_ = &perfect_;
-  LogSink* sink_ = nullptr;
   std::vector<FaultSpec> faults_;
   const ExternalWrenchSource* other_wrench_ = nullptr;
   std::unique_ptr<FaultInjector> injector_;
+
+  MetricsObserver metrics_;
+  EndConditions end_;
+  LogObserver log_;
+  std::vector<StepObserver*> observers_;
+
+  // The run in progress.
+  Stage stage_ = Stage::Idle;
+  StateEstimator* active_estimator_ = &perfect_;  // estimator_, or the fault injector's wrapper of it
+  const RigidBodyState* est_ = nullptr;
+  const ControlOutput* last_co_ = nullptr;  // the previous step's command (held by a dropped step)
+  ControlOutput no_control_{};
+  long steps_ = 0;
+  RunEnd end_state_;
+  std::chrono::steady_clock::time_point wall0_{};
+  double wall_s_ = -1.0;  // s, fixed by finish(); -1 until then
 };
 
 }  // namespace amfce

@@ -1,0 +1,38 @@
+// What a closed-loop run reports: how it ended and its tracking, cut and effort metrics.
+#pragma once
+
+#include <string>
+
+namespace amfce {
+
+enum class RunStatus { Completed, Crashed, Diverged, Failed };
+const char* runStatusName(RunStatus s);
+
+struct PhaseMetrics {
+  double pos_rms_m = 0.0, pos_max_m = 0.0, att_rms_deg = 0.0, att_max_deg = 0.0;
+  long samples = 0;
+};
+
+struct CutMetrics {
+  bool completed = false;
+  double t_contact_s = -1.0, t_release_s = -1.0, duration_s = 0.0;
+  double max_roll_pitch_dev_deg = 0.0;  // from the attitude held just before contact
+  double max_yaw_dev_deg = 0.0;         // from the yaw reference
+  double max_pos_dev_m = 0.0;           // from the position reference
+};
+
+struct RunMetrics {
+  RunStatus status = RunStatus::Completed;
+  std::string reason;
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  PhaseMetrics overall, free_flight, cutting, recovery;
+  CutMetrics cut;
+  double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays below 2 cm
+  double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
+  double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps
+  double max_rotor_speed = 0.0;      // rad/s
+  long control_steps = 0;
+};
+
+}  // namespace amfce

@@ -26,16 +26,13 @@ void LogObserver::begin(const Engine& engine) {
   branch_area_ = kPi * 0.25 * diameter * diameter;
 }
 
-bool LogObserver::observe(const StepRecord& s, RunEnd&) {
-  if (sink_ == nullptr) return false;
+void LogObserver::writeRow(const StepRecord& s) {
   const double t = s.engine.time();
-  if (!(t + 1e-9 >= next_)) return false;
   trueDisturbance(s, d_true_);
   const LogInputs in{t, s.truth, s.euler, s.engine.forces(), branch_area_, s.mission, s.control, d_true_};
   fillLogRow(row_, in);
   sink_->row(row_);
   next_ += period_;
-  return false;
 }
 
 }  // namespace amfce

@@ -29,9 +29,14 @@ class LogObserver final : public StepObserver {
 
   void begin(const Engine& engine) override;
   /// Writes a row when one is due; never ends the run.
-  bool observe(const StepRecord& s, RunEnd& end) override;
+  bool observe(const StepRecord& s, RunEnd&) override {
+    if (sink_ != nullptr && s.engine.time() + 1e-9 >= next_) writeRow(s);
+    return false;
+  }
 
  private:
+  void writeRow(const StepRecord& s);
+
   LogSink* sink_ = nullptr;
   double period_;             // s
   double next_ = 0.0;         // s, time of the next row

@@ -2,7 +2,9 @@
 // deviations, saturation, effort, peak rotor speed and the recovery time after release.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "amfce/sim/run_metrics.hpp"
 #include "amfce/sim/step_observer.hpp"
@@ -42,8 +44,8 @@ class CutDeviation {
 class MetricsObserver final : public StepObserver {
  public:
   void begin(const Engine& engine) override;
-  /// Never ends the run.
-  bool observe(const StepRecord& s, RunEnd& end) override;
+  /// Never ends the run. Inline: Simulation calls it once per control step.
+  [[gnu::always_inline]] bool observe(const StepRecord& s, RunEnd& end) override;
   /// The metrics so far into `m`: phases, cut (from the engine's cut state `cs`), recovery,
   /// saturation, effort, peak rotor speed. Status, times and step count are not touched.
   void fill(RunMetrics& m, const CutState& cs) const;
@@ -57,5 +59,81 @@ class MetricsObserver final : public StepObserver {
   double max_rotor_speed_ = 0.0;           // rad/s
   double last_out_of_band_ = -1.0;         // s, last recovery step beyond the band; -1: none
 };
+
+namespace metrics_detail {
+
+inline constexpr double kRecoveryBand = 0.02;  // m, "back within 2 cm"
+
+/// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
+/// fmod returns its argument unchanged there, so the result is identical.
+inline double wrapAngleFast(double a) {
+  double x = a + kPi;
+  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
+  if (x <= 0.0) x += 2.0 * kPi;
+  return x - kPi;
+}
+
+}  // namespace metrics_detail
+
+inline void PhaseAccumulator::add(double pos_m, double att_deg) {
+  ++n_;
+  pos2_ += pos_m * pos_m;
+  att2_ += att_deg * att_deg;
+  pos_max_ = std::max(pos_max_, pos_m);
+  att_max_ = std::max(att_max_, att_deg);
+}
+
+inline void CutDeviation::add(MissionPhase phase, const Euler& e, double yaw_err, double pos_err) {
+  if (phase == MissionPhase::Cutting) {
+    if (!in_cut_) {
+      in_cut_ = true;
+      const int n = std::min(hist_n_, kHistory);
+      for (int k = 0; k < n; ++k) { phi_c_ += phi_hist_[k] / n; theta_c_ += theta_hist_[k] / n; }
+    }
+    roll_pitch_max_deg_ = std::max(
+        {roll_pitch_max_deg_, std::fabs(e.phi - phi_c_) * kDegPerRad, std::fabs(e.theta - theta_c_) * kDegPerRad});
+    yaw_max_deg_ = std::max(yaw_max_deg_, std::fabs(yaw_err) * kDegPerRad);
+    pos_max_m_ = std::max(pos_max_m_, pos_err);
+  } else {
+    phi_hist_[hist_n_ % kHistory] = e.phi;
+    theta_hist_[hist_n_ % kHistory] = e.theta;
+    ++hist_n_;
+  }
+}
+
+inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
+  const RigidBodyState& b = s.truth.body;
+  const MissionOutput& mo = s.mission;
+  const ControlOutput& co = s.control;
+  const Euler& e1 = s.euler;
+  using metrics_detail::wrapAngleFast;
+  const double pos_err = (b.p_EB_E - mo.ref.p_E).norm();
+  const Vec3 att_err(wrapAngleFast(e1.phi - co.att_ref.phi), wrapAngleFast(e1.theta - co.att_ref.theta),
+                     wrapAngleFast(e1.psi - co.att_ref.psi));
+  const double att_deg = att_err.norm() * kDegPerRad;
+  if (mo.phase != MissionPhase::Takeoff && mo.phase != MissionPhase::Landing) {
+    overall_.add(pos_err, att_deg);
+    ++airborne_;
+    if (co.allocation.saturated) ++saturated_;
+    const RotorVec r = s.truth.w.cwiseQuotient(speed_max_);  // the same divisions, packed
+    double eff = 0.0;
+    for (int k = 0; k < kRotors; ++k) eff += r[k] * r[k];
+    effort2_ += (eff / kRotors) * (eff / kRotors);
+  }
+  double w_max = max_rotor_speed_;
+  for (int k = 0; k < kRotors; ++k) w_max = std::max(w_max, s.truth.w[k]);
+  max_rotor_speed_ = w_max;
+  switch (mo.phase) {
+    case MissionPhase::Flight:
+    case MissionPhase::Approach: free_flight_.add(pos_err, att_deg); break;
+    case MissionPhase::Cutting: cutting_.add(pos_err, att_deg); break;
+    case MissionPhase::Recovery: recovery_.add(pos_err, att_deg); break;
+    default: break;
+  }
+  cut_.add(mo.phase, e1, att_err.z(), pos_err);
+  if (mo.phase == MissionPhase::Recovery && pos_err > metrics_detail::kRecoveryBand)
+    last_out_of_band_ = s.engine.time();
+  return false;
+}
 
 }  // namespace amfce

@@ -86,7 +86,8 @@ void Simulation::begin() {
   wall0_ = std::chrono::steady_clock::now();
   wall_s_ = -1.0;
   beginFaults();
-  const RigidBodyState& truth = plant_.state().body;
+  state_ = &plant_.state();
+  const RigidBodyState& truth = state_->body;
   active_estimator_->reset(truth);
   est_ = &active_estimator_->estimate(plant_.time(), truth);
   controller_.reset(*est_, plant_.state().w);
@@ -110,7 +111,7 @@ bool Simulation::stop() {
 bool Simulation::advance() {
   const double t = plant_.time();
   if (end_.timeLimit(t, end_state_)) return stop();
-  const PlantState& ps = plant_.state();
+  const PlantState& ps = *state_;
   MissionSensors sensors;
   sensors.contact = ps.cut.phase == ContactPhase::InKerf;
   sensors.released = ps.cut.branch_cut;
@@ -142,10 +143,7 @@ bool Simulation::advance() {
 
   const Mat3 R1 = truth.q_EB.toRotationMatrix();
   const Euler e1 = eulerFromRotation(R1);  // = eulerFromQuaternion(truth.q_EB)
-  return notify(StepRecord{plant_, ps, body0, est, mo, co, R1, e1, dt_ctrl_});
-}
-
-bool Simulation::notify(const StepRecord& rec) {
+  const StepRecord rec{plant_, ps, body0, est, mo, co, R1, e1, dt_ctrl_};
   if (metrics_.observe(rec, end_state_)) return stop();
   if (end_.observe(rec, end_state_)) return stop();
   if (log_.observe(rec, end_state_)) return stop();

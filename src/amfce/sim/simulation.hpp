@@ -122,9 +122,9 @@ class Simulation {
   enum class Stage : std::uint8_t { Idle, Ready, Running, Ended };
   void begin();
   void beginFaults();
-  /// One control period; false once the run has ended.
-  bool advance();
-  bool notify(const StepRecord& rec);
+  /// One control period; false once the run has ended. Inlined into run() and step(n), its
+  /// only callers, which loop over it.
+  [[gnu::always_inline]] inline bool advance();
   bool stop();
 
   Config cfg_;
@@ -149,6 +149,7 @@ class Simulation {
   // The run in progress.
   Stage stage_ = Stage::Idle;
   StateEstimator* active_estimator_ = &perfect_;  // estimator_, or the fault injector's wrapper of it
+  const PlantState* state_ = nullptr;              // &plant_.state(), which stays put through a run
   const RigidBodyState* est_ = nullptr;
   const ControlOutput* last_co_ = nullptr;  // the previous step's command (held by a dropped step)
   ControlOutput no_control_{};

@@ -122,7 +122,9 @@ TEST(Stepping, ChunksOfStepsEqualRun) {
     const long before = r.sim->controlSteps();
     res = r.sim->step(n);
     EXPECT_EQ(r.sim->controlSteps() - before, res.steps);
-    if (!res.ended) ASSERT_EQ(res.steps, n);
+    if (!res.ended) {
+      ASSERT_EQ(res.steps, n);
+    }
     ASSERT_LE(res.steps, n);
   }
   EXPECT_EQ(res.status, RunStatus::Completed);
@@ -208,12 +210,12 @@ TEST(Stepping, AccessorsDescribeTheLastStep) {
       EXPECT_EQ(col(row, "cut_depth"), x.cut.depth);
       EXPECT_EQ(col(row, "saw_speed"), x.saw_speed);
     }
-    if (sim.controlSteps() == 5000) {
+    if (sim.controlSteps() == 15000) {  // 15 s: past the take-off
       const RunMetrics m = sim.metrics();  // so far
-      EXPECT_EQ(m.control_steps, 5000);
+      EXPECT_EQ(m.control_steps, 15000);
       EXPECT_EQ(m.sim_time_s, sim.time());
       EXPECT_GT(m.overall.samples, 0);
-      EXPECT_LT(m.overall.samples, 5000);
+      EXPECT_LT(m.overall.samples, 15000);
     }
   }
   EXPECT_GT(checked, 1000);

@@ -1,7 +1,7 @@
 // Faults in flight: what a scenario's `faults:` section schedules (docs/scenarios.md). Each fault
 // has a type, a trigger (an absolute time, or a time after the saw's first contact: the cut's
 // time depends on the controller), a duration where it makes sense and its severity fields.
-// The schedule is run by FaultInjector (sim/faults.hpp) inside Simulation::run.
+// The schedule is run by FaultInjector (sim/faults.hpp) in each Simulation::step.
 #pragma once
 
 #include <cstdint>

@@ -66,8 +66,8 @@ class Simulation {
              std::unique_ptr<Engine> engine = nullptr);
   ~Simulation();
 
-  // Set-up. The estimator, the faults and added observers take effect at the start of a run (the
-  // first step, reset() or run()); the log sink from the next step on.
+  // Set-up. The estimator and the faults take effect at the start of a run (the first step,
+  // reset() or run()); the log sink and added observers from the next step on.
   void setLogSink(LogSink* sink) { log_.setSink(sink); }
   void setEstimator(StateEstimator* est) { estimator_ = est; }
   Engine& engine() { return *engine_; }
@@ -80,7 +80,8 @@ class Simulation {
   /// run is exactly as without this call.
   void setFaults(const std::vector<FaultSpec>& faults, const ExternalWrenchSource* other_wrench = nullptr);
   /// Another observer of every step, notified after the metrics, the end conditions and the log;
-  /// it does not see a step that an end condition ended. Not owned; must outlive the runs.
+  /// it does not see a step that an end condition ended. Its begin() is called at the start of
+  /// each run. Not owned; must outlive the simulation's runs.
   void addObserver(StepObserver& observer) { observers_.push_back(&observer); }
 
   // Stepping. A run starts at the first step() (or reset(), or run()) after construction.

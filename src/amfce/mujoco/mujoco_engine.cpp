@@ -48,12 +48,9 @@ Vec3 vec3(const mjtNum* v) { return Vec3(v[0], v[1], v[2]); }
 
 }  // namespace
 
-MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : forces_model_(p) {
-  dt_ = p.integrator.dt;
-  substeps_ = p.integrator.substeps;
-  h_ = forces_model_.substep();
+MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : model_(p), data_(model_) {
   MjcfOptions opt = o;
-  opt.timestep = h_;
+  opt.timestep = model_.h;
   xml_ = buildMjcf(p, opt);
   m_ = compile(xml_);
   d_ = mj_makeData(m_);
@@ -91,37 +88,23 @@ MujocoEngine::~MujocoEngine() {
 void MujocoEngine::setKerf(bool in_kerf) {
   // In the kerf the tip collides with the kerf's boxes only (mjcf.hpp's bits), else with the
   // bark and the ground; while the contact is lost (a fault) with nothing.
-  const bool lost = forces_model_.faults().contact_lost;
+  const bool lost = data_.faults.faults.contact_lost;
   m_->geom_contype[tip_geom_] = lost || in_kerf ? 0 : kBitVehicle;
   m_->geom_conaffinity[tip_geom_] = lost ? 0 : (in_kerf ? kBitKerf : kBitStatic);
 }
 
 void MujocoEngine::setFaults(const PlantFaults& f) {
-  forces_model_.setFaults(f);  // effectiveness, stuck rotors and the saw jam act in the shared models
+  data_.faults = activeFaults(model_, f);  // effectiveness, stuck rotors and the saw jam act in the shared models
   for (int k = 0; k < kRotors; ++k)
-    if (f.stuck[k]) x_.w[k] = 0.0;  // a stopped motor, now (as the native plant)
-  if (f.contact_lost) {
-    CutState& cs = x_.cut;
-    cs.phase = ContactPhase::None;
-    cs.engaged = false;
-    cs.feed_ratio = 0.0;
-  }
-  setKerf(x_.cut.phase == ContactPhase::InKerf);
+    if (f.stuck[k]) data_.x.w[k] = 0.0;  // a stopped motor, now (as the native plant)
+  if (f.contact_lost) CutModel::loseContact(data_.x.cut);
+  setKerf(data_.x.cut.phase == ContactPhase::InKerf);
   if (f.break_branch) breakBranch();
 }
 
 void MujocoEngine::breakBranch() {
-  // The branch breaks off before the cut is through: at the kerf, or at the tip's height if
-  // there is no kerf yet (as the native plant), and the crown falls.
-  CutState& cs = x_.cut;
-  const BranchParams& br = params().branch;
-  if (!br.present || cs.branch_cut) return;
-  if (cs.cut_area <= 0.0) {
-    const Vec3 p_T = x_.body.p_EB_E + x_.body.q_EB.toRotationMatrix() * airframe().saw_tip_B;
-    cs.z_cut = clamp(p_T.z(), -br.height, 0.0);
-    if (cs.feed_dir_E.norm() < 0.5) cs.feed_dir_E = Vec3::UnitX();
-  }
-  cs.release(t_, true);
+  // The branch breaks off before the cut is through (CutModel::breakOff), and the crown falls.
+  if (!model_.cut.breakOff(data_.x.cut, model_.sawTipE(data_.x.body), data_.t)) return;
   kerf_speed_ = 0.0;
   setKerf(false);
   releaseCrown();
@@ -129,13 +112,13 @@ void MujocoEngine::breakBranch() {
 
 void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0) {
   mj_resetData(m_, d_);
-  x_ = PlantState{};
-  x_.body = s0;
-  x_.body.q_EB.normalize();
-  x_.w = w0;
-  t_ = t0;
+  data_.x = PlantState{};
+  data_.x.body = s0;
+  data_.x.body.q_EB.normalize();
+  data_.x.w = w0;
+  data_.t = t0;
   d_->time = t0;
-  forces_ = ForceBreakdown{};
+  data_.forces = ForceBreakdown{};
   readout_ = ContactReadout{};
   setKerf(false);
   if (stem_geom_ >= 0) {
@@ -149,10 +132,9 @@ void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0
     m_->geom_conaffinity[crown_geom_] = 0;
     m_->geom_rgba[4 * crown_geom_ + 3] = 0.0f;
   }
-  writeBody(x_.body);
+  writeBody(data_.x.body);
   kerf_speed_ = 0.0;
   if (kerf_body_ >= 0) placeKerf();
-  forces_model_.reset(x_.body, w0, t0);
   mj_forward(m_, d_);
 }
 
@@ -175,7 +157,7 @@ void MujocoEngine::writeBody(const RigidBodyState& s) {
 void MujocoEngine::readBody() {
   const int qa = m_->jnt_qposadr[m_->body_jntadr[body_]];
   const int va = m_->jnt_dofadr[m_->body_jntadr[body_]];
-  RigidBodyState& s = x_.body;
+  RigidBodyState& s = data_.x.body;
   s.p_EB_E = fromWorld(vec3(d_->qpos + qa));
   s.v_EB_E = fromWorld(vec3(d_->qvel + va));
   s.omega_B = vec3(d_->qvel + va + 3);
@@ -192,7 +174,8 @@ void MujocoEngine::readContacts() {
   readout_ = ContactReadout{};
   Vec3 tip_W = Vec3::Zero();
   Wrench ground;
-  const Mat3 R_BE = x_.body.q_EB.toRotationMatrix().transpose();
+  const RigidBodyState& body = data_.x.body;
+  const Mat3 R_BE = body.q_EB.toRotationMatrix().transpose();
   readout_.contacts = d_->ncon;
   for (int i = 0; i < d_->ncon; ++i) {
     const mjContact& c = d_->contact[i];
@@ -217,27 +200,26 @@ void MujocoEngine::readContacts() {
       if (other == stem_geom_) readout_.bark = true;
     } else {
       const Vec3 F_B = R_BE * fromWorld(f_W);
-      const Vec3 r_B = R_BE * (fromWorld(vec3(c.pos)) - x_.body.p_EB_E);
+      const Vec3 r_B = R_BE * (fromWorld(vec3(c.pos)) - body.p_EB_E);
       ground.force_B += F_B;
       ground.torque_B += r_B.cross(F_B);
     }
   }
   readout_.tip_force_E = fromWorld(tip_W);
-  const Vec3 tip_B = forces_model_.airframe().saw_tip_B;
-  forces_.contact_force_E = readout_.tip_force_E;
-  forces_.contact.force_B = R_BE * forces_.contact_force_E;
-  forces_.contact.torque_B = tip_B.cross(forces_.contact.force_B);
-  forces_.ground = ground;
+  const Vec3 tip_B = model_.airframe.saw_tip_B;
+  ForceBreakdown& F = data_.forces;
+  F.contact_force_E = readout_.tip_force_E;
+  F.contact.force_B = R_BE * F.contact_force_E;
+  F.contact.torque_B = tip_B.cross(F.contact.force_B);
+  F.ground = ground;
 }
 
 PlantStatus MujocoEngine::step(const PlantInput& u) {
-  for (int i = 0; i < substeps_; ++i) {
-    PlantState& fm = forces_model_.mutableState();
-    fm = x_;
+  const int n = model_.params.integrator.substeps;
+  for (int i = 0; i < n; ++i) {
     const bool first = i == 0;  // the breakdown is the first substep's, as the native plant's
-    const Wrench W = forces_model_.coSimulationWrench(u, first);
-    if (first) forces_ = forces_model_.forces();
-    const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
+    const Wrench W = beginAppliedSubstep(model_, data_, u, first);
+    const Mat3 R_EB = data_.x.body.q_EB.toRotationMatrix();
     const Vec3 F_W = toWorld(R_EB * W.force_B), T_W = toWorld(R_EB * W.torque_B);
     for (int k = 0; k < 3; ++k) {
       d_->xfrc_applied[6 * body_ + k] = F_W[k];
@@ -252,27 +234,25 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
     if (first) {
       // The breakdown: the shared models' sources plus gravity, contact and ground from MuJoCo.
       const Mat3 R_BE = R_EB.transpose();
-      forces_.gravity.force_B = R_BE * Vec3(0.0, 0.0, forces_model_.airframe().mass * params().environment.gravity);
-      forces_.total.force_B += forces_.gravity.force_B + forces_.contact.force_B + forces_.ground.force_B;
-      forces_.total.torque_B += forces_.contact.torque_B + forces_.ground.torque_B;
+      ForceBreakdown& F = data_.forces;
+      F.gravity.force_B = R_BE * Vec3(0.0, 0.0, model_.airframe.mass * params().environment.gravity);
+      F.total.force_B += F.gravity.force_B + F.contact.force_B + F.ground.force_B;
+      F.total.torque_B += F.contact.torque_B + F.ground.torque_B;
     }
     if (m_->opt.integrator == mjINT_RK4) {
       mj_RungeKutta(m_, d_, 4);
     } else {
       mj_Euler(m_, d_);
     }
-    const RigidBodyState before = x_.body;
+    const RigidBodyState before = data_.x.body;
     readBody();
-    if (const NonFiniteNames bad = nonFiniteNames(x_.body, x_.saw_speed); bad.any()) [[unlikely]] {
-      non_finite_ = bad;
-      x_.body = before;  // as the native plant: the state before the step is kept
+    if (const NonFiniteNames bad = nonFiniteNames(data_.x.body, data_.x.saw_speed); bad.any()) [[unlikely]] {
+      data_.non_finite = bad;
+      data_.x.body = before;  // as the native plant: the state before the step is kept
       return PlantStatus::NonFinite;
     }
-    forces_model_.coSimulationAdvance(u, x_.body);
-    x_.w = fm.w;
-    x_.saw_speed = fm.saw_speed;
-    t_ += h_;
-    updateCut(u);
+    endAppliedSubstep(model_, data_, u);
+    updateCut();
   }
   return PlantStatus::Ok;
 }
@@ -280,8 +260,8 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
 void MujocoEngine::placeKerf() {
   // The kerf body at the kerf bottom, x along the feed, z up (W), moving at the cut's advance
   // rate; its weight is cancelled so that only the contact acts on it within a step.
-  const CutState& cs = x_.cut;
-  const Vec3 a_W = toWorld(cs.entry_point_E + cs.depth * cs.feed_dir_E);
+  const CutState& cs = data_.x.cut;
+  const Vec3 a_W = toWorld(model_.cut.anchorE(cs));
   const Vec3 n_W = toWorld(cs.feed_dir_E);
   const double yaw = std::atan2(n_W.y(), n_W.x());
   mjtNum* q = d_->qpos + kerf_qpos_;
@@ -297,85 +277,45 @@ void MujocoEngine::placeKerf() {
   d_->xfrc_applied[6 * kerf_body_ + 2] = kKerfMass * params().environment.gravity;
 }
 
-void MujocoEngine::updateCut(const PlantInput& u) {
-  (void)u;
-  CutState& cs = x_.cut;
-  const PlantParams& p = params();
-  const BranchParams& br = p.branch;
-  if (!br.present) return;
-  const SawParams& sp = p.saw;
-  if (forces_model_.faults().contact_lost) {  // the branch is away from the blade (a fault)
-    cs.phase = ContactPhase::None;
-    cs.engaged = false;
-    cs.feed_ratio = 0.0;
+void MujocoEngine::updateCut() {
+  // The hybrid state and the cut advance are the shared cut unit's; the bark contact and the
+  // kerf bottom's feed force are MuJoCo's.
+  const CutModel& cm = model_.cut;
+  CutState& cs = data_.x.cut;
+  if (!cm.branchPresent()) return;
+  if (data_.faults.faults.contact_lost) {  // the branch is away from the blade (a fault)
+    CutModel::loseContact(cs);
     kerf_speed_ = 0.0;
     return;
   }
-  const Mat3 R_EB = x_.body.q_EB.toRotationMatrix();
-  const Vec3 p_T = x_.body.p_EB_E + R_EB * airframe().saw_tip_B;
-  const double rho_b = 0.5 * br.diameter;
-  const double total_area = kPi * rho_b * rho_b;
-  const bool running = x_.saw_speed > 0.5 * sp.speed_ref;
-  Vec3 d = p_T - Vec3(br.base.x(), br.base.y(), p_T.z());
-  d.z() = 0.0;
-  const double rho = d.norm();
-
-  if (cs.phase == ContactPhase::InKerf) {
-    const double behind = (p_T - cs.entry_point_E).dot(cs.feed_dir_E);
-    if (behind < -p.contact.release_distance) {  // pulled out of the kerf
-      cs.phase = ContactPhase::None;
-      setKerf(false);
-    }
-  } else if (!cs.branch_cut && readout_.bark && rho > 1e-9) {
-    // MuJoCo found the tip on the bark. With the blade turning the tip enters the kerf (one per
-    // branch: an old kerf only at its height and from its side, as in the native plant).
-    const bool old_kerf = cs.cut_area > 0.0;
-    const bool into_old_kerf = old_kerf && std::fabs(p_T.z() - cs.z_cut) <= 0.5 * sp.kerf &&
-                               (-d / rho).dot(cs.feed_dir_E) > std::cos(0.2);
-    if (running && (!old_kerf || into_old_kerf)) {
-      cs.phase = ContactPhase::InKerf;
-      if (!old_kerf) {
-        cs.feed_dir_E = -d / rho;
-        cs.entry_point_E = Vec3(br.base.x(), br.base.y(), p_T.z()) + rho_b * (d / rho);
-        cs.z_cut = p_T.z();
-        cs.depth = 0.0;
-      }
-      if (cs.t_contact < 0.0) cs.t_contact = t_;
+  const double saw_speed = data_.x.saw_speed;
+  const Vec3 p_T = model_.sawTipE(data_.x.body);
+  switch (cm.updatePhase(cs, p_T, cm.radial(p_T), saw_speed, readout_.bark, data_.t)) {
+    case CutEvent::EnteredKerf:
       placeKerf();
       setKerf(true);
-    } else {
-      cs.phase = ContactPhase::Touching;
-    }
-  } else if (cs.phase == ContactPhase::Touching && !readout_.bark) {
-    cs.phase = ContactPhase::None;
+      break;
+    case CutEvent::LeftKerf: setKerf(false); break;
+    case CutEvent::None: break;
   }
 
-  cs.engaged = false;
-  cs.feed_ratio = 0.0;
+  CutModel::clearEngagement(cs);
   if (cs.phase != ContactPhase::InKerf) return;
-  // Cut progress (eq 28-29) from the feed force MuJoCo's kerf-bottom contact carries:
-  // V_0 = P_c / K per second, kerf wide, in proportion to the feed force up to
-  // contact.engage_force, the kerf body moving at the advance rate (see placeKerf).
-  const double speed_ratio = clamp((x_.saw_speed - 0.1 * sp.speed_ref) / (0.4 * sp.speed_ref), 0.0, 1.0);
+  // Cut progress (eq 28-29) from the feed force MuJoCo's kerf-bottom contact carries, the kerf
+  // body moving at the advance rate (see placeKerf).
+  const double speed_ratio = cm.speedRatio(saw_speed);
   kerf_speed_ = 0.0;
   if (readout_.feed_force > 0.0 && speed_ratio > 0.0) {
-    const double ratio = clamp(readout_.feed_force / std::max(p.contact.engage_force, 1e-9), 0.0, 1.0);
-    const double dA_max = h_ * speed_ratio * sp.cutting_power / (br.wood_constant * sp.kerf);  // m^2
-    const double dA = ratio * dA_max;
-    cs.feed_ratio = dA / dA_max;
-    cs.engaged = cs.feed_ratio > 0.0;
-    cs.cut_area += dA;
-    if (cs.cut_area >= total_area) {
-      cs.cut_area = total_area;
-      cs.depth = br.diameter;
-      cs.release(t_, false);
+    const double h = model_.h;
+    const double dA_max = cm.areaStepMax(h, speed_ratio);  // m^2
+    const double dA = cm.feedRatioOfForce(readout_.feed_force) * dA_max;
+    const double depth0 = cs.depth;
+    if (cm.advance(cs, dA / dA_max, dA, data_.t)) {
       setKerf(false);
       releaseCrown();
       return;
     }
-    const double depth0 = cs.depth;
-    cs.depth = forces_model_.depthFromArea(cs.cut_area, cs.depth);
-    kerf_speed_ = (cs.depth - depth0) / h_;
+    kerf_speed_ = (cs.depth - depth0) / h;
   }
 }
 
@@ -384,7 +324,7 @@ void MujocoEngine::releaseCrown() {
   // appears in place, is set free (its weld off) and falls under MuJoCo's gravity and contacts.
   const BranchParams& br = params().branch;
   const double rho = 0.5 * br.diameter, kerf = params().saw.kerf;
-  const double z_cut_up = -x_.cut.z_cut;                   // m, height of the kerf above the ground
+  const double z_cut_up = -data_.x.cut.z_cut;                  // m, height of the kerf above the ground
   const double stump = std::max(z_cut_up - kerf, 1e-3);   // as the native plant: [z_cut + kerf, 0]
   const double bottom = z_cut_up + 0.5 * kerf;
   const double L = std::max(br.height - bottom, 1e-3);
@@ -412,7 +352,7 @@ void MujocoEngine::releaseCrown() {
   q[4] = q[5] = q[6] = 0.0;
   // A straight stem balanced on its stump would stand forever; the blade's last push tips it
   // over along the feed: 0.3 rad/s about z_W x n_W (a choice of the scene, not of the model).
-  const Vec3 n_W = toWorld(x_.cut.feed_dir_E);
+  const Vec3 n_W = toWorld(data_.x.cut.feed_dir_E);
   const Vec3 axis = Vec3::UnitZ().cross(n_W).normalized();
   mjtNum* v = d_->qvel + crown_dof_;
   for (int k = 0; k < 3; ++k) {

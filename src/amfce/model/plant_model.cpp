@@ -9,7 +9,7 @@ constexpr double kGroundFriction = 1.0;  // -, Coulomb cap of the gear's viscous
 
 /// Ground under the landing gear (z = 0 plane, NED), summed into `ground` (B frame, about the
 /// CoM); only near the ground.
-inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear_B, const Vec3& p_E, const Vec3& v_E,
+[[gnu::always_inline]] inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear_B, const Vec3& p_E, const Vec3& v_E,
                          const Mat3& R_EB, const Mat3& R_BE, const Vec3& omega_B, Wrench& ground) {
   for (const Vec3& g_B : gear_B) {
     const Vec3 p_g = p_E + R_EB * g_B;
@@ -27,7 +27,7 @@ inline void groundWrench(const GroundParams& gp, const std::array<Vec3, 4>& gear
 
 /// Gyroscopic torques of the rotors and ducts, -omega x (J w s) (eq 20-23, M8); the cross
 /// products of all rotors at once (component j of omega x h_k is element k of g[j]).
-inline void rotorGyro(const Vec3& omega_B, const RotorStage& rs, Wrench& gyro_r, Wrench& gyro_d) {
+[[gnu::always_inline]] inline void rotorGyro(const Vec3& omega_B, const RotorStage& rs, Wrench& gyro_r, Wrench& gyro_d) {
   const std::array<RotorVec, 3>& h = rs.momentum_B;
   std::array<RotorVec, 3> g;
   g[0] = omega_B.y() * h[2] - omega_B.z() * h[1];
@@ -43,6 +43,10 @@ inline void rotorGyro(const Vec3& omega_B, const RotorStage& rs, Wrench& gyro_r,
 }
 
 }  // namespace
+
+// The stage functions (the *Impl) are forced inline where derivative() composes them, so that
+// the body, the terms and the sums stay in registers as in one function; the public names call
+// the same code.
 
 PlantModel::PlantModel(const PlantParams& p) : params(p), airframe(makeAirframe(p)), cut(p, airframe) {
   dt = params.integrator.dt;
@@ -110,16 +114,7 @@ void unpack(const PlantX& x, PlantState& s) {
   s.saw_speed = x[I::saw_speed];
 }
 
-StageBody::StageBody(const PlantX& x)
-    : p_E(x.segment<3>(StateIndex::p_E)),
-      v_E(x.segment<3>(StateIndex::v_E)),
-      q(x[StateIndex::q_w], x[StateIndex::q_x], x[StateIndex::q_y], x[StateIndex::q_z]),
-      omega_B(x.segment<3>(StateIndex::omega_B)),
-      saw_speed(x[StateIndex::saw_speed]),
-      R_EB(q.normalized().toRotationMatrix()),
-      R_BE(R_EB.transpose()) {}
-
-void rotorStage(const PlantModel& m, const PlantData& d, const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) {
+[[gnu::always_inline]] inline void rotorStageImpl(const PlantModel& m, const PlantData& d, const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) {
   // Rotor speeds inside the step from the exact first-order lag (T_r, Table 1).
   out.w = w_cmd + (d.w_start - w_cmd).cwiseProduct(decay);
   const RotorVec& w = out.w;
@@ -166,8 +161,8 @@ void rotorStage(const PlantModel& m, const PlantData& d, const RotorVec& w_cmd, 
   out.rotor_torque_B += out.spin_up_torque_B;
 }
 
-void appliedTerms(const PlantModel& m, const PlantData& d, const StageBody& b, double tau, const RotorStage& rs,
-                  const PlantInput& u, AppliedTerms& out) {
+[[gnu::always_inline]] inline void appliedTermsImpl(const PlantModel& m, const PlantData& d, const StageBody& b, double tau,
+                                         const RotorStage& rs, const PlantInput& u, AppliedTerms& out) {
   const Airframe& af = m.airframe;
   const PlantParams& p = m.params;
   const CutState& cs = d.x.cut;
@@ -209,7 +204,8 @@ void appliedTerms(const PlantModel& m, const PlantData& d, const StageBody& b, d
   }
 }
 
-void gravityContactTerms(const PlantModel& m, const PlantData& d, const StageBody& b, GravityContactTerms& out) {
+[[gnu::always_inline]] inline void gravityContactTermsImpl(const PlantModel& m, const PlantData& d, const StageBody& b,
+                                                GravityContactTerms& out) {
   const PlantParams& p = m.params;
   const CutState& cs = d.x.cut;
   out.gravity.force_B = b.R_BE * Vec3(0.0, 0.0, m.airframe.mass * p.environment.gravity);
@@ -231,7 +227,7 @@ void gravityContactTerms(const PlantModel& m, const PlantData& d, const StageBod
   if (out.ground_on) groundWrench(p.ground, m.airframe.gear_B, b.p_E, b.v_E, b.R_EB, b.R_BE, b.omega_B, out.ground);
 }
 
-Wrench totalWrench(const RotorStage& rs, const AppliedTerms& a, const GravityContactTerms& g) {
+[[gnu::always_inline]] inline Wrench totalWrenchImpl(const RotorStage& rs, const AppliedTerms& a, const GravityContactTerms& g) {
   // The terms that are exactly +0 are left out where that cannot change a bit: x + (+0) = x
   // unless x = -0, a sum is -0 only when both operands are, so once one +0 has been added (or the
   // sum began at +0) the sum is never -0 again and adding further +0 terms is the identity.
@@ -256,8 +252,9 @@ Wrench totalWrench(const RotorStage& rs, const AppliedTerms& a, const GravityCon
   return total;
 }
 
-void fillBreakdown(const RotorStage& rs, const AppliedTerms& a, const GravityContactTerms& g, const Wrench& total,
-                   ForceBreakdown& out) {
+[[gnu::always_inline]] inline void fillBreakdownImpl(const RotorStage& rs, const AppliedTerms& a,
+                                                    const GravityContactTerms& g, const Wrench& total,
+                                                    ForceBreakdown& out) {
   out.gravity = g.gravity;
   out.main_rotors = rs.main;
   out.ducts = rs.ducts;
@@ -278,15 +275,33 @@ void fillBreakdown(const RotorStage& rs, const AppliedTerms& a, const GravityCon
   out.saw_motor_torque = a.saw.T_R;
 }
 
+void rotorStage(const PlantModel& m, const PlantData& d, const RotorVec& w_cmd, const RotorVec& decay, RotorStage& out) {
+  rotorStageImpl(m, d, w_cmd, decay, out);
+}
+void appliedTerms(const PlantModel& m, const PlantData& d, const StageBody& b, double tau, const RotorStage& rs,
+                  const PlantInput& u, AppliedTerms& out) {
+  appliedTermsImpl(m, d, b, tau, rs, u, out);
+}
+void gravityContactTerms(const PlantModel& m, const PlantData& d, const StageBody& b, GravityContactTerms& out) {
+  gravityContactTermsImpl(m, d, b, out);
+}
+Wrench totalWrench(const RotorStage& rs, const AppliedTerms& a, const GravityContactTerms& g) {
+  return totalWrenchImpl(rs, a, g);
+}
+void fillBreakdown(const RotorStage& rs, const AppliedTerms& a, const GravityContactTerms& g, const Wrench& total,
+                   ForceBreakdown& out) {
+  fillBreakdownImpl(rs, a, g, total, out);
+}
+
 PlantX derivative(const PlantModel& m, const PlantData& d, const PlantX& x, double tau, const RotorStage& rs,
                   const PlantInput& u, ForceBreakdown* out) {
   using I = StateIndex;
   const StageBody b(x);
   AppliedTerms a;
   GravityContactTerms g;
-  appliedTerms(m, d, b, tau, rs, u, a);
-  gravityContactTerms(m, d, b, g);
-  const Wrench total = totalWrench(rs, a, g);
+  appliedTermsImpl(m, d, b, tau, rs, u, a);
+  gravityContactTermsImpl(m, d, b, g);
+  const Wrench total = totalWrenchImpl(rs, a, g);
 
   const Airframe& af = m.airframe;
   PlantX dx;
@@ -301,7 +316,7 @@ PlantX derivative(const PlantModel& m, const PlantData& d, const PlantX& x, doub
   // Full Euler equation: J omega_dot = -omega x J omega + M (eq 7, 19).
   dx.segment<3>(I::omega_B) = af.inertia_inv_B * (total.torque_B - b.omega_B.cross(af.inertia_B * b.omega_B));
   dx[I::saw_speed] = a.saw.acc;
-  if (out != nullptr) fillBreakdown(rs, a, g, total, *out);
+  if (out != nullptr) fillBreakdownImpl(rs, a, g, total, *out);
   return dx;
 }
 
@@ -315,12 +330,12 @@ Wrench beginAppliedSubstep(const PlantModel& m, PlantData& d, const PlantInput& 
   if (breakdown) {  // the breakdown at the start of the substep
     rotorStage(m, d, w_cmd, m.decay_none, d.stage[0]);
     AppliedTerms a0;
-    appliedTerms(m, d, b, 0.0, d.stage[0], u, a0);
-    fillBreakdown(d.stage[0], a0, none, totalWrench(d.stage[0], a0, none), d.forces);
+    appliedTermsImpl(m, d, b, 0.0, d.stage[0], u, a0);
+    fillBreakdownImpl(d.stage[0], a0, none, totalWrenchImpl(d.stage[0], a0, none), d.forces);
   }
   AppliedTerms a;
-  appliedTerms(m, d, b, 0.5 * m.h, d.stage[1], u, a);  // the rotors at mid-substep: a held wrench of 2nd order
-  return totalWrench(d.stage[1], a, none);
+  appliedTermsImpl(m, d, b, 0.5 * m.h, d.stage[1], u, a);  // the rotors at mid-substep: a held wrench of 2nd order
+  return totalWrenchImpl(d.stage[1], a, none);
 }
 
 void endAppliedSubstep(const PlantModel& m, PlantData& d, const PlantInput& u) {

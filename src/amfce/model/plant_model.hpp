@@ -98,7 +98,14 @@ struct PlantData {
 
 /// The body and the blade at one RK4 stage, read from the integrated vector.
 struct StageBody {
-  explicit StageBody(const PlantX& x);
+  explicit StageBody(const PlantX& x)
+      : p_E(x.segment<3>(StateIndex::p_E)),
+        v_E(x.segment<3>(StateIndex::v_E)),
+        q(x[StateIndex::q_w], x[StateIndex::q_x], x[StateIndex::q_y], x[StateIndex::q_z]),
+        omega_B(x.segment<3>(StateIndex::omega_B)),
+        saw_speed(x[StateIndex::saw_speed]),
+        R_EB(q.normalized().toRotationMatrix()),
+        R_BE(R_EB.transpose()) {}
   Vec3 p_E, v_E;
   Quat q;  // as integrated (not normalised)
   Vec3 omega_B;

@@ -29,7 +29,8 @@ if(AMFCE_FUZZ)
 endif()
 
 # Layers, each a library depending only on the ones before it:
-# core -> model -> control -> sim -> io -> viz -> apps.
+# core -> model -> sensing -> control -> sim -> io -> viz -> apps (sensing and control both
+# need only model; sim links both).
 function(amfce_layer name)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/${name}/*.cpp)
   add_library(amfce_${name} STATIC ${srcs})
@@ -53,8 +54,9 @@ if(AMFCE_WITH_MUJOCO)
   target_compile_definitions(amfce_mujoco PUBLIC AMFCE_WITH_MUJOCO=1)
   set(amfce_engines amfce_mujoco)
 endif()
+amfce_layer(sensing amfce_model)
 amfce_layer(control amfce_model)
-amfce_layer(sim amfce_control)
+amfce_layer(sim amfce_control amfce_sensing)
 amfce_layer(io amfce_sim ${amfce_engines} yaml-cpp)
 # Offscreen rendering (amfce render): MuJoCo's renderer in an EGL context. libEGL is opened at
 # run time, so only its headers are needed here and the binary starts without it.

@@ -234,13 +234,21 @@ TEST(ParamIo, DumpHasOneCommentedLinePerLeaf) {
   // One line per leaf, plus a "name:" header per group.
   std::size_t leaf_lines = 0, headers = 0;
   std::size_t start = 0;
+  std::string top_group;
   while (start < text.size()) {
     const std::size_t end = text.find('\n', start);
     ASSERT_NE(end, std::string::npos);
     const std::string line = text.substr(start, end - start);
     if (line.back() == ':') {
       ++headers;
-      EXPECT_EQ(line.find(' '), std::string::npos) << line;  // top-level groups only in PlantParams
+      // Top-level groups, and one level of subgroups in `sensing` only (imu, gnss, ...).
+      if (line.find(' ') == std::string::npos) {
+        top_group = line;
+      } else {
+        EXPECT_EQ(top_group, "sensing:") << line;
+        EXPECT_EQ(line.rfind("  ", 0), 0u) << line;
+        EXPECT_EQ(line.find(' ', 2), std::string::npos) << line;
+      }
     } else {
       ++leaf_lines;
     }

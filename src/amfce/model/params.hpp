@@ -5,6 +5,7 @@
 
 #include "amfce/core/math.hpp"
 #include "amfce/core/reflect.hpp"
+#include "amfce/model/sensing_params.hpp"
 
 namespace amfce {
 
@@ -187,6 +188,7 @@ struct PlantParams {
   GroundParams ground{};
   EnvironmentParams environment{};
   IntegratorParams integrator{};
+  SensingParams sensing{};  // on-board sensors and state estimator (docs/sensing.md)
 
   template <class V>
   void visit(V& v) {
@@ -198,6 +200,7 @@ struct PlantParams {
     v.group("contact", contact);
     v.group("ground", ground);
     v.group("environment", environment);
+    v.group("sensing", sensing);
     v.group("integrator", integrator);
   }
   void check(ProblemList& p) const;

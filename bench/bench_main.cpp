@@ -12,6 +12,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "amfce/control/ndo.hpp"
 #include "amfce/control/ndo_nftsm.hpp"
@@ -22,6 +23,8 @@
 #include "amfce/sim/mission.hpp"
 #include "amfce/sim/scenario.hpp"
 #include "amfce/sim/simulation.hpp"
+#include "amfce/sensing/pipeline.hpp"
+#include "../tests/sensing_support.hpp"
 
 using namespace amfce;
 
@@ -274,5 +277,34 @@ void BM_CutMission(benchmark::State& state) {
   state.counters["real_time_factor"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_CutMission)->Unit(benchmark::kMillisecond);
+
+void sensingStep(benchmark::State& state, const char* profile) {
+  // One SensingPipeline::step (sensors + ESKF predict, delayed fusion with re-propagation when a
+  // sample arrives, rate filters) at 1 kHz along the closed-form test flight (tests/sensing_support.hpp).
+  // The truth is computed before the timed loop; the flight restarts after 60 s.
+  SensingParams p;
+  p.profile = profile;
+  std::vector<SensorTruth> truth;
+  for (int k = 0; k <= 60000; ++k) truth.push_back(test::closedFormTruth(k * 1e-3));
+  auto pipe = std::make_unique<SensingPipeline>();
+  pipe->reset(p, 1, truth[0]);
+  std::size_t k = 1;
+  for (auto _ : state) {
+    if (k == truth.size()) {
+      state.PauseTiming();
+      pipe->reset(p, 1, truth[0]);
+      k = 1;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(pipe->step(truth[k++]).body.p_EB_E);
+  }
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+void BM_SensingStepRtk(benchmark::State& state) { sensingStep(state, "rtk"); }
+void BM_SensingStepMocap(benchmark::State& state) { sensingStep(state, "mocap"); }
+void BM_SensingStepIdeal(benchmark::State& state) { sensingStep(state, "ideal"); }
+BENCHMARK(BM_SensingStepRtk);
+BENCHMARK(BM_SensingStepMocap);
+BENCHMARK(BM_SensingStepIdeal);
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <string>
 #include <vector>
@@ -31,6 +32,8 @@
 #include "amfce/sim/mission.hpp"
 #include "amfce/sim/scenario.hpp"
 #include "amfce/sim/simulation.hpp"
+#include "amfce/sensing/pipeline.hpp"
+#include "sensing_support.hpp"
 
 namespace {
 
@@ -396,4 +399,28 @@ TEST(NoAlloc, ControlLawsAndObservers) {
   }
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_EQ(allocations, 0);
+}
+
+TEST(NoAlloc, SensingPipelineStep) {
+  // Sensors + ESKF (with delayed-fusion replays) + rate filters, every profile, notches on.
+  for (const char* name : {"rtk", "mocap", "ideal"}) {
+    SensingParams p;
+    p.profile = name;
+    p.estimator.rate_notch = true;
+    p.imu.vibration_rotor_gyro = 0.01;
+    auto pipe = std::make_unique<SensingPipeline>();  // construction allocates the history once
+    pipe->reset(p, 5, test::closedFormTruth(0.0));
+    {
+      AllocationCounter c;
+      for (int k = 1; k <= 20000; ++k) pipe->step(test::closedFormTruth(k * 1e-3));
+      EXPECT_EQ(c.count(), 0) << name << ": first allocation of " << c.firstSize() << " bytes";
+    }
+    EXPECT_DOUBLE_EQ(pipe->estimate().t, 20.0) << name;
+    const std::string n = name;
+    if (n == "rtk") {
+      EXPECT_GT(pipe->eskf().output().fused_gnss, 100);
+    } else if (n == "mocap") {
+      EXPECT_GT(pipe->eskf().output().fused_mocap, 3000);
+    }
+  }
 }

@@ -132,6 +132,7 @@ struct EstimatorParams {
   double init_attitude_sigma = 0.02;     // rad (roll, pitch, yaw)
   double init_gyro_bias_sigma = 0.0087;  // rad/s
   double init_accel_bias_sigma = 0.1;    // m/s^2
+  int covariance_decimation = 4;         // IMU samples per covariance propagation (1: every sample)
   bool delay_compensation = true;        // fuse delayed samples at their measurement time (false: as current)
   double rate_lpf_cutoff = 90.0;         // Hz, 2nd-order Butterworth low-pass of the body rates; 0: off
   bool rate_notch = false;               // dynamic notches at the rotor and saw lines (from the ESC readings)
@@ -149,6 +150,7 @@ struct EstimatorParams {
     v.field("init_attitude_sigma", init_attitude_sigma, {open(0.0, 1.0), "rad", "default"});
     v.field("init_gyro_bias_sigma", init_gyro_bias_sigma, {positive(), "rad/s", "default (= imu bound)"});
     v.field("init_accel_bias_sigma", init_accel_bias_sigma, {positive(), "m/s^2", "default (= imu bound)"});
+    v.field("covariance_decimation", covariance_decimation, {closed(1, 20), "-", "default (PX4 EKF2: 10 ms at 1 kHz)"});
     v.field("delay_compensation", delay_compensation, {});
     v.field("rate_lpf_cutoff", rate_lpf_cutoff, {closed(0.0, 1000.0), "Hz", "PX4 / Betaflight class"});
     v.field("rate_notch", rate_notch, {});

@@ -49,6 +49,8 @@ void Eskf::reset(const SensingParams& p, const EskfInit& init) {
       q_diag_[3 * b + i] = q[b] * q[b];
     }
   }
+  decimation_ = e.covariance_decimation;
+  acc_ = CovAcc{};
   imu_last_ = ImuSample{};
   imu_last_.t = init.t;  // dt = 0 marks "no previous sample"
   head_ = 0;
@@ -58,6 +60,7 @@ void Eskf::reset(const SensingParams& p, const EskfInit& init) {
   first.imu = imu_last_;
   first.x = x_;
   first.P = P_;
+  first.acc = acc_;
   first.meas = Pending{};
   out_ = EskfOutput{};
   out_.t = init.t;
@@ -80,24 +83,56 @@ void Eskf::predict(const ImuSample& prev, const ImuSample& cur) {
   x_.p_E += dt * x_.v_E + (0.5 * dt * dt) * a_E;
   x_.v_E += dt * a_E;
   x_.q_EB = (x_.q_EB * quatExp(dt * w)).normalized();
+  acc_.dt += dt;
+  acc_.w_dt += dt * w;
+  acc_.f_dt += dt * f;
+  if (++acc_.n >= decimation_) propagateCovariance();
+}
 
+void Eskf::propagateCovariance() {
+  if (!(acc_.dt > 0.0)) return;
+  // Over the pending interval: mean rate and specific force, the attitude at its end.
+  const double dt = acc_.dt;
+  const Vec3 w = acc_.w_dt / dt, f = acc_.f_dt / dt;
+  const Mat3 R = x_.q_EB.toRotationMatrix();
+  acc_ = CovAcc{};
   // P <- F P F^T + Q dt, with F = I + A dt written out by 3x3 blocks (error order p, v, th, bg, ba):
   //   dp' = dv;  dv' = -R [f]x dth - R dba;  dth' = -[w]x dth - dbg;  dbg' = 0;  dba' = 0.
+  // M = F P is needed only in the rows p, v, th; P' = M F^T only in the upper block triangle
+  // (the rest is its transpose): 18 3x3 products instead of two dense 15x15 ones.
   const Mat3 S = skew(dt * w);
   const Mat3 Phi = Mat3::Identity() - S + 0.5 * S * S;  // Exp(-w dt), third-order error
-  const Mat3 A = -dt * (R * skew(f));
-  const Mat3 B = -dt * R;
-  Mat15 M;  // F P
-  M.template block<3, 15>(0, 0) = P_.template block<3, 15>(0, 0) + dt * P_.template block<3, 15>(3, 0);
-  M.template block<3, 15>(3, 0) = P_.template block<3, 15>(3, 0) + A * P_.template block<3, 15>(6, 0) +
-                                  B * P_.template block<3, 15>(12, 0);
-  M.template block<3, 15>(6, 0) = Phi * P_.template block<3, 15>(6, 0) - dt * P_.template block<3, 15>(9, 0);
-  M.template block<6, 15>(9, 0) = P_.template block<6, 15>(9, 0);
-  P_.template block<15, 3>(0, 0) = M.template block<15, 3>(0, 0) + dt * M.template block<15, 3>(0, 3);
-  P_.template block<15, 3>(0, 3) = M.template block<15, 3>(0, 3) + M.template block<15, 3>(0, 6) * A.transpose() +
-                                   M.template block<15, 3>(0, 12) * B.transpose();
-  P_.template block<15, 3>(0, 6) = M.template block<15, 3>(0, 6) * Phi.transpose() - dt * M.template block<15, 3>(0, 9);
-  P_.template block<15, 6>(0, 9) = M.template block<15, 6>(0, 9);
+  const Mat3 PhiT = Phi.transpose();
+  const Mat3 Fx = skew(f);
+  const Mat3 Rt = R.transpose();
+  auto blk = [this](int i, int j) { return P_.template block<3, 3>(3 * i, 3 * j); };
+  std::array<Mat3, 5> M0, M1, M2;
+  for (int j = 0; j < 5; ++j) M0[j] = blk(0, j) + dt * blk(1, j);
+  for (int j = 1; j < 5; ++j) M1[j] = blk(1, j) - dt * (R * (Fx * blk(2, j) + blk(4, j)));
+  for (int j = 2; j < 5; ++j) M2[j] = Phi * blk(2, j) - dt * blk(3, j);
+  const Mat3 N00 = M0[0] + dt * M0[1];
+  const Mat3 N01 = M0[1] - dt * ((M0[4] - M0[2] * Fx) * Rt);
+  const Mat3 N02 = M0[2] * PhiT - dt * M0[3];
+  const Mat3 N11 = M1[1] - dt * ((M1[4] - M1[2] * Fx) * Rt);
+  const Mat3 N12 = M1[2] * PhiT - dt * M1[3];
+  const Mat3 N22 = M2[2] * PhiT - dt * M2[3];
+  auto put = [this](int i, int j, const Mat3& X) {
+    P_.template block<3, 3>(3 * i, 3 * j) = X;
+    P_.template block<3, 3>(3 * j, 3 * i) = X.transpose();
+  };
+  put(0, 0, 0.5 * (N00 + N00.transpose()));
+  put(0, 1, N01);
+  put(0, 2, N02);
+  put(0, 3, M0[3]);
+  put(0, 4, M0[4]);
+  put(1, 1, 0.5 * (N11 + N11.transpose()));
+  put(1, 2, N12);
+  put(1, 3, M1[3]);
+  put(1, 4, M1[4]);
+  put(2, 2, 0.5 * (N22 + N22.transpose()));
+  put(2, 3, M2[3]);
+  put(2, 4, M2[4]);
+  // Rows and columns b_g, b_a: unchanged but for the process noise.
   P_.diagonal() += dt * q_diag_;
 }
 
@@ -106,6 +141,15 @@ void Eskf::fuseScalar(const Vec15& h, double innovation, double variance, Vec15&
   const double s = h.dot(ph) + std::max(variance, kMinVariance);
   const Vec15 K = ph / s;
   dx += K * (innovation - h.dot(dx));
+  P_.noalias() -= K * ph.transpose();
+}
+
+void Eskf::fuseUnit(int i, double innovation, double variance, Vec15& dx) {
+  // h = e_i: P h is column i.
+  const Vec15 ph = P_.col(i);
+  const double s = ph[i] + std::max(variance, kMinVariance);
+  const Vec15 K = ph / s;
+  dx += K * (innovation - dx[i]);
   P_.noalias() -= K * ph.transpose();
 }
 
@@ -121,6 +165,7 @@ void Eskf::inject(const Vec15& dx) {
 void Eskf::fuseAt(const Entry& e) {
   const Pending& m = e.meas;
   if (!m.gnss && !m.heading && !m.mocap) return;
+  propagateCovariance();
   const Mat3 R = x_.q_EB.toRotationMatrix();
   Vec15 dx = Vec15::Zero();
   Vec15 h;
@@ -136,7 +181,12 @@ void Eskf::fuseAt(const Entry& e) {
     const Mat3 Hv_bg = R * skew(l);
     const double sh = g.horizontalSigma();
     const double var_p[3] = {sh * sh, sh * sh, g.vertical_sigma * g.vertical_sigma};
+    const bool at_com = l.isZero(0.0);
     for (int i = 0; i < 3; ++i) {
+      if (at_com) {
+        fuseUnit(i, m.g.p_E[i] - p_pred[i], var_p[i], dx);
+        continue;
+      }
       h.setZero();
       h[i] = 1.0;
       h.segment<3>(6) = Hp_th.row(i).transpose();
@@ -164,17 +214,9 @@ void Eskf::fuseAt(const Entry& e) {
   }
   if (m.mocap) {
     const MocapParams& c = p_.mocap;
-    for (int i = 0; i < 3; ++i) {
-      h.setZero();
-      h[i] = 1.0;
-      fuseScalar(h, m.m.p_E[i] - x_.p_E[i], c.position_sigma * c.position_sigma, dx);
-    }
+    for (int i = 0; i < 3; ++i) fuseUnit(i, m.m.p_E[i] - x_.p_E[i], c.position_sigma * c.position_sigma, dx);
     const Vec3 r = quatLog(x_.q_EB.conjugate() * m.m.q_EB);  // residual in the local error
-    for (int i = 0; i < 3; ++i) {
-      h.setZero();
-      h[6 + i] = 1.0;
-      fuseScalar(h, r[i], c.attitude_sigma * c.attitude_sigma, dx);
-    }
+    for (int i = 0; i < 3; ++i) fuseUnit(6 + i, r[i], c.attitude_sigma * c.attitude_sigma, dx);
   }
   inject(dx);
 }
@@ -208,6 +250,7 @@ const EskfOutput& Eskf::update(const SensorFrame& frame) {
     e.imu = imu;
     e.x = x_;
     e.P = P_;
+    e.acc = acc_;
     e.meas = Pending{};
   }
   // Attach this frame's measurements to the entries of their measurement times.
@@ -248,12 +291,14 @@ const EskfOutput& Eskf::update(const SensorFrame& frame) {
     const Entry& start = entry(oldest);
     x_ = start.x;
     P_ = start.P;
+    acc_ = start.acc;
     fuseAt(start);
     for (int age = oldest - 1; age >= 0; --age) {
       Entry& e = entry(age);
       predict(entry(age + 1).imu, e.imu);
       e.x = x_;
       e.P = P_;
+      e.acc = acc_;
       fuseAt(e);
     }
   }

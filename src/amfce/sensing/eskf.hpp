@@ -6,6 +6,10 @@
 // Error state (15): dx = [dp, dv, dtheta, db_g, db_a], attitude error local to B:
 // q_true = q_nom (x) Exp(dtheta), R_true = R_nom (I + [dtheta]x).
 //
+// Covariance: propagated over the accumulated IMU intervals every
+// estimator.covariance_decimation samples (and before every fusion), as flight filters run their
+// covariance slower than the IMU; the nominal state follows every sample.
+//
 // Delayed measurements: every call stores the IMU sample and the predicted state and covariance
 // in a ring (kHistory entries). A measurement taken at t_meas is attached to the entry of that
 // time; the filter then restarts from that entry and re-propagates to now, fusing every attached
@@ -74,18 +78,29 @@ class Eskf {
     HeadingSample h{};
     MocapSample m{};
   };
+  /// IMU intervals whose covariance propagation is pending (done every
+  /// estimator.covariance_decimation samples, and before every fusion).
+  struct CovAcc {
+    double dt = 0.0;            // s
+    Vec3 w_dt = Vec3::Zero();   // rad, integral of the bias-corrected rate
+    Vec3 f_dt = Vec3::Zero();   // m/s, integral of the bias-corrected specific force
+    int n = 0;                  // samples
+  };
   struct Entry {
     double t = 0.0;
     ImuSample imu{};
     NominalState x{};  // after the prediction to t, before the fusions at t
     Mat15 P = Mat15::Zero();
+    CovAcc acc{};      // P is at t - acc.dt
     Pending meas{};
   };
   using Ring = std::array<Entry, kHistory>;
 
   void predict(const ImuSample& imu_prev, const ImuSample& imu);
+  void propagateCovariance();
   void fuseAt(const Entry& e);
   void fuseScalar(const Vec15& h, double innovation, double variance, Vec15& dx);
+  void fuseUnit(int i, double innovation, double variance, Vec15& dx);  // h = e_i
   void inject(const Vec15& dx);
   /// Ring index of the entry nearest t_meas, or -1 when it is older than the history.
   int findEntry(double t_meas) const;
@@ -99,6 +114,8 @@ class Eskf {
   Mat15 P_ = Mat15::Zero();
   double gravity_ = 9.81;         // m/s^2
   Vec15 q_diag_ = Vec15::Zero();  // process noise densities squared, per error state
+  CovAcc acc_{};
+  int decimation_ = 1;
   ImuSample imu_last_{};
   EskfOutput out_{};
 };

@@ -14,9 +14,8 @@ std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
-template <class Rng, class Dist>
-Vec3 gauss3(Rng& rng, Dist& n01) {
-  const double a = n01(rng), b = n01(rng), c = n01(rng);
+Vec3 gauss3(NoiseSource& n) {
+  const double a = n.normal(), b = n.normal(), c = n.normal();
   return Vec3(a, b, c);
 }
 
@@ -33,19 +32,18 @@ Quat quatExp(const Vec3& theta) {
 
 // --- IMU ---------------------------------------------------------------------------------------
 
-Vec3 Imu::gauss() { return gauss3(rng_, n01_); }
+Vec3 Imu::gauss() { return gauss3(noise_); }
 
 void Imu::reset(const ImuParams& p, std::uint64_t seed, double t0) {
   p_ = p;
-  rng_.seed(seed);
-  n01_.reset();
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int i = 0; i < 3; ++i) b_g_[i] = p.gyro_turn_on_bias * u(rng_);
-  for (int i = 0; i < 3; ++i) b_a_[i] = p.accel_turn_on_bias * u(rng_);
+  noise_.seed(seed);
+  for (int i = 0; i < 3; ++i) b_g_[i] = p.gyro_turn_on_bias * noise_.symmetric();
+  for (int i = 0; i < 3; ++i) b_a_[i] = p.accel_turn_on_bias * noise_.symmetric();
   t_prev_ = t0;
   dt_last_ = 1e-3;
-  vib_phase_.fill(0.0);
-  for (double& ph : vib_phase_) ph = kPi * u(rng_);  // each line starts at a random angle
+  walk_dt_ = 0.0;
+  walk_n_ = 0;
+  for (double& ph : vib_phase_) ph = kPi * noise_.symmetric();  // each line starts at a random angle
   s_ = ImuSample{};
   s_.t = t0;
 }
@@ -56,9 +54,16 @@ const ImuSample& Imu::sample(const SensorTruth& truth) {
   dt_last_ = dt;
   t_prev_ = truth.t;
   const double sq = std::sqrt(dt);
-  // The bias walks over the interval, then the sample reads it.
-  b_g_ += p_.gyro_bias_walk * sq * gauss();
-  b_a_ += p_.accel_bias_walk * sq * gauss();
+  // The biases walk in steps of kBiasWalkSamples samples (10 ms at 1 kHz: the same statistics at
+  // those times as a walk at every sample, a tenth of the Gaussian draws), then the sample reads them.
+  walk_dt_ += dt;
+  if (++walk_n_ >= kBiasWalkSamples) {
+    const double sw = std::sqrt(walk_dt_);
+    b_g_ += p_.gyro_bias_walk * sw * gauss();
+    b_a_ += p_.accel_bias_walk * sw * gauss();
+    walk_dt_ = 0.0;
+    walk_n_ = 0;
+  }
   s_.t = truth.t;
   s_.dt = dt;
   s_.gyro_B = truth.body.omega_B + b_g_ + (p_.gyro_noise_density / sq) * gauss();
@@ -89,8 +94,7 @@ const ImuSample& Imu::sample(const SensorTruth& truth) {
 
 void Gnss::reset(const GnssParams& p, std::uint64_t seed, double t0) {
   p_ = p;
-  rng_.seed(seed);
-  n01_.reset();
+  noise_.seed(seed);
   sched_.reset(t0, p.rate);
   line_.clear();
 }
@@ -102,10 +106,10 @@ bool Gnss::sample(const SensorTruth& truth, GnssSample& out) {
     GnssSample g;
     g.t_meas = truth.t;
     g.t_avail = truth.t + p_.latency;
-    const Vec3 n = gauss3(rng_, n01_);
+    const Vec3 n = gauss3(noise_);
     const double sh = p_.horizontalSigma();
     g.p_E = truth.body.p_EB_E + R * l + Vec3(sh * n.x(), sh * n.y(), p_.vertical_sigma * n.z());
-    g.v_E = truth.body.v_EB_E + R * truth.body.omega_B.cross(l) + p_.velocity_sigma * gauss3(rng_, n01_);
+    g.v_E = truth.body.v_EB_E + R * truth.body.omega_B.cross(l) + p_.velocity_sigma * gauss3(noise_);
     line_.push(g);
   }
   return line_.pop(truth.t, out);
@@ -115,8 +119,7 @@ bool Gnss::sample(const SensorTruth& truth, GnssSample& out) {
 
 void HeadingSensor::reset(const HeadingParams& p, std::uint64_t seed, double t0) {
   p_ = p;
-  rng_.seed(seed);
-  n01_.reset();
+  noise_.seed(seed);
   sched_.reset(t0, p.rate);
   line_.clear();
 }
@@ -127,7 +130,7 @@ bool HeadingSensor::sample(const SensorTruth& truth, HeadingSample& out) {
     HeadingSample h;
     h.t_meas = truth.t;
     h.t_avail = truth.t + p_.latency;
-    h.psi = wrapAngle(std::atan2(R(1, 0), R(0, 0)) + p_.sigma * n01_(rng_));
+    h.psi = wrapAngle(std::atan2(R(1, 0), R(0, 0)) + p_.sigma * noise_.normal());
     line_.push(h);
   }
   return line_.pop(truth.t, out);
@@ -137,8 +140,7 @@ bool HeadingSensor::sample(const SensorTruth& truth, HeadingSample& out) {
 
 void Mocap::reset(const MocapParams& p, std::uint64_t seed, double t0) {
   p_ = p;
-  rng_.seed(seed);
-  n01_.reset();
+  noise_.seed(seed);
   sched_.reset(t0, p.rate);
   line_.clear();
 }
@@ -148,8 +150,8 @@ bool Mocap::sample(const SensorTruth& truth, MocapSample& out) {
     MocapSample m;
     m.t_meas = truth.t;
     m.t_avail = truth.t + p_.latency;
-    m.p_E = truth.body.p_EB_E + p_.position_sigma * gauss3(rng_, n01_);
-    m.q_EB = (truth.body.q_EB * quatExp(p_.attitude_sigma * gauss3(rng_, n01_))).normalized();
+    m.p_E = truth.body.p_EB_E + p_.position_sigma * gauss3(noise_);
+    m.q_EB = (truth.body.q_EB * quatExp(p_.attitude_sigma * gauss3(noise_))).normalized();
     line_.push(m);
   }
   return line_.pop(truth.t, out);
@@ -159,14 +161,13 @@ bool Mocap::sample(const SensorTruth& truth, MocapSample& out) {
 
 void EscTelemetry::reset(const EscParams& p, std::uint64_t seed, double t0) {
   p_ = p;
-  rng_.seed(seed);
-  n01_.reset();
+  noise_.seed(seed);
   sched_.reset(t0, p.rate);
   line_.clear();
 }
 
 double EscTelemetry::read(double w) {
-  double r = w + p_.sigma * n01_(rng_);
+  double r = w + p_.sigma * noise_.normal();
   if (p_.quantum > 0.0) r = p_.quantum * std::round(r / p_.quantum);
   return r;
 }

@@ -1,6 +1,6 @@
 // Sensor models between the plant and the state estimator (docs/sensing.md).
 //
-// Every sensor owns a std::mt19937_64 seeded at reset, so a (seed, truth sequence) pair gives
+// Every sensor owns a std::mt19937_64 (NoiseSource, ziggurat normals) seeded at reset, so a (seed, truth sequence) pair gives
 // the same samples on every run. Sampling allocates nothing: delayed samples wait in fixed-size
 // rings. Each sample carries its measurement time (the truth it was taken from) and the time it
 // becomes available to the estimator (measurement time + latency, on the caller's time grid).
@@ -8,12 +8,12 @@
 
 #include <array>
 #include <cstdint>
-#include <random>
 
 #include "amfce/core/math.hpp"
 #include "amfce/model/airframe.hpp"
 #include "amfce/model/sensing_params.hpp"
 #include "amfce/model/state.hpp"
+#include "amfce/sensing/gauss.hpp"
 
 namespace amfce {
 
@@ -122,8 +122,9 @@ class Schedule {
 
 }  // namespace sensing_detail
 
-/// 6-axis MEMS IMU: white noise (density / sqrt(dt)), bias random walk, turn-on bias uniform in
-/// +-bound per axis, optional 1P vibration lines of the rotors and the saw.
+/// 6-axis MEMS IMU: white noise (density / sqrt(dt)), bias random walk (stepped every 10
+/// samples), turn-on bias uniform in +-bound per axis, optional 1P vibration lines of the rotors
+/// and the saw.
 class Imu {
  public:
   void reset(const ImuParams& p, std::uint64_t seed, double t0);
@@ -133,10 +134,12 @@ class Imu {
 
  private:
   ImuParams p_{};
-  std::mt19937_64 rng_{};
-  std::normal_distribution<double> n01_{0.0, 1.0};
+  NoiseSource noise_{};
   Vec3 b_g_ = Vec3::Zero(), b_a_ = Vec3::Zero();
+  static constexpr int kBiasWalkSamples = 10;
   double t_prev_ = 0.0, dt_last_ = 1e-3;
+  double walk_dt_ = 0.0;  // s, time since the last bias step
+  int walk_n_ = 0;
   std::array<double, kRotors + 1> vib_phase_{};  // rad, rotation angle of each rotor and the saw
   ImuSample s_{};
   Vec3 gauss();
@@ -151,8 +154,7 @@ class Gnss {
 
  private:
   GnssParams p_{};
-  std::mt19937_64 rng_{};
-  std::normal_distribution<double> n01_{0.0, 1.0};
+  NoiseSource noise_{};
   sensing_detail::Schedule sched_{};
   sensing_detail::DelayLine<GnssSample, sensing_detail::kDelaySlots> line_{};
 };
@@ -164,8 +166,7 @@ class HeadingSensor {
 
  private:
   HeadingParams p_{};
-  std::mt19937_64 rng_{};
-  std::normal_distribution<double> n01_{0.0, 1.0};
+  NoiseSource noise_{};
   sensing_detail::Schedule sched_{};
   sensing_detail::DelayLine<HeadingSample, sensing_detail::kDelaySlots> line_{};
 };
@@ -177,8 +178,7 @@ class Mocap {
 
  private:
   MocapParams p_{};
-  std::mt19937_64 rng_{};
-  std::normal_distribution<double> n01_{0.0, 1.0};
+  NoiseSource noise_{};
   sensing_detail::Schedule sched_{};
   sensing_detail::DelayLine<MocapSample, sensing_detail::kDelaySlots> line_{};
 };
@@ -191,8 +191,7 @@ class EscTelemetry {
 
  private:
   EscParams p_{};
-  std::mt19937_64 rng_{};
-  std::normal_distribution<double> n01_{0.0, 1.0};
+  NoiseSource noise_{};
   sensing_detail::Schedule sched_{};
   sensing_detail::DelayLine<EscSample, sensing_detail::kDelaySlots> line_{};
   double read(double w);

@@ -44,6 +44,32 @@ double stdDev(const std::vector<double>& x) {
   return std::sqrt(s / static_cast<double>(x.size() - 1));
 }
 
+// --- noise source ------------------------------------------------------------------------------
+
+TEST(SensingNoise, ZigguratNormalsHaveGaussianMomentsAndTails) {
+  NoiseSource n;
+  n.seed(2024);
+  const int count = 2000000;
+  double sum = 0.0, sq = 0.0, q4 = 0.0;
+  long beyond2 = 0, beyond3 = 0, beyond35 = 0;  // 3.5 lies in the tail beyond the base strip (3.44)
+  for (int i = 0; i < count; ++i) {
+    const double x = n.normal();
+    sum += x;
+    sq += x * x;
+    q4 += x * x * x * x;
+    beyond2 += std::fabs(x) > 2.0;
+    beyond3 += std::fabs(x) > 3.0;
+    beyond35 += std::fabs(x) > 3.5;
+  }
+  const double c = count;
+  EXPECT_NEAR(sum / c, 0.0, 0.003);
+  EXPECT_NEAR(sq / c, 1.0, 0.004);
+  EXPECT_NEAR(q4 / c, 3.0, 0.03);                  // kurtosis of a normal
+  EXPECT_NEAR(beyond2 / c, 0.0455003, 0.0006);     // 2 erfc(2 / sqrt 2)
+  EXPECT_NEAR(beyond3 / c, 0.0026998, 0.00015);
+  EXPECT_NEAR(beyond35 / c, 0.00046527, 0.00006);
+}
+
 // --- IMU ---------------------------------------------------------------------------------------
 
 TEST(SensingImu, WhiteNoiseStdMatchesDensityAtTheRate) {

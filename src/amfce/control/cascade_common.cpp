@@ -113,6 +113,8 @@ void OuterStage::reset(const Euler& e, const AllocationInput& now, int outer_eve
   hold_valid_ = false;
   phi_f.reset(e.phi);
   theta_f.reset(e.theta);
+  phi_lp = e.phi;
+  theta_lp = e.theta;
   F_t = now.F_t;
   F_h = now.F_h;
   phi_des = e.phi;
@@ -179,11 +181,19 @@ void OuterStage::blend(double T_b) {
   }
 }
 
-void OuterStage::advance(double dt, double filter_wn) {
+void OuterStage::advance(double dt, double filter_wn, double demand_wn) {
   blend_elapsed_ += dt;
   ++step_;
-  phi_f.update(phi_des, filter_wn, dt);
-  theta_f.update(theta_des, filter_wn, dt);
+  if (demand_wn > 0.0) {
+    const double b = -std::expm1(-demand_wn * dt);  // exact discretisation of the first-order lag
+    phi_lp += b * (phi_des - phi_lp);
+    theta_lp += b * (theta_des - theta_lp);
+  } else {
+    phi_lp = phi_des;
+    theta_lp = theta_des;
+  }
+  phi_f.update(phi_lp, filter_wn, dt);
+  theta_f.update(theta_lp, filter_wn, dt);
 }
 
 void RotorLagModel::configure(const Airframe& a, double dt) {

@@ -140,11 +140,16 @@ class OuterStage {
   /// Smoothstep blend over T_b (s) since the last switch.
   void blend(double T_b);
   /// End of a control step: advances the blend clock, the step count and the prefilters.
-  void advance(double dt, double filter_wn);
+  /// filter_wn (rad/s): the 2nd-order prefilter; demand_wn (rad/s, 0 = off): a first-order
+  /// low-pass of (phi_des, theta_des) in front of it, so that the prefilter's acceleration
+  /// output (fed forward as J q_ddot_ref) has no direct feedthrough of the outer loop's demand
+  /// (which carries the position and velocity noise).
+  void advance(double dt, double filter_wn, double demand_wn);
 
   double F_t = 0.0, F_h = 0.0, phi_des = 0.0, theta_des = 0.0;  // N, N, rad, rad
   double u1 = 0.0, u2 = 0.0;  // m/s^2, the K-frame demand of the last update (eq 45)
   RefFilter phi_f, theta_f;   // prefiltered roll and pitch reference
+  double phi_lp = 0.0, theta_lp = 0.0;  // rad, the demand after the first-order low-pass
 
  private:
   int every_ = 1;

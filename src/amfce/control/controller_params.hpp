@@ -158,6 +158,9 @@ struct ControllerParams {
   double feed_force_max = 15.0;       // N, limit of the duct push while cutting (not in the paper)
   double switch_blend = 0.3;          // s, outer-loop outputs blend into the new mode (bumpless)
   double attitude_filter = 40.0;      // rad/s, 2nd-order prefilter of the attitude reference
+  double attitude_demand_filter = 0.0;  // rad/s, first-order low-pass in front of the prefilter (0 = off)
+  double observer_filter = 50.0;      // rad/s, first-order low-pass of the NDO's inputs v, G, T in free flight (0 = off: eq 36 as printed, the paper preset)
+  double observer_filter_cut = 0.0;   // rad/s, the same while cutting (0 = off)
   ChannelSet gains{};                 // Table 2 layout
   PidParams pid{};                    // the `pid` baseline (docs/baselines.md)
   SmcParams smc{};                    // the `smc` baseline (docs/baselines.md)
@@ -175,6 +178,9 @@ struct ControllerParams {
     v.field("feed_force_max", feed_force_max, {nonNegative(), "N", "assumption"});
     v.field("switch_blend", switch_blend, {closed(0.0, 10.0), "s", "assumption"});
     v.field("attitude_filter", attitude_filter, {closed(1.0, 1000.0), "rad/s", "assumption"});
+    v.field("attitude_demand_filter", attitude_demand_filter, {closed(0.0, 1000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
+    v.field("observer_filter", observer_filter, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off (paper preset); docs/control.md"});
+    v.field("observer_filter_cut", observer_filter_cut, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
     v.group("gains", gains);
     v.group("pid", pid);
     v.group("smc", smc);

@@ -10,6 +10,7 @@ ChannelGains make(double L, double k1, double k2, double k3, double k4, double m
                   double Delta, double delta, double alpha, double e1_max) {
   ChannelGains g;
   g.L = L;
+  g.L_cut = L;  // the paper has one bandwidth for both modes
   g.k1 = k1;
   g.k2 = k2;
   g.k3 = k3;
@@ -59,21 +60,39 @@ ChannelGains defaultChannelGains(ControlChannel c) {
   //   x column (K ~ 55 s^-2) the outer loop is faster than the inner one.
   // - e1_max everywhere: the largest multiple of 0.05 with eta k1 e1_max^(k1-1) <= 0.5, i.e.
   //   the printed surface is used up to where its power term starts to dominate.
+  // - L: five times the channel's linearised natural frequency (roll 7.4, pitch and yaw 5.2,
+  //   x, y 2.0, z 2.1 rad/s; docs/baselines.md), rounded: roll 40, pitch 30, yaw 25, x y z 10 1/s.
+  //   Table 2's 75-150 1/s pass the sensor noise through the velocity feedthrough c M v with
+  //   a gain 10-40 times the law's own rate gain: with 0.0025 rad/s of rate noise the yaw
+  //   estimate alone carried 1.7 N m of white torque against ~2 N m of free-flight yaw
+  //   authority (docs/control.md, "Sensor noise"). L_cut keeps Table 2's L: in the cut the
+  //   kerf forces are large and fast, and the ducts' feed thrust gives yaw authority.
   ChannelGains g = paperChannelGains(c);
   g.k2 = 1.05;
   g.lambda = 1.0;
   switch (c) {
-    case ControlChannel::roll: g.e1_max = 0.7; break;     // rad
-    case ControlChannel::pitch: g.e1_max = 0.75; break;   // rad
-    case ControlChannel::yaw: g.e1_max = 0.8; break;      // rad
+    case ControlChannel::roll:
+      g.e1_max = 0.7;  // rad
+      g.L = 40.0;
+      break;
+    case ControlChannel::pitch:
+      g.e1_max = 0.75;  // rad
+      g.L = 30.0;
+      break;
+    case ControlChannel::yaw:
+      g.e1_max = 0.8;  // rad
+      g.L = 25.0;
+      break;
     case ControlChannel::x:
     case ControlChannel::y:
+      g.L = 10.0;
       g.k3 = 0.2;
       g.k4 = 2.0;
       g.mu = 0.5;
       g.e1_max = c == ControlChannel::x ? 0.75 : 0.7;  // m
       break;
     case ControlChannel::z:
+      g.L = 10.0;
       g.k3 = 0.3;
       g.k4 = 1.5;
       g.mu = 0.5;
@@ -116,6 +135,8 @@ std::vector<Problem> gainConditionViolations(const ChannelGains& g, const std::s
   p.require(g.lambda > 0.0, prefix + "lambda", g.lambda, "must be > 0");
   p.require(g.L * dt < 1.0, prefix + "L", g.L,
             "L dt must be < 1 (dt = " + formatNumber(dt) + " s): explicit Euler observer, non-oscillatory");
+  p.require(g.L_cut * dt < 1.0, prefix + "L_cut", g.L_cut,
+            "L_cut dt must be < 1 (dt = " + formatNumber(dt) + " s): explicit Euler observer, non-oscillatory");
   p.require(g.delta > 0.0, prefix + "delta", g.delta, "must be > 0");
   p.require(g.delta < g.Delta, prefix + "delta", g.delta, "must be < Delta = " + formatNumber(g.Delta));
   p.require(g.alpha > 0.0 && g.alpha < 1.0, prefix + "alpha", g.alpha, "must be in (0, 1)");

@@ -20,7 +20,8 @@ namespace amfce {
 /// where N and R balance) instead of meeting eta |e1|^k1 = 4e10.
 /// In-class values are the default x channel (a generic, well-conditioned channel).
 struct ChannelGains {
-  double L = 75.0;        // 1/s, observer bandwidth
+  double L = 75.0;        // 1/s, observer bandwidth (free flight)
+  double L_cut = 75.0;    // 1/s, observer bandwidth while cutting (then bounded by the contact inertia, docs/control.md)
   double k1 = 21.0;       // -, exponent of the e1 power term
   double k2 = 1.05;       // -, exponent of the e2 term (1 < k2 < 2)
   double k3 = 0.2;        // u/s^2, msat reaching gain (> sup |d - d_hat| / M)
@@ -36,6 +37,7 @@ struct ChannelGains {
   template <class V>
   void visit(V& v) {
     v.field("L", L, {positive(), "1/s", "Table 2"});
+    v.field("L_cut", L_cut, {positive(), "1/s", "Table 2's L (one bandwidth in the paper)"});
     v.field("k1", k1, {positive(), "-", "Table 2"});
     v.field("k2", k2, {positive(), "-", "Table 2"});
     v.field("k3", k3, {nonNegative(), "u/s^2", "Table 2"});

@@ -80,7 +80,7 @@ const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const 
     outerLoop(s, f.e, ref);
     outer_.blend(params_.switch_blend);
   }
-  outer_.advance(dt_, params_.attitude_filter);
+  outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
 
   // Inner loop: U = G + M (q_ddot_ref + e2_dot_cmd) - tau_g, as eq 38 without d_hat.
   const std::array<double, 3> q{f.e.phi, f.e.theta, f.e.psi};

@@ -1,6 +1,14 @@
 #include "amfce/control/ndo_nftsm.hpp"
 
+#include <cmath>
+
 namespace amfce {
+namespace {
+
+/// One step of the first-order low-pass y += b (x - y); b = 1 passes x exactly.
+inline double lowPass(double y, double x, double b) { return b >= 1.0 ? x : y + b * (x - y); }
+
+}  // namespace
 
 NdoNftsmController::NdoNftsmController(const ControllerParams& params, const PlantParams& nominal)
     : params_(params), model_(params, nominal) {
@@ -11,9 +19,13 @@ NdoNftsmController::NdoNftsmController(const ControllerParams& params, const Pla
   for (int i = 0; i < kChannels; ++i) {
     law_[i].setGains(*gs[i]);
     base_L_[i] = gs[i]->L;
+    cut_L_[i] = gs[i]->L_cut;
     ndo_[i].configure(gs[i]->L, dt_, disc_);
   }
   lag_.configure(model_.airframe, dt_);
+  obs_b_free_ = params_.observer_filter > 0.0 ? -std::expm1(-params_.observer_filter * dt_) : 1.0;
+  obs_b_cut_ = params_.observer_filter_cut > 0.0 ? -std::expm1(-params_.observer_filter_cut * dt_) : 1.0;
+  obs_b_ = obs_b_free_;
 }
 
 void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
@@ -24,6 +36,11 @@ void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
   for (int i = 0; i < kChannels; ++i) ndo_[i].configure(base_L_[i], dt_, disc_);
   for (int i = 0; i < 3; ++i) ndo_[i].reset(model_.J_free[i], rate[i]);
   for (int i = 0; i < 3; ++i) ndo_[kX + i].reset(model_.mass, s.v_EB_E[i]);
+  for (int i = 0; i < 3; ++i) {
+    v_f_[i] = rate[i];
+    v_f_[kX + i] = s.v_EB_E[i];
+  }
+  obs_filter_reset_ = true;
   const AllocationInput now = model_.allocator.wrenchOf(w.cwiseProduct(w), AllocationMode::FreeFlight);
   outer_.reset(e, now, model_.outer_every);
   out_ = ControlOutput{};
@@ -38,13 +55,13 @@ double NdoNftsmController::cuttingBandwidth(int i) const {
   // L J / J' keeps the free-flight velocity gain; kCutObserverGain times it is the largest
   // multiple that kept the cut scenario's attitude within 1 deg (docs/control.md).
   constexpr double kCutObserverGain = 4.0;
-  return std::min(base_L_[i], kCutObserverGain * base_L_[i] * model_.J_free[i] / model_.J_cut[i]);
+  return std::min(cut_L_[i], kCutObserverGain * cut_L_[i] * model_.J_free[i] / model_.J_cut[i]);
 }
 
-double NdoNftsmController::translationalEstimate(int axis, double v_E) const {
+double NdoNftsmController::translationalEstimate(int axis) const {
   if (!params_.observer) return 0.0;
   if (mode_.cutting()) return saved_dhat_[kX + axis];  // held while cutting
-  return ndo_[kX + axis].estimate(model_.mass, v_E);
+  return ndo_[kX + axis].estimate(model_.mass, v_f_[kX + axis]);
 }
 
 void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
@@ -56,9 +73,9 @@ void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, cons
   const NftsmTerms ty = law_[kY].evaluate(s.p_EB_E.y() - ref.p_E.y(), s.v_EB_E.y() - ref.v_E.y());
   OuterDemand a;
   a.a_z = ref.a_E.z() + tz.e2_ddot_cmd;
-  a.d_z = translationalEstimate(2, s.v_EB_E.z());
-  a.a_x = ref.a_E.x() + tx.e2_ddot_cmd - translationalEstimate(0, s.v_EB_E.x()) / m;
-  a.a_y = ref.a_E.y() + ty.e2_ddot_cmd - translationalEstimate(1, s.v_EB_E.y()) / m;
+  a.d_z = translationalEstimate(2);
+  a.a_x = ref.a_E.x() + tx.e2_ddot_cmd - translationalEstimate(0) / m;
+  a.a_y = ref.a_E.y() + ty.e2_ddot_cmd - translationalEstimate(1) / m;
   outer_.update(e, a, mode_.cutting(), model_, params_);
 }
 
@@ -70,16 +87,27 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
   const Vec3& J = f.J;
   const Vec3& tau_g = f.tau_g;
   const bool switching = mode_.pending();
+  // The observers' velocity input, low-passed (the law itself reads the unfiltered rates).
+  for (int i = 0; i < 3; ++i) {
+    v_f_[i] = lowPass(v_f_[i], rate[i], obs_b_);
+    v_f_[kX + i] = lowPass(v_f_[kX + i], s.v_EB_E[i], obs_b_);
+  }
 
   if (switching) {
-    // Translational estimates: saved and held while cutting, restored at release.
+    // Translational estimates: saved and held while cutting, restored at release. The
+    // observers change to the new mode's bandwidth and input filter; the filtered velocity
+    // restarts from the measured one (the estimates are set below, so they stay bumpless).
+    obs_b_ = cutting ? obs_b_cut_ : obs_b_free_;
     for (int i = 0; i < 3; ++i) {
       if (cutting) {
         saved_dhat_[i] = out_.d_hat[i];
-        saved_dhat_[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, s.v_EB_E[i]) : 0.0;
-      } else {
-        ndo_[kX + i].setEstimate(saved_dhat_[kX + i], model_.mass, s.v_EB_E[i]);
+        saved_dhat_[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]) : 0.0;
       }
+      const double d_live = ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]);
+      v_f_[i] = rate[i];
+      v_f_[kX + i] = s.v_EB_E[i];
+      ndo_[kX + i].configure(cutting ? cut_L_[kX + i] : base_L_[kX + i], dt_, disc_);
+      ndo_[kX + i].setEstimate(cutting ? d_live : saved_dhat_[kX + i], model_.mass, v_f_[kX + i]);
     }
     // Bumpless transfer of the outer loop: blend from the last outputs to the new mode's.
     outer_.beginSwitch();
@@ -88,7 +116,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     outerLoop(s, e, ref);
     outer_.blend(params_.switch_blend);
   }
-  outer_.advance(dt_, params_.attitude_filter);
+  outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
 
   // Inner loop, eq 38 per channel: U = G - d_hat + M (q_ddot_ref - N - R) (PAPER_NOTES 3).
   const std::array<double, 3> q{e.phi, e.theta, e.psi};
@@ -114,7 +142,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
         // (the kerf's hold is compliant), and L J' would make the loop through the rotors'
         // instant spin-up torque unstable at the sampling rate (see cuttingBandwidth).
         ndo_[i].configure(cuttingBandwidth(i), dt_, disc_);
-        ndo_[i].setEstimate(d_new, J[i], rate[i]);
+        ndo_[i].setEstimate(d_new, J[i], v_f_[i]);
       }
     } else {
       // Out of cutting (the branch has fallen away, the kerf forces are gone): restore the
@@ -122,14 +150,15 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
       // stays continuous across the release.
       for (int i = 0; i < 3; ++i) {
         ndo_[i].configure(base_L_[i], dt_, disc_);
-        ndo_[i].setEstimate(saved_dhat_[i], J[i], rate[i]);
+        ndo_[i].setEstimate(saved_dhat_[i], J[i], v_f_[i]);
       }
     }
+    obs_filter_reset_ = true;  // G and T change their meaning with the rotation centre
     mode_.done();
   }
   Vec3 U;
   for (int i = 0; i < 3; ++i) {
-    const double d_hat = params_.observer ? ndo_[i].estimate(J[i], rate[i]) : 0.0;
+    const double d_hat = params_.observer ? ndo_[i].estimate(J[i], v_f_[i]) : 0.0;
     U[i] = G[i] - d_hat + J[i] * a_cmd[i] - tau_g[i];
     out_.d_hat[i] = d_hat;
   }
@@ -137,7 +166,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
   finishStep(out_, model_, lag_, outer_, f, G, U, s, ref.psi, mode_.mode());
   for (int i = 0; i < 3; ++i) {
     // Logged: the live estimate (the observers keep observing the contact while cutting).
-    out_.d_hat[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, s.v_EB_E[i]) : 0.0;
+    out_.d_hat[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]) : 0.0;
   }
   if (params_.observer) {
     // While cutting, the translational estimates keep tracking the contact forces (logged), but
@@ -146,8 +175,16 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     // lift drifts until the kerf carries part of the weight).
     for (int i = 0; i < kChannels; ++i) {
       const ChannelModel& c = out_.channel[i];
-      ndo_[i].update(c.M, c.v, c.G, c.T, dt_);
+      if (obs_filter_reset_) {
+        G_f_[i] = c.G;
+        T_f_[i] = c.T;
+      } else {
+        G_f_[i] = lowPass(G_f_[i], c.G, obs_b_);
+        T_f_[i] = lowPass(T_f_[i], c.T, obs_b_);
+      }
+      ndo_[i].update(c.M, v_f_[i], G_f_[i], T_f_[i], dt_);
     }
+    obs_filter_reset_ = false;
   }
   return out_;
 }

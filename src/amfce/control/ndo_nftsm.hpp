@@ -36,7 +36,7 @@ class NdoNftsmController final : public Controller {
  private:
   void outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref);
   /// Observer estimate of a translational channel (N, E axes); held while cutting.
-  double translationalEstimate(int axis, double v_E) const;
+  double translationalEstimate(int axis) const;
   /// Observer bandwidth of attitude channel i while cutting (1/s).
   double cuttingBandwidth(int i) const;
 
@@ -46,11 +46,21 @@ class NdoNftsmController final : public Controller {
   std::array<Nftsm, kChannels> law_{};
   std::array<Ndo, kChannels> ndo_{};
   ChannelVec base_L_{};  // 1/s, observer bandwidths of Table 2 layout (free flight)
+  ChannelVec cut_L_{};   // 1/s, the same while cutting (before the contact-inertia bound)
   NdoDiscretisation disc_ = NdoDiscretisation::euler;
   RotorLagModel lag_;
   ModeSwitch mode_;
   OuterStage outer_;
   ChannelVec saved_dhat_{};  // estimates saved at contact (attitude: free flight; translation: held)
+  // Observer inputs through one first-order low-pass (controller.observer_filter): the rate or
+  // velocity v, the coupling G and the applied T of every channel, so that the observer's
+  // model M v_dot = -G + T + d still holds for the filtered signals and d_hat estimates the
+  // filtered disturbance, while the velocity feedthrough c M v no longer passes sensor noise
+  // above the cutoff.
+  double obs_b_ = 1.0;       // -, filter step 1 - exp(-w_f dt) of the present mode (1: no filter)
+  double obs_b_free_ = 1.0, obs_b_cut_ = 1.0;
+  ChannelVec v_f_{}, G_f_{}, T_f_{};
+  bool obs_filter_reset_ = true;  // set G_f, T_f to the next inputs (start, mode switch)
   ControlOutput out_{};
 };
 

@@ -135,7 +135,7 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
     outerLoop(s, e, ref);
     outer_.blend(params_.switch_blend);
   }
-  outer_.advance(dt_, params_.attitude_filter);
+  outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
 
   // Attitude P on the Euler errors -> Euler-rate setpoint (limited), feedforward from the
   // prefiltered reference; into body rates with the inverse of eq 8.

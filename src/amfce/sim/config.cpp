@@ -27,11 +27,13 @@ bool applyPreset(const std::string& name, Config& cfg) {
   if (name == "default") {
     cfg.controller.gains = defaultGains();
     cfg.controller.gamma = ControllerParams{}.gamma;
+    cfg.controller.observer_filter = ControllerParams{}.observer_filter;
     return true;
   }
   if (name == "paper") {
     cfg.controller.gains = paperGains();
     cfg.controller.gamma = 0.72;  // Table 1
+    cfg.controller.observer_filter = 0.0;  // eq 36 as printed: the observer reads the raw rates
     return true;
   }
   return false;

@@ -60,7 +60,8 @@ TEST(Gains, VisitKeysAreExactlyTheTable2RowsPlusE1Max) {
   ChannelGains g;
   KeyCollector kc;
   g.visit(kc);
-  const std::vector<std::string> expect{"L", "k1", "k2", "k3", "k4", "mu", "eta", "lambda",
+  // Table 2's rows, L split into the free-flight and the cutting bandwidth, plus e1_max.
+  const std::vector<std::string> expect{"L", "L_cut", "k1", "k2", "k3", "k4", "mu", "eta", "lambda",
                                         "Delta", "delta", "alpha", "e1_max"};
   EXPECT_EQ(kc.keys, expect);
 
@@ -169,15 +170,18 @@ TEST(Gains, ConditionViolationsFlagPaperYk2AndPassDefaults) {
   g = ok;
   g.lambda = 0.0;
   only(g, "lambda");
-  only(ok, "L", 1.0 / ok.L);  // L dt = 1
+  g = ok;
+  g.L = 2.0 * ok.L_cut;
+  only(g, "L", 1.0 / g.L);             // L dt = 1, L_cut dt = 0.5
+  only(ok, "L_cut", 1.0 / ok.L_cut);   // L_cut dt = 1, L dt < 1
   g = ok;
   g.delta = g.Delta;
   only(g, "delta");
   g = ok;
   g.alpha = 1.0;
   only(g, "alpha");
-  // dt = 10 ms: L dt = 1.5, 1.25, 1.25 for the attitude columns, plus y.k2.
-  EXPECT_EQ(gainConditionViolations(paperGains(), "", 0.01).size(), 4u);
+  // dt = 10 ms: L dt = L_cut dt = 1.5, 1.25, 1.25 for the attitude columns, plus y.k2.
+  EXPECT_EQ(gainConditionViolations(paperGains(), "", 0.01).size(), 7u);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -464,11 +464,11 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
   ASSERT_EQ(rows.size(), 34u);
   auto fails = [](const FaultRow& r) {
     // Measured failures: a lost contact of any length (the mission keeps cutting mode, whose
-    // vertical loop relied on the kerf: the vehicle sinks and the cut is not finished), a 10 ms
-    // estimate delay (crash during landing), a 50 % rotor loss (completes, but yaw is lost: the
-    // vehicle turns continuously).
-    return r.fault.fault == "contact_loss" || (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ||
-           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
+    // vertical loop relied on the kerf: the vehicle sinks and the cut is not finished), a 50 %
+    // rotor loss (completes, but yaw is lost: the vehicle turns continuously). The 10 ms
+    // estimate delay, a crash during landing with Table 2's observer bandwidths, is survived
+    // since the free-flight bandwidths were lowered (docs/control.md, "Sensor noise").
+    return r.fault.fault == "contact_loss" || (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
   };
   int survived = 0;
   for (const FaultRow& r : rows) {
@@ -485,7 +485,7 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
     EXPECT_LT(r.worst_pos_m, 0.5) << what;
     if (r.fault.fault != "none") survived += r.success ? 1 : 0;
   }
-  EXPECT_EQ(survived, 28);  // of the 33 faults
+  EXPECT_EQ(survived, 29);  // of the 33 faults (28 with Table 2's free-flight observer bandwidths)
 }
 
 // --- the simulator's end conditions --------------------------------------------------------------------

@@ -20,7 +20,7 @@ namespace amfce {
 /// where N and R balance) instead of meeting eta |e1|^k1 = 4e10.
 /// In-class values are the default x channel (a generic, well-conditioned channel).
 struct ChannelGains {
-  double L = 75.0;        // 1/s, observer bandwidth (free flight)
+  double L = 10.0;        // 1/s, observer bandwidth (free flight)
   double L_cut = 75.0;    // 1/s, observer bandwidth while cutting (then bounded by the contact inertia, docs/control.md)
   double k1 = 21.0;       // -, exponent of the e1 power term
   double k2 = 1.05;       // -, exponent of the e2 term (1 < k2 < 2)

@@ -99,7 +99,8 @@ static bool benchEngine(const Setup& s, const std::string& scenario, const std::
   return all_completed;
 }
 
-int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines) {
+int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines,
+                    const std::vector<std::string>& sensing) {
   if (repeats < 1) {
     std::cerr << "error: --repeats: key 'repeats' = " << repeats << ": must be >= 1\n";
     return 2;
@@ -114,27 +115,35 @@ int runBenchCommand(const std::string& scenario, int repeats, bool with_log, con
       return 2;
     }
   }
+  const std::vector<std::string> profiles = sensing.empty() ? std::vector<std::string>{""} : sensing;
+  std::vector<Setup> setups(profiles.size());
   SetupRequest req;
   req.scenario = scenario.empty() ? "cut" : scenario;
-  Setup s;
-  const auto errors = resolveSetup(req, s);
-  if (!errors.empty()) {
-    for (const auto& e : errors) std::cerr << e << "\n";
-    return 2;
-  }
-  for (const auto& w : s.warnings) std::cerr << w << "\n";
-
-  bool ok = true;
-  std::vector<double> rates;
-  for (const std::string& engine : engines) {
-    ok = benchEngine(s, req.scenario, engine, repeats, with_log, rates) && ok;
-  }
-  if (engines.size() > 1) {
-    for (std::size_t i = 1; i < engines.size(); ++i) {
-      std::printf("  %s / %s steps per second: %.3f\n", engines[i].c_str(), engines[0].c_str(),
-                  rates[0] > 0.0 ? rates[i] / rates[0] : 0.0);
+  for (std::size_t k = 0; k < profiles.size(); ++k) {
+    req.sensing = profiles[k];
+    const auto errors = resolveSetup(req, setups[k]);
+    if (!errors.empty()) {
+      for (const auto& e : errors) std::cerr << e << "\n";
+      return 2;
     }
   }
+  for (const auto& w : setups[0].warnings) std::cerr << w << "\n";
+
+  bool ok = true;
+  std::vector<double> rates;  // [profile][engine], row-major
+  for (const Setup& s : setups) {
+    std::printf("sensing %s\n", s.config.plant.sensing.profile.c_str());
+    for (const std::string& engine : engines) ok = benchEngine(s, req.scenario, engine, repeats, with_log, rates) && ok;
+  }
+  const std::size_t ne = engines.size();
+  for (std::size_t i = 1; i < ne; ++i)
+    std::printf("  %s / %s steps per second: %.3f\n", engines[i].c_str(), engines[0].c_str(),
+                rates[0] > 0.0 ? rates[i] / rates[0] : 0.0);
+  for (std::size_t k = 1; k < setups.size(); ++k)
+    for (std::size_t i = 0; i < ne; ++i)
+      std::printf("  sensing %s / %s steps per second (engine %s): %.3f\n",
+                  setups[k].config.plant.sensing.profile.c_str(), setups[0].config.plant.sensing.profile.c_str(),
+                  engines[i].c_str(), rates[i] > 0.0 ? rates[k * ne + i] / rates[i] : 0.0);
   std::printf("  (figures compare only between runs on the same machine)\n");
   return ok ? 0 : 1;
 }

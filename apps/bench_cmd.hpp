@@ -14,7 +14,10 @@ namespace amfce {
 /// CsvLog::text takes to format the rows). Returns 0, 1 if a run did not complete, 2 on bad
 /// input. Figures compare only between runs on the same machine.
 /// `engines` are measured one after the other in this one process (each with its warm-up), and
-/// their steps-per-second ratios printed.
-int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines);
+/// their steps-per-second ratios printed; likewise each of `sensing` (sensing.profile; empty: as
+/// the scenario configures it), so `--sensing ideal,rtk` gives the cost of the vehicle's own
+/// sensors and Kalman filter as a ratio measured in one process.
+int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines,
+                    const std::vector<std::string>& sensing = {});
 
 }  // namespace amfce

@@ -33,6 +33,9 @@ void addSetupOptions(CLI::App* cmd, SetupRequest& req) {
   cmd->add_option("--preset", req.preset, "gain preset: default | paper");
   cmd->add_option("--config", req.config_files, "YAML file overriding parameters (repeatable)");
   cmd->add_option("--set", req.sets, "override one parameter: key.path=value (repeatable)");
+  cmd->add_option("--sensing", req.sensing,
+                  "what the controller reads: ideal (the truth) | rtk (IMU, RTK-GNSS, heading, ESC, Kalman filter) | "
+                  "mocap (IMU, motion capture, ESC, Kalman filter); docs/sensing.md");
   cmd->add_flag("--allow-unsafe-gains", req.allow_unsafe_gains, "run gains that violate the NFTSM conditions");
 }
 
@@ -149,12 +152,13 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
       return printErrors({engine_error});
     }
     Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(engine));
+    sim.setSeed(opt.seed);  // the sensors' noise (sensing.profile rtk or mocap)
     CsvLog log;
     sim.setLogSink(&log);
     sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
 
-    RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed};
+    RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed, s.config.plant.sensing.profile};
     // No partial result set: all three files or none.
     if (const std::string e = writeResultSet(
             dir, {{"config.yaml", dumpYaml(s.config)}, {"log.csv", log.text()}, {"metrics.json", metricsJson(info, m)}},
@@ -288,6 +292,9 @@ int main(int argc, char** argv) {
   bench->add_flag("--no-log", bench_no_log, "skip the logging-overhead measurement");
   std::vector<std::string> bench_engines{"native"};
   bench->add_option("--engines", bench_engines, "comma-separated engines to measure (default native)")->delimiter(',');
+  std::vector<std::string> bench_sensing;
+  bench->add_option("--sensing", bench_sensing, "comma-separated sensing profiles to measure (default: the scenario's)")
+      ->delimiter(',');
 
   try {
     app.parse(argc, argv);
@@ -328,7 +335,7 @@ int main(int argc, char** argv) {
       flt_opt.out_given = flt_out->count() > 0;
       return cmdFaults(flt_req, flt_opt);
     }
-    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log, bench_engines);
+    if (bench->parsed()) return runBenchCommand(bench_scenario, bench_repeats, !bench_no_log, bench_engines, bench_sensing);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

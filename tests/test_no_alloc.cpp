@@ -460,3 +460,29 @@ TEST(NoAlloc, SensingPipelineStep) {
     }
   }
 }
+
+// The cut mission one step at a time with the vehicle's own sensors and Kalman filter (rtk) as
+// the controller's estimate, logging the estimate beside the truth: nothing allocates.
+TEST(NoAlloc, SimulationStepsWithRtkSensing) {
+  Scenario sc;
+  Config cfg = scenarioConfig("cut", sc);
+  cfg.plant.sensing.profile = "rtk";
+  NdoNftsmController controller(cfg.controller, cfg.plant);
+  Simulation sim(cfg, cfg.truth(), sc.mission, controller);
+  sim.setSeed(3);
+  CountingSink sink;
+  sim.setLogSink(&sink);
+  sim.reset();
+  long allocations = 0;
+  {
+    AllocationCounter c;
+    while (!sim.step().ended) {
+    }
+    allocations = c.count();
+  }
+  const RunMetrics m = sim.finish();
+  EXPECT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_GT(m.estimation.free_flight.pos_rms_m, 0.0);  // the estimate is not the truth
+  EXPECT_GT(sink.rows, 1000);
+  EXPECT_EQ(allocations, 0);
+}

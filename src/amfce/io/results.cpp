@@ -46,6 +46,13 @@ std::string phaseJson(const PhaseMetrics& p, const std::string& ind) {
          jnum(p.att_max_deg) + ",\n" + ind + "  \"samples\": " + std::to_string(p.samples) + "\n" + ind + "}";
 }
 
+std::string estimationJson(const EstimationPhase& p, const std::string& ind) {
+  return "{\n" + ind + "  \"pos_rms_m\": " + jnum(p.pos_rms_m) + ",\n" + ind + "  \"vel_rms_mps\": " +
+         jnum(p.vel_rms_mps) + ",\n" + ind + "  \"att_rms_deg\": " + jnum(p.att_rms_deg) + ",\n" + ind +
+         "  \"rate_rms_dps\": " + jnum(p.rate_rms_dps) + ",\n" + ind + "  \"samples\": " +
+         std::to_string(p.samples) + "\n" + ind + "}";
+}
+
 }  // namespace
 
 std::string CsvLog::text() const {
@@ -74,6 +81,7 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "  \"preset\": " + jstr(info.preset) + ",\n";
   s += "  \"engine\": " + jstr(info.engine) + ",\n";
   s += "  \"seed\": " + std::to_string(info.seed) + ",\n";
+  s += "  \"sensing\": " + jstr(info.sensing) + ",\n";
   s += "  \"status\": " + jstr(runStatusName(m.status)) + ",\n";
   s += "  \"reason\": " + jstr(m.reason) + ",\n";
   s += "  \"sim_time_s\": " + jnum(m.sim_time_s) + ",\n";
@@ -95,6 +103,13 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"max_roll_pitch_dev_deg\": " + jnum(m.cut.max_roll_pitch_dev_deg) + ",\n";
   s += "    \"max_yaw_dev_deg\": " + jnum(m.cut.max_yaw_dev_deg) + ",\n";
   s += "    \"max_pos_dev_m\": " + jnum(m.cut.max_pos_dev_m) + "\n";
+  s += "  },\n";
+  // The estimate the controller read against the truth (all zero with ideal sensing).
+  s += "  \"estimation\": {\n";
+  s += "    \"overall\": " + estimationJson(m.estimation.overall, "    ") + ",\n";
+  s += "    \"free_flight\": " + estimationJson(m.estimation.free_flight, "    ") + ",\n";
+  s += "    \"cutting\": " + estimationJson(m.estimation.cutting, "    ") + ",\n";
+  s += "    \"recovery\": " + estimationJson(m.estimation.recovery, "    ") + "\n";
   s += "  },\n";
   s += "  \"recovery_time_s\": " + jnum(m.recovery_time_s) + ",\n";
   s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";

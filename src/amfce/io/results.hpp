@@ -25,6 +25,7 @@ class CsvLog final : public LogSink {
 struct RunInfo {
   std::string scenario, controller, preset, engine = "native";
   unsigned long seed = 0;
+  std::string sensing = "ideal";  // sensing.profile
 };
 
 std::string metricsJson(const RunInfo& info, const RunMetrics& m);

@@ -117,6 +117,13 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
     loadYamlFile(f, cfg, problems);
     for (const Problem& p : problems) errors.push_back(formatProblem(p, f));
   }
+  if (!req.sensing.empty()) {
+    SensingProfile kind{};
+    if (parseSensingProfile(req.sensing, kind))
+      cfg.plant.sensing.profile = req.sensing;
+    else
+      errors.push_back("error: --sensing: key 'sensing' = " + req.sensing + ": must be one of: ideal, rtk, mocap");
+  }
   for (const std::string& s : req.sets) {
     problems.clear();
     applySet(s, cfg, problems);

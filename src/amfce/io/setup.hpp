@@ -18,6 +18,7 @@ struct SetupRequest {
   std::string preset = "default";
   std::vector<std::string> config_files;
   std::vector<std::string> sets;
+  std::string sensing;  // --sensing: ideal | rtk | mocap (sensing.profile, before --set); empty: as configured
   bool allow_unsafe_gains = false;
 };
 

@@ -24,6 +24,7 @@ class FaultEstimator final : public StateEstimator {
   FaultEstimator(StateEstimator& inner, const std::vector<FaultSpec>& noise, double dt_ctrl);
   void reset(const RigidBodyState& truth) override;
   const RigidBodyState& estimate(double t, const RigidBodyState& truth) override;
+  const EstimatedState* sensed() const override { return inner_.sensed(); }
 
   void setNoise(std::size_t i, bool on) { noise_on_[i] = on ? 1 : 0; }
   void setBias(const Vec3& position_E, const Vec3& attitude, const Vec3& rate_B, bool on);

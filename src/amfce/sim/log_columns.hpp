@@ -8,6 +8,7 @@
 
 #include "amfce/control/controller.hpp"
 #include "amfce/model/engine.hpp"
+#include "amfce/sensing/pipeline.hpp"
 #include "amfce/sim/mission.hpp"
 
 namespace amfce {
@@ -22,6 +23,8 @@ struct LogInputs {
   const MissionOutput& mo;   // this period's mission output
   const ControlOutput& co;   // the command applied
   const ChannelVec& d;       // true lumped disturbance over the period, in the observers' units
+  const RigidBodyState& est;        // the estimate the controller read this period
+  const EstimatedState* sensed;     // the sensing layer's full estimate; null without sensors
 };
 
 struct LogColumn {
@@ -39,6 +42,9 @@ inline double contact(In i) {
   return i.x.cut.phase == ContactPhase::InKerf ? 1.0 : (i.x.cut.phase == ContactPhase::Touching ? 0.5 : 0.0);
 }
 inline double cutProgress(In i) { return i.branch_area > 0.0 ? i.x.cut.cut_area / i.branch_area : 0.0; }
+inline Euler estEuler(In i) { return eulerFromQuaternion(i.est.q_EB); }
+inline double gyroBias(In i, int k) { return i.sensed != nullptr ? i.sensed->gyro_bias[k] : 0.0; }
+inline double accelBias(In i, int k) { return i.sensed != nullptr ? i.sensed->accel_bias[k] : 0.0; }
 }  // namespace log_detail
 
 // clang-format off
@@ -124,6 +130,32 @@ inline constexpr LogColumn kLogTable[] = {
   {"cut_depth", "m", "-", "kerf depth along the feed direction", "", [](log_detail::In i) { return i.x.cut.depth; }},
   {"engaged", "-", "-", "blade removing wood this step", "0 no, 1 yes",
    [](log_detail::In i) { return i.x.cut.engaged ? 1.0 : 0.0; }},
+  {"x_est", "m", "E", "estimated CoM position, north (the truth when sensing is ideal)", "",
+   [](log_detail::In i) { return i.est.p_EB_E[0]; }},
+  {"y_est", "m", "E", "estimated CoM position, east", "", [](log_detail::In i) { return i.est.p_EB_E[1]; }},
+  {"z_est", "m", "E", "estimated CoM position, down", "", [](log_detail::In i) { return i.est.p_EB_E[2]; }},
+  {"vx_est", "m/s", "E", "estimated CoM velocity, north", "", [](log_detail::In i) { return i.est.v_EB_E[0]; }},
+  {"vy_est", "m/s", "E", "estimated CoM velocity, east", "", [](log_detail::In i) { return i.est.v_EB_E[1]; }},
+  {"vz_est", "m/s", "E", "estimated CoM velocity, down", "", [](log_detail::In i) { return i.est.v_EB_E[2]; }},
+  {"phi_est", "rad", "-", "estimated roll", "", [](log_detail::In i) { return log_detail::estEuler(i).phi; }},
+  {"theta_est", "rad", "-", "estimated pitch", "", [](log_detail::In i) { return log_detail::estEuler(i).theta; }},
+  {"psi_est", "rad", "-", "estimated yaw", "", [](log_detail::In i) { return log_detail::estEuler(i).psi; }},
+  {"p_est", "rad/s", "B", "body rate about X_B the inner loop read (bias removed, filtered)", "",
+   [](log_detail::In i) { return i.est.omega_B[0]; }},
+  {"q_est", "rad/s", "B", "body rate about Y_B the inner loop read", "", [](log_detail::In i) { return i.est.omega_B[1]; }},
+  {"r_est", "rad/s", "B", "body rate about Z_B the inner loop read", "", [](log_detail::In i) { return i.est.omega_B[2]; }},
+  {"bg_x", "rad/s", "B", "estimated gyro bias, X_B (0 without sensors)", "",
+   [](log_detail::In i) { return log_detail::gyroBias(i, 0); }},
+  {"bg_y", "rad/s", "B", "estimated gyro bias, Y_B", "", [](log_detail::In i) { return log_detail::gyroBias(i, 1); }},
+  {"bg_z", "rad/s", "B", "estimated gyro bias, Z_B", "", [](log_detail::In i) { return log_detail::gyroBias(i, 2); }},
+  {"ba_x", "m/s^2", "B", "estimated accelerometer bias, X_B (0 without sensors)", "",
+   [](log_detail::In i) { return log_detail::accelBias(i, 0); }},
+  {"ba_y", "m/s^2", "B", "estimated accelerometer bias, Y_B", "",
+   [](log_detail::In i) { return log_detail::accelBias(i, 1); }},
+  {"ba_z", "m/s^2", "B", "estimated accelerometer bias, Z_B", "",
+   [](log_detail::In i) { return log_detail::accelBias(i, 2); }},
+  {"saw_speed_esc", "rad/s", "-", "the saw ESC's speed reading (the true speed without sensors)", "",
+   [](log_detail::In i) { return i.sensed != nullptr ? i.sensed->saw_speed : i.x.saw_speed; }},
 };
 // clang-format on
 

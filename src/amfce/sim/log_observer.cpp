@@ -29,7 +29,8 @@ void LogObserver::begin(const Engine& engine) {
 void LogObserver::writeRow(const StepRecord& s) {
   const double t = s.engine.time();
   trueDisturbance(s, d_true_);
-  const LogInputs in{t, s.truth, s.euler, s.engine.forces(), branch_area_, s.mission, s.control, d_true_};
+  const LogInputs in{t,         s.truth,   s.euler, s.engine.forces(), branch_area_, s.mission, s.control,
+                     d_true_,   s.estimate, s.sensed};
   fillLogRow(row_, in);
   sink_->row(row_);
   next_ += period_;

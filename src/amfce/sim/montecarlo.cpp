@@ -259,7 +259,12 @@ RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const R
   GustWrench gust(s, truth);
   NoisyEstimator est(s);
   sim.engine().setExternalWrench(&gust);
-  sim.setEstimator(&est);
+  // With the vehicle's own sensors (sensing.profile rtk or mocap) their noise, seeded per run,
+  // replaces the white noise on the truth; with ideal sensing the sampled white noise applies.
+  if (cfg.plant.sensing.profileKind() == SensingProfile::Ideal)
+    sim.setEstimator(&est);
+  else
+    sim.setSeed(s.noise_seed);
   sim.setFaults(faults, &gust);
   return sim.run();
 }

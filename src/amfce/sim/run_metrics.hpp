@@ -21,6 +21,15 @@ struct CutMetrics {
   double max_pos_dev_m = 0.0;           // from the position reference
 };
 
+/// Rms error of the estimate the controller read against the truth, over one phase.
+struct EstimationPhase {
+  double pos_rms_m = 0.0, vel_rms_mps = 0.0, att_rms_deg = 0.0, rate_rms_dps = 0.0;
+  long samples = 0;
+};
+struct EstimationMetrics {
+  EstimationPhase overall, free_flight, cutting, recovery;  // airborne phases, as PhaseMetrics
+};
+
 struct RunMetrics {
   RunStatus status = RunStatus::Completed;
   std::string reason;
@@ -28,6 +37,7 @@ struct RunMetrics {
   double wall_time_s = 0.0;
   PhaseMetrics overall, free_flight, cutting, recovery;
   CutMetrics cut;
+  EstimationMetrics estimation;
   double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays below 2 cm
   double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
   double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps

@@ -54,6 +54,10 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
       end_(cfg.simulation, timeLimit(cfg, mission_)),
       log_(cfg.simulation.log_rate) {
   plant_.reset(start_, RotorVec::Zero());
+  if (cfg.plant.sensing.profileKind() != SensingProfile::Ideal) {
+    sensed_ = std::make_unique<SensedEstimator>(cfg.plant.sensing, *engine_, cfg.plant.environment.gravity);
+    estimator_ = sensed_.get();
+  }
 }
 
 Simulation::~Simulation() = default;
@@ -96,6 +100,7 @@ void Simulation::begin() {
   steps_ = 0;
   end_state_ = RunEnd{};
   metrics_.begin(plant_);
+  estimation_.begin(plant_);
   end_.begin(plant_);
   log_.begin(plant_);
   for (StepObserver* o : observers_) o->begin(plant_);
@@ -143,8 +148,9 @@ bool Simulation::advance() {
 
   const Mat3 R1 = truth.q_EB.toRotationMatrix();
   const Euler e1 = eulerFromRotation(R1);  // = eulerFromQuaternion(truth.q_EB)
-  const StepRecord rec{plant_, ps, body0, est, mo, co, R1, e1, dt_ctrl_};
+  const StepRecord rec{plant_, ps, body0, est, active_estimator_->sensed(), mo, co, R1, e1, dt_ctrl_};
   if (metrics_.observe(rec, end_state_)) return stop();
+  estimation_.observe(rec, end_state_);
   if (end_.observe(rec, end_state_)) return stop();
   if (log_.observe(rec, end_state_)) return stop();
   for (StepObserver* o : observers_)
@@ -169,6 +175,7 @@ RunMetrics Simulation::metrics() const {
   M.status = end_state_.status;
   M.reason = end_state_.reason;
   metrics_.fill(M, plant_.state().cut);
+  M.estimation = estimation_.result();
   M.control_steps = steps_;
   M.sim_time_s = plant_.time();
   if (wall_s_ >= 0.0)

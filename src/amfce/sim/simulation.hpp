@@ -14,6 +14,9 @@
 #include "amfce/model/plant.hpp"
 #include "amfce/sim/config.hpp"
 #include "amfce/sim/end_conditions.hpp"
+#include "amfce/sim/estimation_observer.hpp"
+#include "amfce/sim/estimator.hpp"
+#include "amfce/sim/sensed_estimator.hpp"
 #include "amfce/sim/fault_spec.hpp"
 #include "amfce/sim/log_columns.hpp"
 #include "amfce/sim/log_observer.hpp"
@@ -23,26 +26,6 @@
 #include "amfce/sim/step_observer.hpp"
 
 namespace amfce {
-
-/// The state estimate the controller reads. Perfect by default; noise and delay plug in here.
-class StateEstimator {
- public:
-  virtual ~StateEstimator() = default;
-  virtual void reset(const RigidBodyState& truth) = 0;
-  virtual const RigidBodyState& estimate(double t, const RigidBodyState& truth) = 0;
-};
-
-class PerfectEstimator final : public StateEstimator {
- public:
-  void reset(const RigidBodyState& truth) override { s_ = truth; }
-  const RigidBodyState& estimate(double, const RigidBodyState& truth) override {
-    s_ = truth;
-    return s_;
-  }
-
- private:
-  RigidBodyState s_{};
-};
 
 /// What step() reports.
 struct StepResult {
@@ -69,7 +52,14 @@ class Simulation {
   // Set-up. The estimator and the faults take effect at the start of a run (the first step,
   // reset() or run()); the log sink and added observers from the next step on.
   void setLogSink(LogSink* sink) { log_.setSink(sink); }
+  /// The estimator the controller reads. The default follows sensing.profile: the truth for
+  /// `ideal`, the vehicle's sensors and Kalman filter (SensedEstimator) for `rtk` and `mocap`.
   void setEstimator(StateEstimator* est) { estimator_ = est; }
+  /// Seed of the default estimator's sensor noise (0 unless set); a run with the same seed
+  /// repeats exactly.
+  void setSeed(std::uint64_t seed) {
+    if (sensed_) sensed_->setSeed(seed);
+  }
   Engine& engine() { return *engine_; }
   const Engine& engine() const { return *engine_; }
   /// Faults to inject (sim/fault_spec.hpp, run by sim/faults.hpp). They act on the engine
@@ -137,12 +127,14 @@ class Simulation {
   int n_ctrl_;      // engine steps per control step
   double dt_ctrl_;  // s
   PerfectEstimator perfect_;
+  std::unique_ptr<SensedEstimator> sensed_;  // built when sensing.profile is not ideal
   StateEstimator* estimator_ = &perfect_;
   std::vector<FaultSpec> faults_;
   const ExternalWrenchSource* other_wrench_ = nullptr;
   std::unique_ptr<FaultInjector> injector_;
 
   MetricsObserver metrics_;
+  EstimationObserver estimation_;
   EndConditions end_;
   LogObserver log_;
   std::vector<StepObserver*> observers_;

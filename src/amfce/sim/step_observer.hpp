@@ -8,6 +8,7 @@
 #include "amfce/control/controller.hpp"
 #include "amfce/core/math.hpp"
 #include "amfce/model/engine.hpp"
+#include "amfce/sensing/pipeline.hpp"
 #include "amfce/sim/mission.hpp"
 #include "amfce/sim/run_metrics.hpp"
 
@@ -20,6 +21,7 @@ struct StepRecord {
   const PlantState& truth;         // engine.state()
   const RigidBodyState& body0;     // the true rigid-body state before the period
   const RigidBodyState& estimate;  // what the estimator gave this step (unused when the step was dropped)
+  const EstimatedState* sensed;    // the sensing layer's full estimate; null without sensors
   const MissionOutput& mission;    // reference, mode, saw command and phase of this period
   const ControlOutput& control;    // the command applied (the previous one when the step was dropped)
   const Mat3& R_EB;                // truth.body.q_EB as a rotation matrix

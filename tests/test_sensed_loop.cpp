@@ -12,11 +12,11 @@
 namespace amfce {
 namespace {
 
-Setup setupOf(const std::string& scenario, const std::string& sensing) {
+amfce::Setup setupOf(const std::string& scenario, const std::string& sensing) {
   SetupRequest req;
   req.scenario = scenario;
   req.sensing = sensing;
-  Setup s;
+  amfce::Setup s;
   const auto errors = resolveSetup(req, s);
   EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
   return s;
@@ -29,7 +29,7 @@ class RowSink final : public LogSink {
   std::vector<LogRow> rows;
 };
 
-RunMetrics fly(const Setup& s, std::uint64_t seed, RowSink* sink = nullptr) {
+RunMetrics fly(const amfce::Setup& s, std::uint64_t seed, RowSink* sink = nullptr) {
   NdoNftsmController ctl(s.config.controller, s.config.plant);
   Simulation sim(s.config, s.config.truth(), s.scenario.mission, ctl);
   sim.setSeed(seed);
@@ -38,7 +38,7 @@ RunMetrics fly(const Setup& s, std::uint64_t seed, RowSink* sink = nullptr) {
 }
 
 TEST(SensedLoop, IdealProfileReadsTheTruthExactly) {
-  const Setup s = setupOf("hover", "ideal");
+  const amfce::Setup s = setupOf("hover", "ideal");
   const RunMetrics m = fly(s, 0);
   ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
   EXPECT_EQ(m.estimation.overall.pos_rms_m, 0.0);
@@ -48,7 +48,7 @@ TEST(SensedLoop, IdealProfileReadsTheTruthExactly) {
 }
 
 TEST(SensedLoop, RtkHoverFliesOnTheEstimateWithCentimetreErrors) {
-  const Setup s = setupOf("hover", "rtk");
+  const amfce::Setup s = setupOf("hover", "rtk");
   RowSink sink;
   const RunMetrics m = fly(s, 5, &sink);
   ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
@@ -83,7 +83,7 @@ TEST(SensedLoop, MocapIsTighterThanRtk) {
 }
 
 TEST(SensedLoop, TheSeedRepeatsAndChangesTheSensorNoise) {
-  const Setup s = setupOf("hover", "rtk");
+  const amfce::Setup s = setupOf("hover", "rtk");
   const RunMetrics a = fly(s, 7), b = fly(s, 7), c = fly(s, 8);
   EXPECT_EQ(a.estimation.overall.pos_rms_m, b.estimation.overall.pos_rms_m);
   EXPECT_EQ(a.free_flight.pos_rms_m, b.free_flight.pos_rms_m);
@@ -94,7 +94,7 @@ TEST(SensedLoop, BadProfileIsOneLineNamingTheKey) {
   SetupRequest req;
   req.scenario = "hover";
   req.sensing = "gps";
-  Setup s;
+  amfce::Setup s;
   const auto errors = resolveSetup(req, s);
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_NE(errors[0].find("--sensing"), std::string::npos) << errors[0];

@@ -22,14 +22,16 @@ struct Flight {
   double at(std::size_t row, const char* name) const { return log.rows()[row][col.at(name)]; }
 };
 
-/// Resolves `scenario` as `amfce run` does, flies it with `controller` and logs at `log_rate`.
+/// Resolves `scenario` as `amfce run` does (with the `--set` overrides `sets`), flies it with
+/// `controller` on `engine` and logs at `log_rate`.
 inline Flight fly(const std::string& scenario, const std::string& controller = "ndo_nftsm",
                   const std::string& preset = "default", double log_rate = 1000.0,
-                  const std::string& engine = "native") {
+                  const std::string& engine = "native", const std::vector<std::string>& sets = {}) {
   SetupRequest req;
   req.scenario = scenario;
   req.preset = preset;
   req.sets = {"simulation.log_rate=" + std::to_string(log_rate)};
+  req.sets.insert(req.sets.end(), sets.begin(), sets.end());
   Setup s;
   const auto errors = resolveSetup(req, s);
   EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);

@@ -200,3 +200,101 @@ TEST(PlantModel, AppliedAndGravityContactTermsMakeTheWholeWrench) {
     EXPECT_TRUE(cosim.force_B.allFinite());
   }
 }
+
+// The physical kerf (docs/model.md "The physical kerf"): out of the blade's plane (e_z) and along
+// the feed it is the universal joint; in the plane across the feed it has no spring at all, only
+// friction mu N tanh(v_l / v_s) with N the roof/floor and bottom loads.
+TEST(CutModel, PhysicalKerfHoldsOutOfPlaneAndOnlyRubsInIt) {
+  PlantParams p;
+  p.contact.kerf_model = "physical";
+  const Airframe af = makeAirframe(p);
+  const CutModel cut(p, af);
+  const KerfHold& k = cut.kerfHold();
+  ASSERT_TRUE(k.physical);
+  const Vec3 n = Vec3::UnitX(), l = Vec3::UnitY(), still = Vec3::Zero();
+  // Out of plane and along the feed: the universal joint's stiffness, both ways vertically.
+  for (const Vec3& e : {Vec3(0, 0, 2e-3), Vec3(0, 0, -2e-3), Vec3(1e-3, 0, 0), Vec3(-1e-3, 0, 0), Vec3(1e-3, 0, -5e-4)})
+    EXPECT_NEAR((k.physicalE(e, still, n) - k.universalJointE(e, still, n)).norm(), 0.0, 1e-12);
+  // Across the feed in the plane: no spring, whatever the offset.
+  EXPECT_EQ(k.physicalE(Vec3(0, 0.01, 0), still, n).norm(), 0.0);
+  EXPECT_EQ(k.physicalE(Vec3(1e-3, 0.01, 0), still, n).dot(l), 0.0);
+  // Sliding sideways far above the slip speed under a 20 N floor and 10 N bottom load: mu N.
+  const Vec3 e(5e-4, 0.0, -1e-3);  // 10 N bottom, 20 N floor
+  const double N = k.stiffness * 5e-4 + k.stiffness * 1e-3;
+  const Vec3 F = k.physicalE(e, Vec3(0, 100 * k.slip_speed, 0), n);
+  EXPECT_NEAR(F.dot(l), -p.contact.kerf_friction * N, 1e-9 * N);
+  EXPECT_NEAR(k.physicalE(e, Vec3(0, -100 * k.slip_speed, 0), n).dot(l), p.contact.kerf_friction * N, 1e-9 * N);
+  // In the viscous band: the closed form, tanh.
+  EXPECT_NEAR(k.physicalE(e, Vec3(0, 0.5 * k.slip_speed, 0), n).dot(l), -p.contact.kerf_friction * N * std::tanh(0.5), 1e-12 * N);
+  // No load, no friction: the tip behind the bottom and centred in the slot slides freely.
+  EXPECT_EQ(k.physicalE(Vec3(-1e-3, 0, 0), Vec3(0, 1.0, 0), n).norm(), 0.0);
+  // Along the feed there is no friction: sliding along it under load, only the bottom's spring-damper.
+  const Vec3 G = k.physicalE(e, Vec3(0.01, 0, 0), n);
+  EXPECT_EQ(G.y(), 0.0);
+  EXPECT_NEAR(G.x(), -(k.stiffness * 5e-4 + k.damping * 0.01), 1e-12);
+}
+
+// A point mass of the tip's effective mass (1.28 kg) pressed into the floor (10 N) and the
+// bottom (5 N) and pushed sideways, RK4 at the plant's 1 ms: below mu N it creeps at the viscous
+// band's terminal speed v_s atanh(F / (mu N)), never faster than v_s; above mu N it slides,
+// accelerating at (F - mu N) / m.
+TEST(CutModel, PhysicalKerfSticksBelowMuNAndSlidesAboveIt) {
+  PlantParams p;
+  p.contact.kerf_model = "physical";
+  const Airframe af = makeAirframe(p);
+  const CutModel cut(p, af);
+  const KerfHold& k = cut.kerfHold();
+  const double m = 1.28, h = 1e-3, mu = p.contact.kerf_friction, vs = k.slip_speed;
+  const double F_down = 10.0, F_feed = 5.0, N = F_down + F_feed;
+  const Vec3 n = Vec3::UnitX();
+  auto run = [&](double F_lat, double T, double& v_end, double& y_end) {
+    const Vec3 F_ext(F_feed, F_lat, -F_down);  // pushes along the feed, sideways and onto the floor
+    Vec3 e(F_feed / k.stiffness, 0.0, -F_down / k.stiffness), v = Vec3::Zero();  // settled on the loads
+    auto acc = [&](const Vec3& ee, const Vec3& vv) -> Vec3 { return (k.physicalE(ee, vv, n) + F_ext) / m; };
+    for (int i = 0; i < static_cast<int>(std::lround(T / h)); ++i) {
+      const Vec3 a1 = acc(e, v), v1 = v;
+      const Vec3 a2 = acc(e + 0.5 * h * v1, v + 0.5 * h * a1), v2 = v + 0.5 * h * a1;
+      const Vec3 a3 = acc(e + 0.5 * h * v2, v + 0.5 * h * a2), v3 = v + 0.5 * h * a2;
+      const Vec3 a4 = acc(e + h * v3, v + h * a3), v4 = v + h * a3;
+      e += (h / 6.0) * (v1 + 2.0 * v2 + 2.0 * v3 + v4);
+      v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+      // Out of the plane and along the feed the tip stays where its loads put it.
+      EXPECT_NEAR(e.z(), -F_down / k.stiffness, 1e-6);
+      EXPECT_NEAR(e.x(), F_feed / k.stiffness, 1e-6);
+    }
+    v_end = v.y();
+    y_end = e.y();
+  };
+  double v = 0.0, y = 0.0;
+  run(0.5 * mu * N, 2.0, v, y);  // below mu N: the creep of the regularisation, no more
+  EXPECT_NEAR(v, vs * std::atanh(0.5), 1e-4 * vs);
+  EXPECT_LT(v, vs);
+  EXPECT_LT(y, 2.0 * vs);  // 2 s below v_s
+  run(2.0 * mu * N, 1.0, v, y);  // above: slides, (F - mu N) / m, less the band's first v_s
+  const double a = (2.0 * mu * N - mu * N) / m;
+  EXPECT_NEAR(v, a * 1.0, 0.02 * a);
+  EXPECT_GT(y, 0.45 * a);
+}
+
+// contact.kerf_model picks the law: by default the universal joint, bit for bit.
+TEST(CutModel, KerfModelSelectsTheLaw) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  PlantParams p;
+  const Airframe af = makeAirframe(p);
+  const CutModel uj(p, af);
+  EXPECT_EQ(p.contact.kerf_model, "universal_joint");
+  EXPECT_FALSE(uj.kerfHold().physical);
+  p.contact.kerf_model = "physical";
+  const CutModel ph(p, af);
+  const CutState cs = kerfAt(p, -2.0);
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 p_T = cs.entry_point_E + 2e-3 * Vec3(U(rng), U(rng), U(rng));
+    const Vec3 v_T(U(rng), U(rng), U(rng));
+    const Vec3 e = p_T - uj.anchorE(cs);
+    const Vec3 a = uj.kerfForceE(cs, p_T, v_T), b = uj.kerfHold().universalJointE(e, v_T, cs.feed_dir_E);
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(a[j], b[j]);
+    const Vec3 c = ph.kerfForceE(cs, p_T, v_T), d = ph.kerfHold().physicalE(e, v_T, cs.feed_dir_E);
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(c[j], d[j]);
+  }
+}

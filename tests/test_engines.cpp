@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -223,6 +224,78 @@ TEST(Engines, CutThroughOnBothWithThePivotAtTheTip) {
     EXPECT_LT((centre - af.saw_tip_B).norm(), 0.125 * af.saw_tip_B.norm());
     EXPECT_GT((free_centre - af.saw_tip_B).norm(), 0.75 * af.saw_tip_B.norm());
   }
+}
+
+/// The saw tip in the kerf, from the log: its largest lateral slip (m, across the feed in the
+/// blade's plane, from where it entered) and the largest lateral contact force (N) there.
+struct KerfSlip {
+  double slip = 0.0, force = 0.0;
+};
+KerfSlip kerfSlip(const Flight& f, const Vec3& tip_B, const Vec3& base_E) {
+  KerfSlip k;
+  bool in = false;
+  Vec3 p0 = Vec3::Zero(), l = Vec3::Zero();
+  for (std::size_t i = 0; i < f.log.rows().size(); ++i) {
+    if (f.at(i, "contact") != 1.0) continue;
+    const Euler e{f.at(i, "phi"), f.at(i, "theta"), f.at(i, "psi")};
+    const Vec3 p_T = Vec3(f.at(i, "x"), f.at(i, "y"), f.at(i, "z")) + rotationFromEuler(e) * tip_B;
+    if (!in) {
+      in = true;
+      p0 = p_T;
+      const Vec3 n = Vec3(base_E.x() - p_T.x(), base_E.y() - p_T.y(), 0.0).normalized();  // the feed
+      l = Vec3(-n.y(), n.x(), 0.0);
+    }
+    k.slip = std::max(k.slip, std::fabs((p_T - p0).dot(l)));
+    k.force = std::max(k.force, std::fabs(Vec3(f.at(i, "Fc_x"), f.at(i, "Fc_y"), f.at(i, "Fc_z")).dot(l)));
+  }
+  return k;
+}
+
+// The physical kerf (contact.kerf_model: physical, docs/model.md): held only out of the blade's
+// plane, friction in it. The cut goes through on both engines (MuJoCo: roof, floor and bottom
+// contacts, the friction applied by the engine from their normal load) with the same removal
+// time within 10 % and the same lateral tip motion (docs/engines.md).
+TEST(Engines, CutThroughOnBothWithThePhysicalKerf) {
+  const std::vector<std::string> sets = {"contact.kerf_model=physical"};
+  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native", sets);
+  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "mujoco", sets);
+  const CutMetrics &ca = a.metrics.cut, &cb = b.metrics.cut;
+  const PlantParams truth = resolveCutTruth();
+  const Airframe af = makeAirframe(truth);
+  const Vec3 base(truth.branch.base.x(), truth.branch.base.y(), 0.0);
+  const KerfSlip ka = kerfSlip(a, af.saw_tip_B, base), kb = kerfSlip(b, af.saw_tip_B, base);
+  std::printf("physical kerf native / mujoco: duration %.3f / %.3f s, roll/pitch %.3f / %.3f deg, lateral slip "
+              "%.2f / %.2f mm, lateral force %.2f / %.2f N\n",
+              ca.duration_s, cb.duration_s, ca.max_roll_pitch_dev_deg, cb.max_roll_pitch_dev_deg, 1e3 * ka.slip,
+              1e3 * kb.slip, ka.force, kb.force);
+  ASSERT_TRUE(ca.completed) << a.metrics.reason;
+  ASSERT_TRUE(cb.completed) << b.metrics.reason;
+  EXPECT_NEAR(cb.duration_s, ca.duration_s, 0.1 * ca.duration_s);
+  // Friction alone carries the lateral load, the same on both (measured 5.53 / 5.23 N at most);
+  // the tip creeps in the friction's viscous band (measured 5.2 / 18.4 mm), bounded by the 3 cm
+  // branch's radius plus 1 cm, well inside MuJoCo's slot boxes (5 cm each side).
+  EXPECT_NEAR(kb.force, ka.force, 0.15 * ka.force);
+  for (const KerfSlip* k : {&ka, &kb}) {
+    EXPECT_GT(k->slip, 0.0);
+    EXPECT_LT(k->slip, 0.5 * truth.branch.diameter + 0.01);
+  }
+}
+
+// contact.kerf_model: universal_joint is the kerf as it was: the physical law's parameters do
+// not reach it, the flight is the same bit for bit.
+TEST(Engines, UniversalJointKerfIgnoresTheFrictionParameters) {
+  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native", {"contact.kerf_model=universal_joint"});
+  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "native",
+                       {"contact.kerf_model=universal_joint", "contact.kerf_friction=0.9", "contact.kerf_slip_speed=1"});
+  ASSERT_TRUE(a.metrics.cut.completed);
+  EXPECT_EQ(a.metrics.cut.duration_s, b.metrics.cut.duration_s);
+  EXPECT_EQ(a.metrics.cut.max_roll_pitch_dev_deg, b.metrics.cut.max_roll_pitch_dev_deg);
+  EXPECT_EQ(a.metrics.cut.max_pos_dev_m, b.metrics.cut.max_pos_dev_m);
+  ASSERT_EQ(a.log.rows().size(), b.log.rows().size());
+  std::size_t differing = 0;  // bit for bit (NaN columns included)
+  for (std::size_t i = 0; i < a.log.rows().size(); ++i)
+    differing += std::memcmp(a.log.rows()[i].data(), b.log.rows()[i].data(), sizeof(a.log.rows()[i])) != 0;
+  EXPECT_EQ(differing, 0u);
 }
 
 TEST(Engines, TheCutThroughCrownFallsAwayInMuJoCo) {

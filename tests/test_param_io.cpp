@@ -441,6 +441,22 @@ TEST(ParamIo, ValidateRunsBoundsAndCrossFieldChecks) {
   EXPECT_EQ(problems[1].key, "ducts.speed_min");
 }
 
+// contact.kerf_model names one of the two holding laws; anything else is one problem naming the
+// key, the value and the rule.
+TEST(ParamIo, KerfModelMustNameALaw) {
+  PlantParams p;
+  ASSERT_TRUE(applyText("contact: {kerf_model: physical}", p).empty());
+  std::vector<Problem> problems;
+  amfce::validate(p, problems);
+  EXPECT_TRUE(problems.empty()) << describe(problems);
+  ASSERT_TRUE(applyText("contact: {kerf_model: hinge}", p).empty());
+  amfce::validate(p, problems);
+  ASSERT_EQ(problems.size(), 1u) << describe(problems);
+  EXPECT_EQ(problems[0].key, "contact.kerf_model");
+  EXPECT_EQ(problems[0].value, "\"hinge\"");
+  EXPECT_EQ(problems[0].rule, "must be one of universal_joint, physical");
+}
+
 TEST(ParamIo, ValidateNestedStructsGetPrefixedKeys) {
   LocalConfig c;
   std::vector<Problem> problems;

@@ -15,6 +15,9 @@ double segmentArea(double rho, double c) {
 CutModel::CutModel(const PlantParams& p, const Airframe& af) : sp_(p.saw), br_(p.branch), ct_(p.contact) {
   hold_.stiffness = ct_.stiffness;
   hold_.damping = ct_.damping;
+  ct_.kerfModelKind(hold_.physical);
+  hold_.friction = ct_.kerf_friction;
+  hold_.slip_speed = ct_.kerf_slip_speed;
   rho_b_ = 0.5 * br_.diameter;
   total_area_ = kPi * rho_b_ * rho_b_;
   reach_ = (af.saw_tip_B.norm() + 0.5 * br_.diameter) * (1.0 + 1e-6) + 1e-6;

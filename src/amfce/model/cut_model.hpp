@@ -27,16 +27,26 @@ struct SawTorques {
 enum class CutEvent : std::uint8_t { None = 0, EnteredKerf = 1, LeftKerf = 2 };
 
 /// The kerf's holding law: the force of the kerf on the saw tip while it is in the cut
-/// (Section 2.6). The law in use is the paper's universal-joint idealisation: the tip is held at
-/// the kerf bottom by a spring-damper across the feed in every direction (laterally and
-/// vertically), and the kerf bottom pushes back along the feed, unilaterally. A second law (a
-/// physical kerf that holds the blade only out of its plane, with friction in it) is another
-/// member of this form, chosen in CutModel::kerfForceE; the cut advance reads only the feed
-/// stiffness of the kerf bottom, which every law shares.
+/// (Section 2.6, docs/model.md "The kerf"). Two laws, chosen by contact.kerf_model:
+/// - universal joint (the paper's idealisation): the tip is held at the kerf bottom by a
+///   spring-damper across the feed in every direction (laterally and vertically);
+/// - physical: the slot holds the blade only out of its plane (its roof and floor, along the
+///   slot's normal e_z, bilateral spring-damper); in the plane, across the feed, only Coulomb
+///   friction, regularised, with the normal load of the roof, the floor and the bottom.
+/// In both the kerf bottom pushes back along the feed, unilaterally; the cut advance reads only
+/// its feed stiffness, which both laws share.
 struct KerfHold {
-  double stiffness = 0.0;  // N/m, contact.stiffness
-  double damping = 0.0;    // N s/m, contact.damping
+  double stiffness = 0.0;   // N/m, contact.stiffness
+  double damping = 0.0;     // N s/m, contact.damping
+  bool physical = false;    // contact.kerf_model == "physical"
+  double friction = 0.0;    // -, contact.kerf_friction (Coulomb, the blade on the kerf walls)
+  double slip_speed = 1.0;  // m/s, contact.kerf_slip_speed (the friction's regularisation)
 
+  /// The kerf bottom's unilateral push (N, >= 0, along -n) for the tip e_f (m) beyond it at feed
+  /// speed v_f (m/s).
+  double bottomForce(double e_f, double v_f) const {
+    return e_f > 0.0 ? std::max(0.0, stiffness * e_f + damping * v_f) : 0.0;
+  }
   /// Universal joint: force on the tip (N, E) for the tip's offset `e` (m, E) from the kerf
   /// bottom's anchor, its velocity v_T (m/s, E) and the feed direction n (unit, E).
   Vec3 universalJointE(const Vec3& e, const Vec3& v_T, const Vec3& n) const {
@@ -45,6 +55,25 @@ struct KerfHold {
     Vec3 F_E = -stiffness * e_perp - damping * v_perp;  // across the feed: held
     if (e_f > 0.0) F_E -= std::max(0.0, stiffness * e_f + damping * v_f) * n;  // the kerf bottom
     return F_E;
+  }
+  /// Physical kerf: force on the tip (N, E), same arguments, n horizontal. With the slot's normal
+  /// e_z and its lateral direction l = e_z x n (in the blade's plane, across the feed):
+  ///   F_z = -(k e_z + c v_z)                    roof and floor, bilateral
+  ///   F_b = max(0, k e_f + c v_f) if e_f > 0    the kerf bottom, unilateral
+  ///   F_l = -mu (|F_z| + F_b) tanh(v_l / v_s)   Coulomb friction, regularised
+  ///   F = F_z e_z - F_b n + F_l l.
+  Vec3 physicalE(const Vec3& e, const Vec3& v_T, const Vec3& n) const {
+    const Vec3 l(-n.y(), n.x(), 0.0);  // e_z x n
+    const double F_z = -(stiffness * e.z() + damping * v_T.z());
+    const double F_b = bottomForce(e.dot(n), v_T.dot(n));
+    return Vec3(0.0, 0.0, F_z) - F_b * n + lateralFriction(std::fabs(F_z) + F_b, v_T.dot(l)) * l;
+  }
+  /// N: the regularised Coulomb friction along l for the normal load N (N >= 0) and the tip's
+  /// lateral speed v_l (m/s): -mu N tanh(v_l / v_s); below v_s a viscous band of slope mu N / v_s.
+  double lateralFriction(double N, double v_l) const { return -friction * N * std::tanh(v_l / slip_speed); }
+  /// The law in use.
+  Vec3 forceE(const Vec3& e, const Vec3& v_T, const Vec3& n) const {
+    return physical ? physicalE(e, v_T, n) : universalJointE(e, v_T, n);
   }
 };
 
@@ -112,7 +141,7 @@ class CutModel {
   }
   /// The kerf's force on the tip (N, E) by the holding law (KerfHold).
   Vec3 kerfForceE(const CutState& cs, const Vec3& p_T, const Vec3& v_T) const {
-    return hold_.universalJointE(p_T - anchorE(cs), v_T, cs.feed_dir_E);
+    return hold_.forceE(p_T - anchorE(cs), v_T, cs.feed_dir_E);
   }
   /// The bark's force on the tip (N, E): unilateral, normal, from the branch axis outwards.
   Vec3 barkForceE(const Vec3& p_T, const Vec3& v_T) const {

@@ -34,6 +34,7 @@ void PlantParams::check(ProblemList& p) const {
   rotors.check(p, "rotors.");
   ducts.check(p, "ducts.");
   saw.check(p, "saw.");
+  contact.check(p, "contact.");
   sensing.check(p, "sensing.");
   // Hover must be possible: 4 C_T w_max^2 > m g.
   const double max_lift = 4.0 * rotors.thrust_coefficient * rotors.speed_max * rotors.speed_max;

@@ -124,6 +124,13 @@ struct ContactParams {
   double engage_force = 2.0;       // N, feed force at which the blade cuts at full power (linear below)
   double release_distance = 0.01;  // m, the tip leaves the kerf when pulled back this far out of the bark
                                    //  (the 0.2 m disc is still in the slot of a 3 cm branch until then)
+  // The kerf's holding law (Section 2.6, docs/model.md "The kerf"): "universal_joint" (the
+  // paper's idealisation, the tip held across the feed in every direction) or "physical" (the slot
+  // holds the blade only out of its plane; in it, across the feed, only Coulomb friction).
+  std::string kerf_model = "universal_joint";
+  double kerf_friction = 0.35;     // -, Coulomb coefficient of the blade on the kerf walls: wood on
+                                   //  steel, dry, 0.2-0.6 (Engineering ToolBox, friction coefficients)
+  double kerf_slip_speed = 0.005;  // m/s, the friction's regularisation: tanh(v / kerf_slip_speed)
 
   template <class V>
   void visit(V& v) {
@@ -131,8 +138,21 @@ struct ContactParams {
     v.field("damping", damping, {nonNegative(), "N s/m", "assumption"});
     v.field("engage_force", engage_force, {nonNegative(), "N", "assumption"});
     v.field("release_distance", release_distance, {positive(), "m", "assumption"});
+    v.field("kerf_model", kerf_model, {finite(), "", "universal_joint | physical"});
+    v.field("kerf_friction", kerf_friction, {nonNegative(), "-", "literature: wood on dry steel, 0.2-0.6"});
+    v.field("kerf_slip_speed", kerf_slip_speed, {positive(), "m/s", "assumption"});
   }
-  void check(ProblemList&, const std::string&) const {}
+  /// The holding law named by kerf_model; false when it names none.
+  bool kerfModelKind(bool& physical) const {
+    if (kerf_model == "universal_joint") { physical = false; return true; }
+    if (kerf_model == "physical") { physical = true; return true; }
+    return false;
+  }
+  void check(ProblemList& p, const std::string& prefix) const {
+    bool physical = false;
+    if (!kerfModelKind(physical))
+      p.add({prefix + "kerf_model", "\"" + kerf_model + "\"", "must be one of universal_joint, physical"});
+  }
 };
 
 struct GroundParams {

@@ -89,7 +89,8 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
     // the contact, which therefore does not damp the tip's following of the advancing bottom. Its
     // boxes collide only with the saw tip and only while the blade is in the kerf: the bottom
     // ahead of the tip (unilateral along the feed), the roof and floor of the slot and its two
-    // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf.
+    // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf; the
+    // physical kerf's lateral friction is applied by the engine (MujocoEngine::applyKerfFriction).
     {
       const double r = 0.5 * p.saw.kerf, a = 0.005, L = o.kerf_slot_length;
       const std::string kc = " contype=\"" + std::to_string(kBitKerf) + "\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
@@ -101,10 +102,14 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
                            Vec3(-0.5 * L, r + a, 0), Vec3(-0.5 * L, -r - a, 0)};
       const Vec3 size[5] = {Vec3(a, 0.05, 0.05), Vec3(0.5 * L + 2 * a, 0.05, a), Vec3(0.5 * L + 2 * a, 0.05, a),
                             Vec3(0.5 * L + 2 * a, a, r), Vec3(0.5 * L + 2 * a, a, r)};
+      // The physical kerf (contact.kerf_model) has no sides: its two side boxes are kept, inert.
+      bool physical = false;
+      p.contact.kerfModelKind(physical);
+      const std::string inert = " contype=\"0\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
       for (int k = 0; k < 5; ++k) {
             // The bottom's solref wins the mix with the tip's (solmix), the walls take the tip's.
         x += "      <geom name=\"" + std::string(kKerfGeoms[k]) + "\" type=\"box\" pos=\"" + vec(pos[k]) + "\" size=\"" +
-             vec(size[k]) + "\"" + kc + (k == 0 ? " solref=\"" + solref_feed + "\" solmix=\"1e6\"" : " solref=\"" + solref + "\"") +
+             vec(size[k]) + "\"" + (physical && k >= 3 ? inert : kc) + (k == 0 ? " solref=\"" + solref_feed + "\" solmix=\"1e6\"" : " solref=\"" + solref + "\"") +
              "/>\n";
       }
       x += "    </body>\n";

@@ -197,6 +197,7 @@ void MujocoEngine::readContacts() {
         readout_.feed_force = std::max(0.0, f6[0]);
         readout_.feed_penetration = std::max(readout_.feed_penetration, -c.dist);
       }
+      if (other == kerf_geom_[0] || other == kerf_geom_[1] || other == kerf_geom_[2]) readout_.kerf_normal += std::max(0.0, f6[0]);
       if (other == stem_geom_) readout_.bark = true;
     } else {
       const Vec3 F_B = R_BE * fromWorld(f_W);
@@ -205,7 +206,9 @@ void MujocoEngine::readContacts() {
       ground.torque_B += r_B.cross(F_B);
     }
   }
+  readout_.kerf_friction_E = kerf_friction_E_;
   readout_.tip_force_E = fromWorld(tip_W);
+  if (model_.cut.kerfHold().physical) readout_.tip_force_E += kerf_friction_E_;
   const Vec3 tip_B = model_.airframe.saw_tip_B;
   ForceBreakdown& F = data_.forces;
   F.contact_force_E = readout_.tip_force_E;
@@ -225,6 +228,7 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
       d_->xfrc_applied[6 * body_ + k] = F_W[k];
       d_->xfrc_applied[6 * body_ + 3 + k] = T_W[k];
     }
+    applyKerfFriction();
     // mj_step's work, split so that the contacts are read where the native breakdown is: the
     // forward dynamics at the substep's start (the RK4 stages would leave the last stage's
     // constraint forces behind), then the integrator.
@@ -255,6 +259,30 @@ PlantStatus MujocoEngine::step(const PlantInput& u) {
     updateCut();
   }
   return PlantStatus::Ok;
+}
+
+void MujocoEngine::applyKerfFriction() {
+  // The physical kerf's lateral Coulomb friction (KerfHold::lateralFriction), applied at the tip
+  // through xfrc_applied: MuJoCo's roof, floor and bottom carry the normal load (the last
+  // substep's), the shared law gives the friction for the tip's lateral speed at the substep's
+  // start, held over the substep.
+  kerf_friction_E_ = Vec3::Zero();
+  const CutState& cs = data_.x.cut;
+  const KerfHold& hold = model_.cut.kerfHold();
+  if (!hold.physical || cs.phase != ContactPhase::InKerf || data_.faults.faults.contact_lost) return;
+  const RigidBodyState& s = data_.x.body;
+  const Mat3 R_EB = s.q_EB.toRotationMatrix();
+  const Vec3& tip_B = model_.airframe.saw_tip_B;
+  const Vec3 r_E = R_EB * tip_B;
+  const Vec3 v_T = s.v_EB_E + R_EB * s.omega_B.cross(tip_B);
+  const Vec3& n = cs.feed_dir_E;
+  const Vec3 l(-n.y(), n.x(), 0.0);  // e_z x n, as KerfHold::physicalE
+  kerf_friction_E_ = hold.lateralFriction(readout_.kerf_normal, v_T.dot(l)) * l;
+  const Vec3 F_W = toWorld(kerf_friction_E_), T_W = toWorld(r_E.cross(kerf_friction_E_));
+  for (int k = 0; k < 3; ++k) {
+    d_->xfrc_applied[6 * body_ + k] += F_W[k];
+    d_->xfrc_applied[6 * body_ + 3 + k] += T_W[k];
+  }
 }
 
 void MujocoEngine::placeKerf() {

@@ -23,6 +23,8 @@ struct ContactReadout {
   Vec3 tip_force_E = Vec3::Zero();  // N, the branch's force on the vehicle at the saw tip (bark or kerf), in E
   double feed_force = 0.0;          // N, normal force of the kerf bottom on the tip
   double feed_penetration = 0.0;    // m, the tip's penetration into the kerf bottom
+  double kerf_normal = 0.0;         // N, the normal forces of the kerf's bottom, roof and floor on the tip
+  Vec3 kerf_friction_E = Vec3::Zero();  // N, E: the physical kerf's lateral friction on the tip (in tip_force_E)
   bool bark = false;                // the tip touches the bark
   int contacts = 0;                 // MuJoCo contacts this step
 };
@@ -63,6 +65,7 @@ class MujocoEngine final : public Engine {
   void readContacts();
   void updateCut();
   void placeKerf();
+  void applyKerfFriction();
   void setKerf(bool in_kerf);
   void releaseCrown();
   void breakBranch();
@@ -76,6 +79,7 @@ class MujocoEngine final : public Engine {
   int kerf_geom_[5] = {-1, -1, -1, -1, -1};
   int park_eq_ = -1, crown_qpos_ = -1, crown_dof_ = -1, kerf_qpos_ = -1, kerf_dof_ = -1;
   double kerf_speed_ = 0.0;  // m/s, the kerf bottom's advance along the feed
+  Vec3 kerf_friction_E_ = Vec3::Zero();  // N, E: the physical kerf's friction this substep
   double stem_size0_[3] = {0, 0, 0}, stem_pos0_[3] = {0, 0, 0}, stem_rbound0_ = 0.0;  // as compiled
   ContactReadout readout_{};
 };

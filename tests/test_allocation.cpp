@@ -1,4 +1,4 @@
-// Control allocation (eq 12-18, 31-33; PAPER_NOTES M4-M7, M11): closed forms, round trips,
+// Control allocation (eq 12-18, 31-33; errata M4-M7, M11): closed forms, round trips,
 // saturation priorities and the cutting-mode map.
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Per-channel building blocks of the controller: gains, msat, NFTSM law, discrete NDO.
-// Each test names the equation or claim it checks (paper Section 3, PAPER_NOTES 3-6).
+// Each test names the equation or claim it checks (paper Section 3, errata N3-6).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -35,7 +35,7 @@ std::vector<ChannelGains> allGains() {
 }
 
 // ---------------------------------------------------------------------------------------
-// Gains: reflection keys, Table 2, conditions of PAPER_NOTES 3.
+// Gains: reflection keys, Table 2, conditions of errata N3.
 
 struct KeyCollector {
   std::vector<std::string> keys;
@@ -135,7 +135,7 @@ TEST(Gains, DefaultE1MaxFollowsItsRule) {
   }
 }
 
-// PAPER_NOTES 3 conditions; Table 2 prints y.k2 = 2.1 > 2 (PAPER_NOTES 6).
+// errata N3 conditions; Table 2 prints y.k2 = 2.1 > 2 (errata N6).
 TEST(Gains, ConditionViolationsFlagPaperYk2AndPassDefaults) {
   const auto paper = gainConditionViolations(paperGains(), "", kDt);
   for (const auto& p : paper) std::printf("  paperGains violates: %s = %s: %s\n", p.key.c_str(), p.value.c_str(), p.rule.c_str());
@@ -185,7 +185,7 @@ TEST(Gains, ConditionViolationsFlagPaperYk2AndPassDefaults) {
 }
 
 // ---------------------------------------------------------------------------------------
-// msat (PAPER_NOTES 5).
+// msat (errata N5).
 
 struct MsatShape {
   double Delta, delta, alpha;
@@ -240,7 +240,7 @@ TEST(Msat, SafeForDegenerateParametersAndExtremeInputs) {
 }
 
 // ---------------------------------------------------------------------------------------
-// NFTSM law (PAPER_NOTES 3).
+// NFTSM law (errata N3).
 
 TEST(Nftsm, MatchesThePrintedFormulasInsideTheClamp) {
   for (const auto& g : allGains()) {
@@ -279,7 +279,7 @@ TEST(Nftsm, ErrorClampIsContinuousAndBoundsTheCommand) {
       EXPECT_EQ(law.evaluate(-1e6, -e2).e2_ddot_cmd, -at.e2_ddot_cmd);  // odd
     }
   }
-  // The printed law without a clamp: eta |e1|^k1 for a 3 m x-error (PAPER_NOTES 6: 4e10).
+  // The printed law without a clamp: eta |e1|^k1 for a 3 m x-error (errata N6: 4e10).
   const ChannelGains px = paperChannelGains(ControlChannel::x);
   EXPECT_GT(Nftsm(px).evaluate(3.0, 0.0).s, 4e10);
   EXPECT_LT(Nftsm(defaultChannelGains(ControlChannel::x)).evaluate(3.0, 0.0).s, 1.0);
@@ -316,7 +316,7 @@ TEST(Nftsm, NoNanOrInfOnAGridOfExtremeInputsWithBothGainSets) {
 }
 
 // ---------------------------------------------------------------------------------------
-// Observer (eq 36-37, PAPER_NOTES 4).
+// Observer (eq 36-37, errata N4).
 
 // Eq 37 discretised: for constant d and an exact plant, d_hat_k - d = -p^k d with
 // p = 1 - L dt (Euler) or exp(-L dt) (ZOH), whatever G and T are.
@@ -348,7 +348,7 @@ TEST(Ndo, ErrorDecaysAtRateLClosedFormEq37) {
   }
 }
 
-// PAPER_NOTES 4: a first-order filter of bandwidth L. For d = A sin(w t), w << L, the steady
+// errata N4: a first-order filter of bandwidth L. For d = A sin(w t), w << L, the steady
 // error is A w / sqrt(w^2 + L^2) plus the step's half-sample delay A w dt.
 TEST(Ndo, TracksASlowSinusoidWithinTheFirstOrderFilterBound) {
   for (auto mode : {NdoDiscretisation::euler, NdoDiscretisation::zoh}) {
@@ -430,7 +430,7 @@ struct LoopCase {
 
 class DisturbedDoubleIntegrator : public ::testing::TestWithParam<LoopCase> {};
 
-// Claim (PAPER_NOTES 3): with e2_dot = -N - R + d_tilde, s_dot = mu k2 |e2|^(k2-1) (d_tilde - R(s)).
+// Claim (errata N3): with e2_dot = -N - R + d_tilde, s_dot = mu k2 |e2|^(k2-1) (d_tilde - R(s)).
 // If |d_tilde| <= D < R(s_band), s reaches |s| <= s_band in finite time T <= reachTimeBound,
 // stays there, and then on the band e1_dot <= -(e1 / (2 mu))^(1/k2) for e1 > 2 s_band, so
 // |e1| <= 2 s_band after a further (2 mu)^(1/k2) e1^(1-1/k2) / (1 - 1/k2).

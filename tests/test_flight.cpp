@@ -86,7 +86,7 @@ TEST(Flight, ObserverImprovesTheCuttingPhase) {
   EXPECT_GT(without.metrics.free_flight.pos_rms_m, 10.0 * with.metrics.free_flight.pos_rms_m);
 }
 
-// The observer's estimate tracks the true lumped disturbance during cutting (PAPER_NOTES 4):
+// The observer's estimate tracks the true lumped disturbance during cutting (errata N4):
 // RMS error under 20 % of the disturbance's RMS in roll, pitch, x, y, z over the whole cut.
 // Yaw does not meet it (0.45 measured): its observer bandwidth is bounded in cutting and a
 // 1.7 Hz yaw-roll mode excited at contact is faster than it (docs/control.md).

@@ -41,7 +41,7 @@ struct ConstantTorque final : ExternalWrenchSource {
 TEST(Plant, HoverEquilibriumHasZeroAcceleration) {
   Plant plant(quietParams());
   const double wh = plant.hoverSpeed();
-  EXPECT_NEAR(wh, 1808.0, 1.0);  // PAPER_NOTES M14
+  EXPECT_NEAR(wh, 1808.0, 1.0);  // errata M14
   RotorVec w;
   w << wh, wh, wh, wh, 0.0, 0.0;
   plant.reset(at({0, 0, -5}), w);

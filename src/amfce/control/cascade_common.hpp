@@ -1,7 +1,7 @@
 // Pieces every cascaded controller shares (ndo_nftsm / nftsm, pid, smc), so that the
 // controllers differ only in their channel laws:
 //
-// * the output maps of eq 46 (cutting) and 47 (free flight), labels per PAPER_NOTES C4;
+// * the output maps of eq 46 (cutting) and 47 (free flight), labels per errata C4;
 // * the 2nd-order prefilter of the attitude reference;
 // * the nominal model: inertia J about the CoM and J' about the contact point (eq 30, M11),
 //   the gravity moment about O_C, the coupling terms of eq 10/30, the allocator (eq 31-33);
@@ -31,7 +31,7 @@ struct HorizontalCommand {
   double F_h = 0.0;        // N, front duct thrust along +X_B
 };
 
-/// eq 47 (free flight, labels per PAPER_NOTES C4): (u1, u2) in K (m/s^2) -> roll, pitch, F_h = 0.
+/// eq 47 (free flight, labels per errata C4): (u1, u2) in K (m/s^2) -> roll, pitch, F_h = 0.
 HorizontalCommand freeFlightMap(double u1, double u2, double F_t, double m, double tilt_max);
 /// eq 46 (cutting): theta_des = 0 and F_h = m (u1 + c(phi) s(theta) F_t / m) / c(theta) + feed_force,
 /// clamped to [0, F_h_max]; (phi, theta) the current attitude (rad).

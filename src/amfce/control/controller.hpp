@@ -11,7 +11,7 @@
 
 namespace amfce {
 
-/// The paper's two operating modes (Section 3.3, eq 46-47 as read per PAPER_NOTES C4).
+/// The paper's two operating modes (Section 3.3, eq 46-47 as read per errata C4).
 enum class FlightMode : std::uint8_t { FreeFlight = 0, Cutting = 1 };
 
 /// Position and yaw reference, continuous through acceleration (E frame, NED).

@@ -151,7 +151,7 @@ struct ControllerParams {
   double rate_inner = 1000.0;         // Hz, attitude loop (must divide into the plant rate)
   double rate_outer = 500.0;          // Hz, position loop
   bool observer = true;               // NDO on (false: the `nftsm` controller)
-  std::string observer_discretisation = "euler";  // euler | zoh (PAPER_NOTES 4)
+  std::string observer_discretisation = "euler";  // euler | zoh (errata N4)
   double tilt_max = 0.5236;           // rad, roll/pitch reference limit (30 deg), also guards 1/cos
   double cut_pitch_max = 0.035;       // rad, pitch allowed while cutting to back off (C5)
   double feed_force = 6.0;            // N, duct push held against the kerf while cutting (not in the paper)

@@ -26,7 +26,7 @@ ChannelGains make(double L, double k1, double k2, double k3, double k4, double m
 }
 
 // The paper has no error clamp; 1e3 u never binds in a flight (1 km, 1000 rad) and only
-// keeps the printed law finite. Large steps with the printed k1 fail (PAPER_NOTES 6; measured:
+// keeps the printed law finite. Large steps with the printed k1 fail (errata N6; measured:
 // x 3 m step diverges, pitch/yaw 1 rad steps stall, y never converges, z stalls 2 cm short).
 constexpr double kPaperE1Max = 1e3;
 

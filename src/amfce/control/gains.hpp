@@ -1,7 +1,7 @@
 // Gains of one NDO + NFTSM channel (Table 2 rows) and the two presets.
 //
 // Units: u is the channel's unit (rad for roll/pitch/yaw, m for x/y/z); the law
-// computes an acceleration in u/s^2 (PAPER_NOTES 3), the observer a force or torque.
+// computes an acceleration in u/s^2 (errata N3), the observer a force or torque.
 #pragma once
 
 #include <string>
@@ -13,7 +13,7 @@ namespace amfce {
 
 /// One channel: observer bandwidth L, NFTSM surface/reaching gains, msat shape, error clamp.
 ///
-/// e1_max (not in the paper, PAPER_NOTES 6): the law clamps e1 = q - q_ref to
+/// e1_max (not in the paper, errata N6): the law clamps e1 = q - q_ref to
 /// [-e1_max, e1_max] and then evaluates s, N and R exactly as printed at the clamped
 /// error. The command is therefore continuous in (e1, e2), and far from the reference
 /// the channel approaches at a bounded speed (below ((e1_max + eta e1_max^k1)/mu)^(1/k2),
@@ -45,10 +45,10 @@ struct ChannelGains {
     v.field("mu", mu, {positive(), "u (s/u)^k2", "Table 2"});
     v.field("eta", eta, {nonNegative(), "u^(1-k1)", "Table 2"});
     v.field("lambda", lambda, {positive(), "-", "Table 2"});
-    v.field("Delta", Delta, {positive(), "u", "Table 2 (msat, PAPER_NOTES 5)"});
-    v.field("delta", delta, {positive(), "u", "Table 2 (msat, PAPER_NOTES 5)"});
-    v.field("alpha", alpha, {closed(0.0, 1.0), "-", "Table 2 (msat, PAPER_NOTES 5)"});
-    v.field("e1_max", e1_max, {positive(), "u", "assumption (PAPER_NOTES 6)"});
+    v.field("Delta", Delta, {positive(), "u", "Table 2 (msat, errata N5)"});
+    v.field("delta", delta, {positive(), "u", "Table 2 (msat, errata N5)"});
+    v.field("alpha", alpha, {closed(0.0, 1.0), "-", "Table 2 (msat, errata N5)"});
+    v.field("e1_max", e1_max, {positive(), "u", "assumption (errata N6)"});
   }
   /// No hard cross-field rule: the section-3 conditions (1 < k2 < 2, ...) are reported by
   /// gainConditionViolations() as warnings, so the paper preset still loads.
@@ -88,7 +88,7 @@ ChannelSet paperGains();
 /// Tuned defaults (= ChannelSet{}).
 ChannelSet defaultGains();
 
-/// The conditions of PAPER_NOTES section 3 that can be checked without the plant:
+/// The conditions of errata N3 that can be checked without the plant:
 /// 1 < k2 < 2, k1 > k2, eta > 0, mu > 0, k4 > 0, lambda > 0, L dt < 1, 0 < delta < Delta,
 /// 0 < alpha < 1. Each violation names prefix + key, the value and the rule.
 /// (k3 > sup |d - d_hat| / M needs the disturbance and is not checked here.)

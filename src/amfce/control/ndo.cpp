@@ -38,7 +38,7 @@ void Ndo::update(double M, double v, double G, double T_applied, double dt) {
     xi_ = d_hat_old - c_ * M * v;
   }
   const double d_hat = estimate(M, v);
-  xi_ += dt * c_ * (G - T_applied - d_hat);  // PAPER_NOTES 4, step 3
+  xi_ += dt * c_ * (G - T_applied - d_hat);  // errata N4, step 3
   last_M_ = M;
   last_v_ = v;
 }

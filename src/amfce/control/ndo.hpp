@@ -1,4 +1,4 @@
-// Discrete nonlinear disturbance observer of one channel (eq 36-37, 43, 50; PAPER_NOTES 4).
+// Discrete nonlinear disturbance observer of one channel (eq 36-37, 43, 50; errata N4).
 //
 // Channel model: M x_ddot = -G + T + d, with v = x_dot. Estimate d_hat = xi + c M v, update
 //   xi_{k+1} = xi_k + dt c (G_k - T_k - d_hat_k),

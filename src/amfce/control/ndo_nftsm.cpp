@@ -118,7 +118,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
   }
   outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
 
-  // Inner loop, eq 38 per channel: U = G - d_hat + M (q_ddot_ref - N - R) (PAPER_NOTES 3).
+  // Inner loop, eq 38 per channel: U = G - d_hat + M (q_ddot_ref - N - R) (errata N3).
   const std::array<double, 3> q{e.phi, e.theta, e.psi};
   const std::array<double, 3> q_ref{outer_.phi_f.x, outer_.theta_f.x, ref.psi};
   const std::array<double, 3> qd_ref{outer_.phi_f.xd, outer_.theta_f.xd, ref.psi_dot};

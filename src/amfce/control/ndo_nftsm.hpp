@@ -6,7 +6,7 @@
 // while cutting (labels per C4). Inner loop (attitude, rate_inner): eq 38 for roll, pitch and
 // yaw; in cutting mode the inertia is J' about the contact point (eq 30, M11), the allocation
 // is eq 31, and the gravity moment about O_C is a known term. Observers (eq 36-37, 43, 50,
-// PAPER_NOTES 4) see the force and torque actually applied: the allocation's saturated output
+// errata N4) see the force and torque actually applied: the allocation's saturated output
 // passed through a model of the rotor lag (T_r, Table 1). The maps, the cutting holds, the
 // blend, the rotor-lag model and the nominal model are shared with the baselines
 // (cascade_common.hpp).

@@ -1,4 +1,4 @@
-// Nonsingular fast terminal sliding mode law of one channel (PAPER_NOTES 3, eq 38/44/51).
+// Nonsingular fast terminal sliding mode law of one channel (errata N3, eq 38/44/51).
 //
 // For e1 = q - q_ref, e2 = e1_dot it gives the error acceleration the channel must follow,
 // e2_dot = -N - R; the vehicle layer adds q_ddot_ref, the coupling G, the observer's
@@ -9,7 +9,7 @@
 
 namespace amfce {
 
-/// msat of PAPER_NOTES 5 (a reconstruction: the paper names Delta, delta, alpha but never
+/// msat of errata N5 (a reconstruction: the paper names Delta, delta, alpha but never
 /// defines msat): Han's fal normalised by Delta^alpha,
 ///   msat(s) = sign(s)                        for |s| >= Delta
 ///           = sign(s) (|s| / Delta)^alpha    for delta < |s| < Delta

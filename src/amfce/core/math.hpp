@@ -3,7 +3,7 @@
 // Frames (docs/notation.md): E earth, North-East-Down; B body, Forward-Right-Down,
 // origin at the centre of mass; K yaw frame (eq 39); C contact frame (Section 2.6).
 // R_EB maps a vector expressed in B into E (v_E = R_EB v_B). The paper's eq 1 matrix
-// R_E^B is the transpose, R_BE (PAPER_NOTES M1).
+// R_E^B is the transpose, R_BE (errata M1).
 #pragma once
 
 #include <Eigen/Core>

@@ -135,7 +135,7 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   for (const Problem& p : problems) errors.push_back(formatProblem(p, "config"));
   if (!errors.empty()) return errors;
 
-  // NFTSM conditions (PAPER_NOTES 3): warnings for the unchanged paper preset, errors otherwise.
+  // NFTSM conditions (errata N3): warnings for the unchanged paper preset, errors otherwise.
   const std::vector<Problem> gv =
       gainConditionViolations(cfg.controller.gains, "controller.gains.", 1.0 / cfg.controller.rate_inner);
   const bool paper_as_printed = req.preset == "paper" && sameGains(cfg.controller.gains, preset_gains);

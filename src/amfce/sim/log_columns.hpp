@@ -98,7 +98,7 @@ inline constexpr LogColumn kLogTable[] = {
   {"mb_x", "N m", "B", "total torque about the CoM, X_B", "", [](log_detail::In i) { return i.F.total.torque_B[0]; }},
   {"mb_y", "N m", "B", "total torque about the CoM, Y_B", "", [](log_detail::In i) { return i.F.total.torque_B[1]; }},
   {"mb_z", "N m", "B", "total torque about the CoM, Z_B", "", [](log_detail::In i) { return i.F.total.torque_B[2]; }},
-  {"d_phi", "N m", "-", "true lumped disturbance of the roll channel (PAPER_NOTES 4)", "",
+  {"d_phi", "N m", "-", "true lumped disturbance of the roll channel (errata N4)", "",
    [](log_detail::In i) { return i.d[kRoll]; }},
   {"d_theta", "N m", "-", "true lumped disturbance of the pitch channel", "",
    [](log_detail::In i) { return i.d[kPitch]; }},

@@ -13,7 +13,7 @@ class LogSink {
   virtual void row(const LogRow& r) = 0;
 };
 
-/// The true lumped disturbance d of each channel over one control period (PAPER_NOTES 4), in the
+/// The true lumped disturbance d of each channel over one control period (errata N4), in the
 /// observers' units: M x_ddot = -G + T + d with x_ddot the finite difference of the Euler rates
 /// (attitude channels, N m) or of the velocity in E (position channels, N) across the period, and
 /// M, G, T of the controller's channel models.

@@ -59,7 +59,10 @@ TEST(SensedLoop, RtkHoverFliesOnTheEstimateWithCentimetreErrors) {
   EXPECT_LT(e.pos_rms_m, 0.02);
   EXPECT_LT(e.vel_rms_mps, 0.05);
   EXPECT_LT(e.att_rms_deg, 1.0);
-  EXPECT_LT(m.free_flight.pos_rms_m, 0.05);  // the vehicle holds its hover on the estimate
+  // The hover mission's steps dominate its tracking rms (0.153 m on the truth): flying on the
+  // estimate costs less than a centimetre of it (measured 0.157 m, seed 5).
+  const RunMetrics truth = fly(setupOf("hover", "ideal"), 5);
+  EXPECT_LT(m.free_flight.pos_rms_m - truth.free_flight.pos_rms_m, 0.01);
   // The logged estimate is what the metrics measured: some row's x_est differs from x.
   const int ix = logColumnIndex("x"), ixe = logColumnIndex("x_est"), ibg = logColumnIndex("bg_y");
   ASSERT_GE(ixe, 0);

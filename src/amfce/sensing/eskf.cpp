@@ -3,19 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "amfce/sensing/rotation.hpp"
+
 namespace amfce {
 
 namespace {
 
 constexpr double kMinVariance = 1e-12;  // floor of a measurement variance (a noiseless sensor)
-
-Quat quatExp(const Vec3& theta) {
-  const double a = theta.norm();
-  if (a < 1e-12) return Quat(1.0, 0.5 * theta.x(), 0.5 * theta.y(), 0.5 * theta.z()).normalized();
-  const Vec3 u = theta / a;
-  const double s = std::sin(0.5 * a);
-  return Quat(std::cos(0.5 * a), s * u.x(), s * u.y(), s * u.z());
-}
 
 /// Log of a unit quaternion: the rotation vector theta with q = Exp(theta).
 Vec3 quatLog(Quat q) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "amfce/sensing/rotation.hpp"
+
 namespace amfce {
 
 namespace {
@@ -17,15 +19,6 @@ std::uint64_t streamSeed(std::uint64_t seed, std::uint64_t stream) {
 Vec3 gauss3(NoiseSource& n) {
   const double a = n.normal(), b = n.normal(), c = n.normal();
   return Vec3(a, b, c);
-}
-
-/// exp([theta]x) as a quaternion.
-Quat quatExp(const Vec3& theta) {
-  const double a = theta.norm();
-  if (a < 1e-12) return Quat(1.0, 0.5 * theta.x(), 0.5 * theta.y(), 0.5 * theta.z()).normalized();
-  const Vec3 u = theta / a;
-  const double s = std::sin(0.5 * a);
-  return Quat(std::cos(0.5 * a), s * u.x(), s * u.y(), s * u.z());
 }
 
 }  // namespace

@@ -187,6 +187,12 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
                   "pos dev %.4f m, recovery %.2f s\n",
                   m.cut.completed ? "through" : "NOT through", m.cut.t_contact_s, m.cut.t_release_s, m.cut.duration_s,
                   m.cut.max_roll_pitch_dev_deg, m.cut.max_yaw_dev_deg, m.cut.max_pos_dev_m, m.recovery_time_s);
+    const DetectionMetrics& d = m.detection;
+    if (d.true_contacts > 0 || d.contacts > 0) {
+      auto ms = [](double x) { return x >= 0.0 ? std::to_string(static_cast<int>(std::lround(1e3 * x))) + " ms" : std::string("none"); };
+      std::printf("  detection: contact %s, release %s after the truth, %d false contacts, %d false releases\n",
+                  ms(d.contact_delay_s).c_str(), ms(d.release_delay_s).c_str(), d.false_contacts, d.false_releases);
+    }
     std::printf("  saturation %.2f %%, results in %s/\n", 100.0 * m.saturation_fraction, dir.c_str());
   }
   return m.status == RunStatus::Completed ? 0 : 1;

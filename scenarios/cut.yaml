@@ -46,16 +46,24 @@ mission:
   # 23-25 s: let the blade spin up to its speed (saw.speed_ref, ~1.7 s from rest).
   - type: hold
     duration: 2.0   # s
-  # 25 s on: the cut. Approach: creep along the heading on a quintic aimed 3 cm into the bark,
-  # planned for approach_duration; the saw touches the bark near 29-30 s (the contact event ends
-  # the approach, the controller switches to cutting mode, eq 46). Feed: push along the heading at
-  # diameter / (feed_factor * expected cut time), the expected time being K kerf (pi D^2 / 4) / P_c
-  # (eq 28), about 3.9 s for the 3 cm branch; the speed ramps in over ramp / 4 s. Release: when the
-  # branch falls away (about 34 s) the reference stops smoothly within stop_duration and the
-  # controller returns to free flight. No contact within approach_duration + timeout, or no release
-  # within timeout of the contact, fails the mission.
+  # 25 s on: the cut. Approach: a quintic of approach_duration along the heading to `standoff`
+  # short of the nominal bark (aimed at the branch axis), then a creep at creep_speed until the
+  # contact detector fires (the `detection` parameters: the push along the feed felt by the IMU);
+  # the saw meets the bark near 30 s and the controller switches to cutting mode (eq 46). A creep
+  # that finds nothing within search_distance backs off to its start and tries again, `retries`
+  # times. Feed: push along the heading at diameter / (feed_factor * expected cut time), the
+  # expected time being K kerf (pi D^2 / 4) / P_c (eq 28), about 3.9 s for the 3 cm branch; the
+  # speed ramps in over ramp / 4 s. Release: when the detector says the push is gone (about 34 s)
+  # the reference stops smoothly within stop_duration and the controller returns to free flight;
+  # a release before half the expected cut time is a lost kerf: back off backoff_distance and
+  # creep again. No release within timeout of the contact fails the mission.
   - type: cut
-    approach_duration: 5.0  # s
+    approach_duration: 3.0  # s
+    standoff: 0.08          # m
+    creep_speed: 0.04       # m/s
+    search_distance: 0.25   # m
+    retries: 2
+    backoff_distance: 0.10  # m
     feed_factor: 0.8        # -, planned feed time / expected cut time (< 1 keeps the blade pressed)
     timeout: 20.0           # s
     stop_duration: 0.5      # s

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/model/airframe.hpp"
 #include "amfce/control/ndo.hpp"
 #include "amfce/control/ndo_nftsm.hpp"
 #include "amfce/control/nftsm.hpp"
@@ -133,6 +134,9 @@ struct ClosedLoop {
   NdoNftsmController controller;
   Mission mission;
   int n_ctrl = 1;
+  ContactDetector detector;
+  double dt_ctrl = 1e-3, gravity = 9.81;  // s, m/s^2
+  Vec3 v_prev = Vec3::Zero(), thrust_prev = Vec3::Zero();
   long steps = 0;
   bool saw_takeoff = false, saw_cutting_mode = false, saw_recovery = false;
 
@@ -144,22 +148,38 @@ struct ClosedLoop {
         mission(sc.mission, cfg.plant) {
     plant.reset(startState(sc.mission), RotorVec::Zero());
     n_ctrl = std::max(1, static_cast<int>(std::lround(1.0 / (cfg.controller.rate_inner * plant.dt()))));
+    dt_ctrl = n_ctrl * plant.dt();
+    gravity = cfg.plant.environment.gravity;
+    detector.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl, cfg.plant.saw.speed_ref,
+                       cfg.plant.environment.gravity);
     controller.reset(plant.state().body, plant.state().w);
     mission.start(plant.time());
+    detector.reset();
+    v_prev = plant.state().body.v_EB_E;
+    thrust_prev.setZero();
   }
 
   /// One control period; false when the mission is over or the plant diverged.
   bool period() {
     const PlantState& ps = plant.state();
+    // The contact detector on the true specific force of the last period (an ideal IMU).
+    ContactSignals sg;
+    sg.t = plant.time();
+    sg.specific_force_B = ps.body.q_EB.conjugate() * ((ps.body.v_EB_E - v_prev) / dt_ctrl - Vec3(0.0, 0.0, gravity));
+    sg.thrust_applied_B = thrust_prev;
+    sg.q_EB = ps.body.q_EB;
+    sg.saw_speed = ps.saw_speed;
+    v_prev = ps.body.v_EB_E;
     MissionSensors sensors;
-    sensors.contact = ps.cut.phase == ContactPhase::InKerf;
-    sensors.released = ps.cut.branch_cut;
+    sensors.contact = detector.update(sg);
+    sensors.p_E = ps.body.p_EB_E;
     const MissionOutput& mo = mission.update(plant.time(), sensors);
     if (mo.done) return false;
     saw_takeoff = saw_takeoff || mo.phase == MissionPhase::Takeoff;
     saw_recovery = saw_recovery || mo.phase == MissionPhase::Recovery;
     controller.setMode(mo.mode);
     const ControlOutput& co = controller.update(ps.body, mo.ref);
+    thrust_prev = co.thrust_applied_B;
     saw_cutting_mode = saw_cutting_mode || co.mode == FlightMode::Cutting;
     PlantInput u;
     u.w_cmd = co.w_cmd;

@@ -228,7 +228,8 @@ AllocationInput finishStep(ControlOutput& out, const CascadeModel& m, RotorLagMo
   out.mode = mode;
 
   const AllocationInput applied = lag.applied(m.allocator, out.w_cmd, f.amode);
-  const Vec3 F_app_E = f.R_EB * Vec3(applied.F_h, 0.0, -applied.F_t);
+  out.thrust_applied_B = Vec3(applied.F_h, 0.0, -applied.F_t);
+  const Vec3 F_app_E = f.R_EB * out.thrust_applied_B;
   for (int i = 0; i < 3; ++i) {
     out.channel[i] = ChannelModel{f.J[i], G[i], applied.U_B[i] + f.tau_g[i], f.rate[i]};
     out.channel[kX + i] = ChannelModel{m.mass, i == 2 ? -m.mass * m.gravity : 0.0, F_app_E[i], s.v_EB_E[i]};

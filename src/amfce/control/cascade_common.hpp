@@ -14,6 +14,7 @@
 // See docs/control.md (the cascade) and docs/baselines.md (the baselines).
 #pragma once
 
+#include <algorithm>
 #include <array>
 
 #include "amfce/control/controller.hpp"
@@ -158,6 +159,38 @@ class OuterStage {
   double blend_elapsed_ = 1e9;           // s since the last mode switch
   bool hold_valid_ = false;              // cutting: lift and roll held from the contact instant
   double hold_F_t_ = 0.0, hold_phi_ = 0.0;
+};
+
+/// The demand and the observer estimates of the last control steps. A mode switch is decided by
+/// the contact detector some milliseconds after the event (control/contact_detector.hpp), when the
+/// impact has already moved the command and the estimates; the switch starts from the values of
+/// `lookback` steps before it instead (controller.switch_lookback, docs/control.md). Fixed size.
+class SwitchHistory {
+ public:
+  static constexpr int kCapacity = 256;
+  void configure(int lookback_steps) { lookback_ = std::max(0, std::min(lookback_steps, kCapacity - 1)); }
+  void reset(const AllocationInput& demand, const ChannelVec& d_hat) {
+    for (Entry& e : buf_) e = Entry{demand, d_hat};
+    head_ = 0;
+  }
+  /// At the end of each control step.
+  void push(const AllocationInput& demand, const ChannelVec& d_hat) {
+    head_ = (head_ + 1) % kCapacity;
+    buf_[static_cast<std::size_t>(head_)] = Entry{demand, d_hat};
+  }
+  /// The values `lookback` steps before the last push (the last one for 0).
+  const AllocationInput& demand() const { return at().demand; }
+  const ChannelVec& dHat() const { return at().d_hat; }
+
+ private:
+  struct Entry {
+    AllocationInput demand{};
+    ChannelVec d_hat{};
+  };
+  const Entry& at() const { return buf_[static_cast<std::size_t>((head_ - lookback_ + kCapacity) % kCapacity)]; }
+  std::array<Entry, kCapacity> buf_{};
+  int head_ = 0;
+  int lookback_ = 0;
 };
 
 /// Bumpless transfer of the torque command for a controller without an observer or integrator

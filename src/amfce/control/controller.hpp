@@ -45,6 +45,7 @@ struct ControlOutput {
   Euler att_ref{};                    // rad, attitude reference given to the inner loop
   ChannelVec d_hat{};                 // observer estimates (N m for attitude, N for position)
   std::array<ChannelModel, kChannels> channel{};
+  Vec3 thrust_applied_B = Vec3::Zero();  // N, B: the controller's model of the rotors' and ducts' force over the step
   FlightMode mode = FlightMode::FreeFlight;
 };
 

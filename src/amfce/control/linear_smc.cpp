@@ -49,6 +49,7 @@ LinearSmcController::LinearSmcController(const ControllerParams& params, const P
   const std::array<const SmcChannelGains*, kChannels> gs{&g.roll, &g.pitch, &g.yaw, &g.x, &g.y, &g.z};
   for (int i = 0; i < kChannels; ++i) law_[i].setGains(*gs[i]);
   lag_.configure(model_.airframe, dt_);
+  history_.configure(static_cast<int>(std::lround(params_.switch_lookback / dt_)));
 }
 
 void LinearSmcController::reset(const RigidBodyState& s, const RotorVec& w) {
@@ -60,6 +61,7 @@ void LinearSmcController::reset(const RigidBodyState& s, const RotorVec& w) {
   torque_blend_.reset();
   out_ = ControlOutput{};
   out_.demand = now;
+  history_.reset(out_.demand, out_.d_hat);
 }
 
 void LinearSmcController::setMode(FlightMode mode) { mode_.request(mode); }
@@ -96,7 +98,8 @@ const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const 
   if (switching) {
     if (params_.smc.torque_blend) {
       // The last demand, about the new rotation centre (M11): O_C into cutting, the CoM out of it.
-      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(out_.demand) : model_.torqueAboutCoM(out_.demand);
+      const AllocationInput& before = history_.demand();  // from before the event (SwitchHistory)
+      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(before) : model_.torqueAboutCoM(before);
       torque_blend_.begin(U_target, U);
     }
     mode_.done();
@@ -104,6 +107,7 @@ const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const 
   U = torque_blend_.apply(U, params_.switch_blend, dt_);
   finishStep(out_, model_, lag_, outer_, f, G, U, s, ref.psi, mode_.mode());
   out_.d_hat = ChannelVec{};  // no observer
+  history_.push(out_.demand, out_.d_hat);
   return out_;
 }
 

@@ -65,6 +65,7 @@ class LinearSmcController final : public Controller {
   TorqueBlend torque_blend_;
   RotorLagModel lag_;
   ModeSwitch mode_;
+  SwitchHistory history_;
   OuterStage outer_;
   ControlOutput out_{};
 };

@@ -23,6 +23,7 @@ NdoNftsmController::NdoNftsmController(const ControllerParams& params, const Pla
     ndo_[i].configure(gs[i]->L, dt_, disc_);
   }
   lag_.configure(model_.airframe, dt_);
+  history_.configure(static_cast<int>(std::lround(params_.switch_lookback / dt_)));
   obs_b_free_ = params_.observer_filter > 0.0 ? -std::expm1(-params_.observer_filter * dt_) : 1.0;
   obs_b_cut_ = params_.observer_filter_cut > 0.0 ? -std::expm1(-params_.observer_filter_cut * dt_) : 1.0;
   obs_b_ = obs_b_free_;
@@ -45,6 +46,7 @@ void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
   outer_.reset(e, now, model_.outer_every);
   out_ = ControlOutput{};
   out_.demand = now;
+  history_.reset(out_.demand, out_.d_hat);
 }
 
 void NdoNftsmController::setMode(FlightMode mode) { mode_.request(mode); }
@@ -99,9 +101,9 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     // restarts from the measured one (the estimates are set below, so they stay bumpless).
     obs_b_ = cutting ? obs_b_cut_ : obs_b_free_;
     for (int i = 0; i < 3; ++i) {
-      if (cutting) {
-        saved_dhat_[i] = out_.d_hat[i];
-        saved_dhat_[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]) : 0.0;
+      if (cutting) {  // the estimates from before the contact (SwitchHistory)
+        saved_dhat_[i] = history_.dHat()[i];
+        saved_dhat_[kX + i] = params_.observer ? history_.dHat()[kX + i] : 0.0;
       }
       const double d_live = ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]);
       v_f_[i] = rate[i];
@@ -135,7 +137,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
       // constrains the translation, see the observer update below); choose the attitude
       // estimates so the torque command stays continuous, the last demand expressed about the
       // new rotation centre (tau_C = tau_CoM - r_C x F, M11).
-      const Vec3 U_target = model_.torqueAboutContact(out_.demand);
+      const Vec3 U_target = model_.torqueAboutContact(history_.demand());
       for (int i = 0; i < 3; ++i) {
         const double d_new = params_.observer ? G[i] + J[i] * a_cmd[i] - tau_g[i] - U_target[i] : 0.0;
         // Bound the observer's velocity gain L M: at high frequency the body still turns with J
@@ -186,6 +188,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     }
     obs_filter_reset_ = false;
   }
+  history_.push(out_.demand, out_.d_hat);
   return out_;
 }
 

@@ -50,6 +50,7 @@ class NdoNftsmController final : public Controller {
   NdoDiscretisation disc_ = NdoDiscretisation::euler;
   RotorLagModel lag_;
   ModeSwitch mode_;
+  SwitchHistory history_;
   OuterStage outer_;
   ChannelVec saved_dhat_{};  // estimates saved at contact (attitude: free flight; translation: held)
   // Observer inputs through one first-order low-pass (controller.observer_filter): the rate or

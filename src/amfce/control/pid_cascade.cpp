@@ -48,6 +48,7 @@ PidCascadeController::PidCascadeController(const ControllerParams& params, const
   att_ = {&p.roll, &p.pitch, &p.yaw};
   beta_rate_ = 1.0 - std::exp(-p.rate_d_cutoff * dt_);
   lag_.configure(model_.airframe, dt_);
+  history_.configure(static_cast<int>(std::lround(params_.switch_lookback / dt_)));
 }
 
 void PidCascadeController::reset(const RigidBodyState& s, const RotorVec& w) {
@@ -66,6 +67,7 @@ void PidCascadeController::reset(const RigidBodyState& s, const RotorVec& w) {
   alpha_f_.setZero();
   out_ = ControlOutput{};
   out_.demand = now;
+  history_.reset(out_.demand, out_.d_hat);
 }
 
 void PidCascadeController::setMode(FlightMode mode) { mode_.request(mode); }
@@ -170,8 +172,12 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
     if (f.cutting) {
       // Into cutting: the integral torque takes the value that keeps the torque command
       // continuous, the last demand expressed about the new rotation centre (M11).
-      rate_int_saved_ = rate_int_;
-      rate_int_ = model_.torqueAboutContact(out_.demand) - U_pd;
+      // Both from before the contact (SwitchHistory): d_hat holds -rate_int_.
+      for (int i = 0; i < 3; ++i) rate_int_saved_[i] = -history_.dHat()[i];
+      // The PD part is taken at its value in steady flight (alpha_cmd = 0: -tau_g), not its
+      // present one: the switch comes after the impact, whose transient would stay in the
+      // integral once it has passed.
+      rate_int_ = model_.torqueAboutContact(history_.demand()) + f.tau_g;
     } else {
       // Out of cutting: the free-flight integral saved at contact (the kerf forces are gone).
       rate_int_ = rate_int_saved_;
@@ -193,6 +199,7 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
 
   finishStep(out_, model_, lag_, outer_, f, couplingTerms(f.rate, f.J), U, s, ref.psi, mode_.mode());
   for (int i = 0; i < 3; ++i) out_.d_hat[kX + i] = -model_.mass * vel_int_[i];
+  history_.push(out_.demand, out_.d_hat);
   return out_;
 }
 

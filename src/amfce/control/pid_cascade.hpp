@@ -68,6 +68,7 @@ class PidCascadeController final : public Controller {
   std::array<const PidAttitudeGains*, 3> att_{};
   RotorLagModel lag_;
   ModeSwitch mode_;
+  SwitchHistory history_;
   OuterStage outer_;
   // Position loop.
   Vec3 vel_int_ = Vec3::Zero();  // m/s^2, integral term

@@ -111,6 +111,18 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"cutting\": " + estimationJson(m.estimation.cutting, "    ") + ",\n";
   s += "    \"recovery\": " + estimationJson(m.estimation.recovery, "    ") + "\n";
   s += "  },\n";
+  // The contact detector against the truth (delays null when the event did not happen).
+  const DetectionMetrics& d = m.detection;
+  auto delay = [](double x) { return x >= 0.0 ? jnum(x) : std::string("null"); };
+  s += "  \"detection\": {\n";
+  s += "    \"contact_delay_s\": " + delay(d.contact_delay_s) + ",\n";
+  s += "    \"release_delay_s\": " + delay(d.release_delay_s) + ",\n";
+  s += "    \"false_contacts\": " + std::to_string(d.false_contacts) + ",\n";
+  s += "    \"false_releases\": " + std::to_string(d.false_releases) + ",\n";
+  s += "    \"contacts\": " + std::to_string(d.contacts) + ",\n";
+  s += "    \"true_contacts\": " + std::to_string(d.true_contacts) + ",\n";
+  s += "    \"missed_contact\": " + std::string(d.missed_contact ? "true" : "false") + "\n";
+  s += "  },\n";
   s += "  \"recovery_time_s\": " + jnum(m.recovery_time_s) + ",\n";
   s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";
   s += "  \"effort_rms\": " + jnum(m.effort_rms) + ",\n";

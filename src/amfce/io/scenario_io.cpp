@@ -154,8 +154,16 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
       break;
     }
     case SegmentType::Cut:
-      checkKeys(n, prefix, {"type", "approach_duration", "feed_factor", "timeout", "stop_duration", "ramp"}, c);
+      checkKeys(n, prefix,
+                {"type", "approach_duration", "standoff", "creep_speed", "search_distance", "retries",
+                 "backoff_distance", "feed_factor", "timeout", "stop_duration", "ramp"},
+                c);
       readNumber(n, "approach_duration", prefix, open(0.0, 600.0), s.approach_duration, c);
+      readNumber(n, "standoff", prefix, closed(0.0, 2.0), s.standoff, c);
+      readNumber(n, "creep_speed", prefix, closed(0.001, 1.0), s.creep_speed, c);
+      readNumber(n, "search_distance", prefix, closed(0.01, 5.0), s.search_distance, c);
+      if (n["retries"]) readLeaf(n["retries"], prefix + "retries", FieldInfo{closed(0.0, 20.0), "", ""}, s.retries, c.problems);
+      readNumber(n, "backoff_distance", prefix, closed(0.0, 2.0), s.backoff_distance, c);
       readNumber(n, "feed_factor", prefix, closed(0.1, 2.0), s.feed_factor, c);
       readNumber(n, "timeout", prefix, open(0.0, 3600.0), s.timeout, c);
       readNumber(n, "stop_duration", prefix, open(0.0, 60.0), s.stop_duration, c);

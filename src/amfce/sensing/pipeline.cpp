@@ -55,6 +55,7 @@ void SensingPipeline::reset(const SensingParams& p, std::uint64_t seed, const Se
   est_.t = truth.t;
   est_.body = truth.body;
   est_.omega_unfiltered_B = truth.body.omega_B;
+  est_.specific_force_B = truth.specific_force_B;
   est_.w = truth.w;
   est_.saw_speed = truth.saw_speed;
   est_.esc_time = truth.t;
@@ -66,6 +67,7 @@ const EstimatedState& SensingPipeline::step(const SensorTruth& truth) {
     est_.t = truth.t;
     est_.body = truth.body;
     est_.omega_unfiltered_B = truth.body.omega_B;
+    est_.specific_force_B = truth.specific_force_B;
     est_.w = truth.w;
     est_.saw_speed = truth.saw_speed;
     est_.esc_time = truth.t;
@@ -92,6 +94,7 @@ const EstimatedState& SensingPipeline::step(const SensorTruth& truth) {
   est_.body.omega_B = rates_.apply(o.omega_B);
   est_.gyro_bias = o.x.b_g;
   est_.accel_bias = o.x.b_a;
+  est_.specific_force_B = f.imu.accel_B - o.x.b_a;
   est_.covariance_diagonal = o.P_diag;
   return est_;
 }

@@ -25,6 +25,7 @@ struct EstimatedState {
   Vec3 omega_unfiltered_B = Vec3::Zero();  // rad/s, gyro - estimated bias, before the rate filters
   Vec3 gyro_bias = Vec3::Zero();      // rad/s, estimated
   Vec3 accel_bias = Vec3::Zero();     // m/s^2, estimated
+  Vec3 specific_force_B = Vec3::Zero();  // m/s^2, the last IMU sample's specific force minus the estimated bias
   Vec15 covariance_diagonal = Vec15::Zero();  // [p, v, theta, b_g, b_a] variances
   RotorVec w = RotorVec::Zero();      // rad/s, latest ESC readings of rotors 1..6
   double saw_speed = 0.0;             // rad/s, latest ESC reading of the saw

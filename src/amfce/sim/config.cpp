@@ -7,6 +7,7 @@ namespace amfce {
 void Config::check(ProblemList& p) const {
   plant.check(p);
   controller.check(p, "controller.");
+  detection.check(p, "detection.");
   // The control period must be a whole number of plant steps.
   const double n = 1.0 / (controller.rate_inner * plant.integrator.dt);
   p.require(n >= 1.0 - 1e-9 && std::fabs(n - std::round(n)) < 1e-6, "controller.rate_inner", controller.rate_inner,

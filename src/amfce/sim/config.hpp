@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/control/contact_detector.hpp"
 #include "amfce/control/controller_params.hpp"
 #include "amfce/model/params.hpp"
 
@@ -51,6 +52,7 @@ struct UncertaintyParams {
 struct Config {
   PlantParams plant{};
   ControllerParams controller{};
+  DetectionParams detection{};
   SimulationParams simulation{};
   UncertaintyParams uncertainty{};
 
@@ -58,6 +60,7 @@ struct Config {
   void visit(V& v) {
     plant.visit(v);  // vehicle, rotors, ducts, saw, branch, contact, ground, environment, integrator
     v.group("controller", controller);
+    v.group("detection", detection);
     v.group("simulation", simulation);
     v.group("uncertainty", uncertainty);
   }

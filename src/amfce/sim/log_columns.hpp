@@ -6,6 +6,7 @@
 #include <array>
 #include <iterator>
 
+#include "amfce/control/contact_detector.hpp"
 #include "amfce/control/controller.hpp"
 #include "amfce/model/engine.hpp"
 #include "amfce/sensing/pipeline.hpp"
@@ -25,6 +26,7 @@ struct LogInputs {
   const ChannelVec& d;       // true lumped disturbance over the period, in the observers' units
   const RigidBodyState& est;        // the estimate the controller read this period
   const EstimatedState* sensed;     // the sensing layer's full estimate; null without sensors
+  const ContactDetector& detector;  // the contact detector after this period's update
 };
 
 struct LogColumn {
@@ -156,6 +158,10 @@ inline constexpr LogColumn kLogTable[] = {
    [](log_detail::In i) { return log_detail::accelBias(i, 2); }},
   {"saw_speed_esc", "rad/s", "-", "the saw ESC's speed reading (the true speed without sensors)", "",
    [](log_detail::In i) { return i.sensed != nullptr ? i.sensed->saw_speed : i.x.saw_speed; }},
+  {"contact_detected", "-", "-", "the contact detector's decision: the saw is in the cut", "0 no, 1 yes",
+   [](log_detail::In i) { return i.detector.inContact() ? 1.0 : 0.0; }},
+  {"feed_push", "N", "B", "the detector's push along -X_B (external force, baseline removed)", "",
+   [](log_detail::In i) { return i.detector.push(); }},
 };
 // clang-format on
 

@@ -30,7 +30,7 @@ void LogObserver::writeRow(const StepRecord& s) {
   const double t = s.engine.time();
   trueDisturbance(s, d_true_);
   const LogInputs in{t,         s.truth,   s.euler, s.engine.forces(), branch_area_, s.mission, s.control,
-                     d_true_,   s.estimate, s.sensed};
+                     d_true_,   s.estimate, s.sensed,  s.detector};
   fillLogRow(row_, in);
   sink_->row(row_);
   next_ += period_;

@@ -12,7 +12,6 @@ constexpr double kRecoveryWindow = 5.0;  // s after release counted as the recov
 // and acceleration are small but not zero; a quintic of length T that must return to its start
 // turns them into excursions growing like T^2 (a 3600 s hold after a take-off went 40 m down).
 constexpr double kSettleMax = 10.0;
-constexpr double kIntoBark = 0.03;       // m, the approach aims this far into the bark (stopped at contact)
 constexpr double kLandSink = 0.05;       // m, the landing reference ends below the resting height
 
 /// Smoothstep velocity ramp: s(x) = 3x^2 - 2x^3; position integral and derivative.
@@ -155,7 +154,8 @@ void Mission::beginSegment(double t) {
       break;
     }
     case SegmentType::Cut: {
-      // Approach along the current heading until the saw tip reaches the bark (Section 4.4).
+      // Approach along the current heading (Section 4.4): to `standoff` before the nominal bark,
+      // then a creep at creep_speed until the contact detector fires (updateCut).
       heading_E_ = Vec3(std::cos(r.psi), std::sin(r.psi), 0.0);
       const Mat3 R_yaw = Eigen::AngleAxisd(r.psi, Vec3::UnitZ()).toRotationMatrix();
       const Vec3 tip_E = r.p_E + R_yaw * (nominal_.saw.tip_position - nominal_.vehicle.com_offset);
@@ -167,15 +167,21 @@ void Mission::beginSegment(double t) {
         fail("the branch is not ahead of the saw along the heading");
         return;
       }
-      // Aim the tip at the bark on the line through the axis along the heading (removes a
-      // lateral offset between the hover point and the branch).
-      const Vec3 tip_target = axis - (rho - kIntoBark) * heading_E_;
+      // Aim the tip at the line through the axis along the heading (removes a lateral offset
+      // between the hover point and the branch); stop short of the bark by at most `standoff`
+      // (a hover point already closer creeps from where it is).
+      const double gap = along - rho;
+      const Vec3 tip_target = axis - (rho + std::min(s.standoff, gap)) * heading_E_;
       setQuintic(t, r.p_E + (tip_target - tip_E), r.psi, s.approach_duration);
       cut_stage_ = CutStage::Approach;
+      attempts_ = 0;
+      had_contact_ = false;
+      cut_time_ = 0.0;
+      t_searched_ = -1.0;
       // Planned feed: the expected cut time K kerf (pi D^2/4) / P_c (eq 28), shortened by feed_factor.
       const double area = kPi * rho * rho;
-      const double t_cut = nominal_.branch.wood_constant * nominal_.saw.kerf * area / nominal_.saw.cutting_power;
-      feed_speed_ = nominal_.branch.diameter / (s.feed_factor * t_cut);
+      t_cut_ = nominal_.branch.wood_constant * nominal_.saw.kerf * area / nominal_.saw.cutting_power;
+      feed_speed_ = nominal_.branch.diameter / (s.feed_factor * t_cut_);
       feed_max_ = nominal_.branch.diameter + 0.005;
       break;
     }
@@ -194,7 +200,7 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
     if (s.type == SegmentType::Saw) end = t_seg_;
     if (s.type == SegmentType::Circle) end = t_seg_ + circle_T_;
     if (s.type == SegmentType::Land) end = t_seg_ + s.duration + 1.0;
-    if (s.type == SegmentType::Cut) end = (cut_stage_ == CutStage::Stop) ? q_.t0 + s.stop_duration : 1e300;
+    if (s.type == SegmentType::Cut) end = (cut_stage_ == CutStage::Stop) ? q_.t0 + q_.x.duration() : 1e300;
     if (t < end) break;
     ++index_;
     beginSegment(end);
@@ -238,56 +244,9 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
       r.psi_ddot = angdd;
       break;
     }
-    case SegmentType::Cut: {
-      evalQuintic(t);
-      if (cut_stage_ == CutStage::Approach) {
-        out_.phase = MissionPhase::Approach;
-        if (sensors.contact) {
-          cut_stage_ = CutStage::Feed;
-          t_contact_ = t;
-          out_.mode = FlightMode::Cutting;
-          // Stop the approach smoothly where the saw met the bark; the feed adds to it.
-          const Reference r = out_.ref;
-          const Vec3 p1 = r.p_E + 0.5 * s.stop_duration * r.v_E;
-          q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
-          evalQuintic(t);
-        } else if (t - t_seg_ > s.approach_duration + s.timeout) {
-          fail("no contact with the branch");
-        }
-      }
-      if (cut_stage_ == CutStage::Feed) {
-        out_.phase = MissionPhase::Cutting;
-        // Feed along the heading at the planned speed, ramped in smoothly (continuous acceleration).
-        const double tau = t - t_contact_, R = std::max(s.ramp, 1e-3) * 0.25;
-        double f, fd, fdd;
-        if (tau < R) {
-          f = feed_speed_ * R * rampPos(tau / R);
-          fd = feed_speed_ * rampVel(tau / R);
-          fdd = feed_speed_ * rampAcc(tau / R) / R;
-        } else {
-          f = feed_speed_ * (tau - 0.5 * R);
-          fd = feed_speed_;
-          fdd = 0.0;
-        }
-        if (f > feed_max_) { f = feed_max_; fd = fdd = 0.0; }
-        out_.ref.p_E += f * heading_E_;
-        out_.ref.v_E += fd * heading_E_;
-        out_.ref.a_E += fdd * heading_E_;
-        if (sensors.released) {
-          t_release_ = t;
-          cut_stage_ = CutStage::Stop;
-          out_.mode = FlightMode::FreeFlight;
-          // Smooth stop from the current reference (Recovery).
-          const Reference r = out_.ref;
-          const Vec3 p1 = r.p_E + 0.5 * s.stop_duration * r.v_E;
-          q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
-          evalQuintic(t);
-        } else if (t - t_contact_ > s.timeout) {
-          fail("the cut did not finish");
-        }
-      }
+    case SegmentType::Cut:
+      updateCut(t, sensors, s);
       break;
-    }
     case SegmentType::Takeoff:
       evalQuintic(t);
       out_.phase = MissionPhase::Takeoff;
@@ -303,6 +262,150 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
     out_.phase = MissionPhase::Recovery;
   out_.saw_on = saw_;
   return out_;
+}
+
+namespace {
+
+/// Distance (m) along a smooth-start constant-speed profile: speed v reached over R (s), tau (s) in.
+void creepProfile(double tau, double v, double R, double& f, double& fd, double& fdd) {
+  if (tau <= 0.0) {
+    f = fd = fdd = 0.0;
+  } else if (tau < R) {
+    f = v * R * rampPos(tau / R);
+    fd = v * rampVel(tau / R);
+    fdd = v * rampAcc(tau / R) / R;
+  } else {
+    f = v * (tau - 0.5 * R);
+    fd = v;
+    fdd = 0.0;
+  }
+}
+
+constexpr double kCreepRamp = 0.5;      // s, the creep's speed ramp
+constexpr double kSearchDwell = 0.5;    // s at the end of a search before backing off
+constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the creep's start)
+constexpr double kLostBackOffTime = 1.0;  // s, the back-off after a lost kerf
+constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
+
+}  // namespace
+
+void Mission::startCreep(double t) {
+  cut_stage_ = CutStage::Creep;
+  t_creep_ = t;
+  t_searched_ = -1.0;
+  creep_start_E_ = out_.ref.p_E;
+  q_ = PoseQuintic(t, out_.ref.p_E, Vec3::Zero(), Vec3::Zero(), out_.ref.psi, 0.0, out_.ref.p_E, out_.ref.psi, 1e-3);
+}
+
+void Mission::backOff(double t, const Vec3& p1, double T) {
+  cut_stage_ = CutStage::BackOff;
+  setQuintic(t, p1, out_.ref.psi, T);
+  evalQuintic(t);
+}
+
+void Mission::stopReference(double t, double T) {
+  // A smooth stop from the current reference: it comes to rest half its speed x T further on.
+  const Reference r = out_.ref;
+  const Vec3 p1 = r.p_E + 0.5 * T * r.v_E;
+  q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, T);
+  evalQuintic(t);
+}
+
+void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& s) {
+  out_.phase = MissionPhase::Approach;
+  if (cut_stage_ == CutStage::Stop) {
+    evalQuintic(t);
+    out_.phase = MissionPhase::Flight;
+    return;
+  }
+  if (cut_stage_ == CutStage::Approach) {
+    evalQuintic(t);
+    if (t >= q_.t0 + q_.x.duration() && !sensors.contact) startCreep(t);
+  }
+  if (cut_stage_ == CutStage::BackOff) {
+    evalQuintic(t);
+    if (t < q_.t0 + q_.x.duration()) return;
+    startCreep(t);
+  }
+  if (cut_stage_ == CutStage::Creep || cut_stage_ == CutStage::Approach) {
+    if (cut_stage_ == CutStage::Creep) {
+      double f, fd, fdd;
+      creepProfile(t - t_creep_, s.creep_speed, kCreepRamp, f, fd, fdd);
+      if (f >= s.search_distance) {
+        f = s.search_distance;
+        fd = fdd = 0.0;
+        if (t_searched_ < 0.0) t_searched_ = t;
+      }
+      out_.ref.p_E = creep_start_E_ + f * heading_E_;
+      out_.ref.v_E = fd * heading_E_;
+      out_.ref.a_E = fdd * heading_E_;
+      out_.ref.psi_dot = out_.ref.psi_ddot = 0.0;
+    }
+    if (sensors.contact) {
+      cut_stage_ = CutStage::Feed;
+      if (!had_contact_) t_contact_ = t;
+      had_contact_ = true;
+      t_feed_ = t;
+      out_.mode = FlightMode::Cutting;
+      // Stop where the saw met the bark: along the heading at the vehicle's own (estimated)
+      // position, which a controller with a tracking error reaches ahead of or behind its
+      // reference; the feed adds to it.
+      const Reference r = out_.ref;
+      const Vec3 p1 = r.p_E + ((sensors.p_E - r.p_E).dot(heading_E_)) * heading_E_ + 0.5 * s.stop_duration * r.v_E;
+      q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
+      evalQuintic(t);
+    } else if (t_searched_ >= 0.0 && t - t_searched_ > kSearchDwell) {
+      if (had_contact_) {
+        // A lost kerf, searched again and not found: the branch is gone (it broke off).
+        t_release_ = t;
+        cut_stage_ = CutStage::Stop;
+        stopReference(t, s.stop_duration);
+        out_.phase = MissionPhase::Flight;
+        return;
+      }
+      if (attempts_ >= s.retries) {
+        fail("no contact with the branch");
+        return;
+      }
+      ++attempts_;
+      backOff(t, creep_start_E_, kBackOffTime);
+    }
+    return;
+  }
+  // Feed along the heading at the planned speed, ramped in smoothly (continuous acceleration).
+  out_.phase = MissionPhase::Cutting;
+  evalQuintic(t);
+  const double tau = t - t_feed_, R = std::max(s.ramp, 1e-3) * 0.25;
+  double f, fd, fdd;
+  creepProfile(tau, feed_speed_, R, f, fd, fdd);
+  if (f > feed_max_) { f = feed_max_; fd = fdd = 0.0; }
+  out_.ref.p_E += f * heading_E_;
+  out_.ref.v_E += fd * heading_E_;
+  out_.ref.a_E += fdd * heading_E_;
+  if (!sensors.contact) {
+    cut_time_ += t - t_feed_;
+    out_.mode = FlightMode::FreeFlight;
+    if (cut_time_ >= kThroughShare * t_cut_) {
+      // Through: the branch has fallen away. Smooth stop from the current reference (Recovery).
+      t_release_ = t;
+      cut_stage_ = CutStage::Stop;
+      stopReference(t, s.stop_duration);
+      out_.phase = MissionPhase::Recovery;
+    } else if (attempts_ >= s.retries) {
+      fail("the blade lost the kerf");
+    } else {
+      // Too early for the cut to be through: the blade lost the kerf. Back off and creep again.
+      ++attempts_;
+      const Reference r = out_.ref;
+      q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, r.p_E - s.backoff_distance * heading_E_, r.psi,
+                       kLostBackOffTime);
+      cut_stage_ = CutStage::BackOff;
+      evalQuintic(t);
+      out_.phase = MissionPhase::Approach;
+    }
+  } else if (t - t_feed_ > s.timeout) {
+    fail("the cut did not finish");
+  }
 }
 
 RigidBodyState startState(const MissionSpec& spec) {
@@ -371,7 +474,7 @@ MissionSpec cutMission() {
   m.segments.push_back(saw);
   m.segments.push_back(seg(SegmentType::Hold, 2.0));  // blade spin-up
   Segment cut = seg(SegmentType::Cut, 0.0);
-  cut.approach_duration = 5.0;
+  cut.approach_duration = 3.0;
   m.segments.push_back(cut);
   m.segments.push_back(seg(SegmentType::Hold, 2.0));
   Segment off = seg(SegmentType::Saw, 0.0);

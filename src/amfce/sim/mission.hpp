@@ -31,10 +31,15 @@ struct Segment {
   double laps = 1.0;                // -: circle
   double ramp = 4.0;                // s: circle speed ramp; cut feed ramp
   bool saw_on = false;              // saw
-  double approach_duration = 5.0;   // s: cut, creep from the current reference to the bark
+  double approach_duration = 3.0;   // s: cut, move from the current reference to `standoff` before the bark
+  double standoff = 0.08;           // m: cut, where the creep starts, short of the nominal bark
+  double creep_speed = 0.04;        // m/s: cut, along the heading until contact is detected
+  double search_distance = 0.25;    // m: cut, longest creep of one attempt
+  int retries = 2;                  // -: cut, new attempts after a miss or a lost kerf
+  double backoff_distance = 0.10;   // m: cut, back along the heading before a new attempt after a lost kerf
   double feed_factor = 0.8;         // -: cut, planned feed time / expected cut time (< 1 keeps contact)
-  double timeout = 20.0;            // s: cut, give up if contact or release does not come
-  double stop_duration = 0.5;       // s: cut, smooth stop after release
+  double timeout = 20.0;            // s: cut, give up if the release does not come this long after contact
+  double stop_duration = 0.5;       // s: cut, smooth stop at contact and after release
 };
 
 struct MissionSpec {
@@ -47,9 +52,11 @@ struct MissionSpec {
 enum class MissionPhase : std::uint8_t { Takeoff, Flight, Approach, Cutting, Recovery, Landing, Done };
 const char* missionPhaseName(MissionPhase p);
 
+/// What the mission reads of the vehicle: the contact detector's decision (control/contact_detector.hpp),
+/// never the plant's contact state.
 struct MissionSensors {
-  bool contact = false;   // the saw is in the kerf (contact / saw-current sensor)
-  bool released = false;  // the branch has fallen away
+  bool contact = false;     // the detector says the saw is in the cut
+  Vec3 p_E = Vec3::Zero();  // m, E: the estimated position of the CoM (where the saw met the bark)
 };
 
 struct MissionOutput {
@@ -73,14 +80,21 @@ class Mission {
   const MissionOutput& output() const { return out_; }
   /// Total planned duration without event waits (s), an upper bound for the run time budget.
   double plannedDuration() const;
+  /// s, the first detected contact and the detected release of the cut through (-1: none).
   double contactTime() const { return t_contact_; }
   double releaseTime() const { return t_release_; }
+  /// Attempts of the cut segment after the first (misses and lost kerfs).
+  int retriesUsed() const { return attempts_; }
 
  private:
   void beginSegment(double t);
   void setQuintic(double t, const Vec3& p1, double psi1, double T);
   void evalQuintic(double t);
   void fail(const char* reason);
+  void updateCut(double t, const MissionSensors& sensors, const Segment& s);
+  void startCreep(double t);
+  void backOff(double t, const Vec3& p1, double T);
+  void stopReference(double t, double T);
 
   MissionSpec spec_;
   PlantParams nominal_;
@@ -91,10 +105,15 @@ class Mission {
   // Circle state.
   double circle_angle0_ = 0.0, circle_z_ = 0.0, circle_T_ = 0.0, circle_omega_ = 0.0;
   // Cut state.
-  enum class CutStage : std::uint8_t { Approach, Feed, Stop } cut_stage_ = CutStage::Approach;
+  enum class CutStage : std::uint8_t { Approach, Creep, BackOff, Feed, Stop } cut_stage_ = CutStage::Approach;
   Vec3 heading_E_ = Vec3::UnitX();
-  double feed_speed_ = 0.0, feed_max_ = 0.0;
+  double feed_speed_ = 0.0, feed_max_ = 0.0, t_cut_ = 0.0;
   double t_contact_ = -1.0, t_release_ = -1.0;
+  double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
+  double cut_time_ = 0.0;  // s in the cut over all attempts
+  Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
+  int attempts_ = 0;
+  bool had_contact_ = false;
   bool saw_ = false;
 };
 

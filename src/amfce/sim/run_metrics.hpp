@@ -30,6 +30,18 @@ struct EstimationMetrics {
   EstimationPhase overall, free_flight, cutting, recovery;  // airborne phases, as PhaseMetrics
 };
 
+/// The contact detector against the truth (sim/detection_observer.hpp). Delays are -1 when the
+/// event did not happen (written as null).
+struct DetectionMetrics {
+  double contact_delay_s = -1.0;  // the first detected contact after the first true kerf entry
+  double release_delay_s = -1.0;  // the detected release after the true cut through (or break-off)
+  int false_contacts = 0;         // contact decisions with the saw not in the kerf
+  int false_releases = 0;         // release decisions with the saw still in the kerf
+  int contacts = 0;               // contact decisions in all
+  int true_contacts = 0;          // true kerf entries
+  bool missed_contact = false;    // the saw entered a kerf and no contact was ever detected
+};
+
 struct RunMetrics {
   RunStatus status = RunStatus::Completed;
   std::string reason;
@@ -38,6 +50,7 @@ struct RunMetrics {
   PhaseMetrics overall, free_flight, cutting, recovery;
   CutMetrics cut;
   EstimationMetrics estimation;
+  DetectionMetrics detection;
   double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays below 2 cm
   double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
   double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "amfce/model/airframe.hpp"
 #include "amfce/sim/faults.hpp"
 
 namespace amfce {
@@ -54,6 +55,8 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
       end_(cfg.simulation, timeLimit(cfg, mission_)),
       log_(cfg.simulation.log_rate) {
   plant_.reset(start_, RotorVec::Zero());
+  detector_.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl_, cfg.plant.saw.speed_ref,
+                       cfg.plant.environment.gravity);
   if (cfg.plant.sensing.profileKind() != SensingProfile::Ideal) {
     sensed_ = std::make_unique<SensedEstimator>(cfg.plant.sensing, *engine_, cfg.plant.environment.gravity);
     estimator_ = sensed_.get();
@@ -96,15 +99,38 @@ void Simulation::begin() {
   est_ = &active_estimator_->estimate(plant_.time(), truth);
   controller_.reset(*est_, plant_.state().w);
   mission_.start(plant_.time());
+  detector_.reset();
+  signals_ = ContactSignals{};
+  t_prev_ = plant_.time();
+  v_prev_E_ = truth.v_EB_E;
   last_co_ = nullptr;
   steps_ = 0;
   end_state_ = RunEnd{};
   metrics_.begin(plant_);
   estimation_.begin(plant_);
+  detection_.begin(plant_);
   end_.begin(plant_);
   log_.begin(plant_);
   for (StepObserver* o : observers_) o->begin(plant_);
   stage_ = Stage::Ready;
+}
+
+void Simulation::sense(double t, const RigidBodyState& truth) {
+  ContactSignals& sg = signals_;
+  sg.t = t;
+  if (const EstimatedState* se = active_estimator_->sensed()) {
+    sg.specific_force_B = se->specific_force_B;
+    sg.saw_speed = se->saw_speed;
+  } else {
+    const double dt = t - t_prev_;
+    const Vec3 a_E = dt > 0.0 ? Vec3((truth.v_EB_E - v_prev_E_) / dt) : Vec3::Zero();
+    sg.specific_force_B = truth.q_EB.conjugate() * (a_E - Vec3(0.0, 0.0, cfg_.plant.environment.gravity));
+    sg.saw_speed = state_->saw_speed;
+  }
+  t_prev_ = t;
+  v_prev_E_ = truth.v_EB_E;
+  sg.thrust_applied_B = last_co_ != nullptr ? last_co_->thrust_applied_B : Vec3::Zero();
+  sg.q_EB = est_->q_EB;
 }
 
 bool Simulation::stop() {
@@ -117,14 +143,6 @@ bool Simulation::advance() {
   const double t = plant_.time();
   if (end_.timeLimit(t, end_state_)) return stop();
   const PlantState& ps = *state_;
-  MissionSensors sensors;
-  sensors.contact = ps.cut.phase == ContactPhase::InKerf;
-  sensors.released = ps.cut.branch_cut;
-  const MissionOutput& mo = mission_.update(t, sensors);
-  if (mo.done) {
-    if (mo.failed) endMissionFailed(end_state_, mo.reason);
-    return stop();
-  }
   bool drop = false;
   if (injector_) {
     injector_->update(t, plant_);
@@ -133,6 +151,15 @@ bool Simulation::advance() {
   const RigidBodyState& truth = ps.body;
   const RigidBodyState& est = active_estimator_->estimate(t, truth);
   est_ = &est;
+  sense(t, truth);
+  MissionSensors sensors;
+  sensors.contact = detector_.update(signals_);
+  sensors.p_E = est.p_EB_E;
+  const MissionOutput& mo = mission_.update(t, sensors);
+  if (mo.done) {
+    if (mo.failed) endMissionFailed(end_state_, mo.reason);
+    return stop();
+  }
   controller_.setMode(mo.mode);
   const ControlOutput& co = drop ? *last_co_ : controller_.update(est, mo.ref);
   last_co_ = &co;
@@ -148,9 +175,10 @@ bool Simulation::advance() {
 
   const Mat3 R1 = truth.q_EB.toRotationMatrix();
   const Euler e1 = eulerFromRotation(R1);  // = eulerFromQuaternion(truth.q_EB)
-  const StepRecord rec{plant_, ps, body0, est, active_estimator_->sensed(), mo, co, R1, e1, dt_ctrl_};
+  const StepRecord rec{plant_, ps, body0, est, active_estimator_->sensed(), mo, co, detector_, R1, e1, dt_ctrl_};
   if (metrics_.observe(rec, end_state_)) return stop();
   estimation_.observe(rec, end_state_);
+  detection_.observe(rec, end_state_);
   if (end_.observe(rec, end_state_)) return stop();
   if (log_.observe(rec, end_state_)) return stop();
   for (StepObserver* o : observers_)
@@ -176,6 +204,7 @@ RunMetrics Simulation::metrics() const {
   M.reason = end_state_.reason;
   metrics_.fill(M, plant_.state().cut);
   M.estimation = estimation_.result();
+  M.detection = detection_.result();
   M.control_steps = steps_;
   M.sim_time_s = plant_.time();
   if (wall_s_ >= 0.0)

@@ -10,9 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "amfce/control/contact_detector.hpp"
 #include "amfce/control/controller.hpp"
 #include "amfce/model/plant.hpp"
 #include "amfce/sim/config.hpp"
+#include "amfce/sim/detection_observer.hpp"
 #include "amfce/sim/end_conditions.hpp"
 #include "amfce/sim/estimation_observer.hpp"
 #include "amfce/sim/estimator.hpp"
@@ -106,6 +108,10 @@ class Simulation {
   FlightMode mode() const { return mission_.output().mode; }
   /// The command applied in the last step (all zero before the first).
   const ControlOutput& control() const { return last_co_ != nullptr ? *last_co_ : no_control_; }
+  /// The contact detector the mission and the controller's mode follow (control/contact_detector.hpp).
+  const ContactDetector& detector() const { return detector_; }
+  /// What the detector read in the last step (the vehicle's own signals).
+  const ContactSignals& signals() const { return signals_; }
   long controlSteps() const { return steps_; }
   double controlPeriod() const { return dt_ctrl_; }  // s
 
@@ -117,6 +123,9 @@ class Simulation {
   /// only callers, which loop over it.
   [[gnu::always_inline]] inline bool advance();
   bool stop();
+  /// The detector's inputs at time t from the estimate just taken: the IMU's specific force
+  /// (the truth's, over the last period, without an IMU) and the saw's ESC reading.
+  void sense(double t, const RigidBodyState& truth);
 
   Config cfg_;
   std::unique_ptr<Engine> engine_;
@@ -132,9 +141,14 @@ class Simulation {
   std::vector<FaultSpec> faults_;
   const ExternalWrenchSource* other_wrench_ = nullptr;
   std::unique_ptr<FaultInjector> injector_;
+  ContactDetector detector_;
+  ContactSignals signals_;
+  Vec3 v_prev_E_ = Vec3::Zero();  // m/s, the true velocity at the previous step (ideal IMU)
+  double t_prev_ = 0.0;           // s
 
   MetricsObserver metrics_;
   EstimationObserver estimation_;
+  DetectionObserver detection_;
   EndConditions end_;
   LogObserver log_;
   std::vector<StepObserver*> observers_;

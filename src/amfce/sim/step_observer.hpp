@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "amfce/control/contact_detector.hpp"
 #include "amfce/control/controller.hpp"
 #include "amfce/core/math.hpp"
 #include "amfce/model/engine.hpp"
@@ -24,6 +25,7 @@ struct StepRecord {
   const EstimatedState* sensed;    // the sensing layer's full estimate; null without sensors
   const MissionOutput& mission;    // reference, mode, saw command and phase of this period
   const ControlOutput& control;    // the command applied (the previous one when the step was dropped)
+  const ContactDetector& detector; // the contact detector after this step's update
   const Mat3& R_EB;                // truth.body.q_EB as a rotation matrix
   const Euler& euler;              // eulerFromRotation(R_EB), rad
   double dt_ctrl;                  // s, the control period

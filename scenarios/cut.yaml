@@ -63,7 +63,7 @@ mission:
     creep_speed: 0.04       # m/s
     search_distance: 0.25   # m
     retries: 2
-    backoff_distance: 0.10  # m
+    backoff_distance: 0.02  # m
     feed_factor: 0.8        # -, planned feed time / expected cut time (< 1 keeps the blade pressed)
     timeout: 20.0           # s
     stop_duration: 0.5      # s

@@ -151,7 +151,7 @@ struct ClosedLoop {
     dt_ctrl = n_ctrl * plant.dt();
     gravity = cfg.plant.environment.gravity;
     detector.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl, cfg.plant.saw.speed_ref,
-                       cfg.plant.environment.gravity);
+                       cfg.plant.environment.gravity, idealContactSensing(cfg));
     controller.reset(plant.state().body, plant.state().w);
     mission.start(plant.time());
     detector.reset();
@@ -168,6 +168,7 @@ struct ClosedLoop {
     sg.specific_force_B = ps.body.q_EB.conjugate() * ((ps.body.v_EB_E - v_prev) / dt_ctrl - Vec3(0.0, 0.0, gravity));
     sg.thrust_applied_B = thrust_prev;
     sg.q_EB = ps.body.q_EB;
+    sg.contact_switch = ps.cut.phase == ContactPhase::InKerf;  // a perfect contact sensor
     sg.saw_speed = ps.saw_speed;
     v_prev = ps.body.v_EB_E;
     MissionSensors sensors;

@@ -181,6 +181,7 @@ class SwitchHistory {
   /// The values `lookback` steps before the last push (the last one for 0).
   const AllocationInput& demand() const { return at().demand; }
   const ChannelVec& dHat() const { return at().d_hat; }
+  int lookback() const { return lookback_; }
 
  private:
   struct Entry {

@@ -6,8 +6,9 @@
 namespace amfce {
 
 void ContactDetector::configure(const DetectionParams& p, double mass, double dt, double saw_speed_ref,
-                                double gravity) {
+                                double gravity, bool ideal) {
   p_ = p;
+  ideal_ = ideal;
   gravity_ = gravity;
   mass_ = mass;
   dt_ = dt;
@@ -42,6 +43,15 @@ bool ContactDetector::update(const ContactSignals& s) {
   // Gravity along X_B: (R_EB^T e_z)_x g = -g sin(theta); the drive is the model's force along X_B.
   const Vec3 down_B = s.q_EB.conjugate() * Vec3::UnitZ();
   drive_ = s.thrust_applied_B.x() + mass_ * gravity_ * down_B.x();
+  if (ideal_) {  // a perfect contact sensor: the residual above is only logged
+    if (s.contact_switch && !contact_) {
+      t_contact_ = s.t;
+      ++contacts_;
+    }
+    if (!s.contact_switch && contact_) t_release_ = s.t;
+    contact_ = s.contact_switch;
+    return contact_;
+  }
   if (!contact_) {
     const bool candidate = push_ > p_.force_on && s.saw_speed > saw_min_;
     count_ = candidate ? count_ + 1 : 0;

@@ -28,6 +28,10 @@
 namespace amfce {
 
 struct DetectionParams {
+  /// How the vehicle knows it is in the cut: "signals" (this detector, on the IMU and the saw's
+  /// ESC) or "ideal" (a perfect contact sensor: the paper's idealised setting). "auto": ideal with
+  /// sensing.profile ideal, signals with the vehicle's own sensors (rtk, mocap).
+  std::string method = "auto";
   double force_on = 3.0;          // N, push along the feed that declares contact
   double force_off = 1.5;         // N, push below which the contact is over
   double on_time = 0.004;         // s, the push must last this long above force_on
@@ -40,6 +44,7 @@ struct DetectionParams {
 
   template <class V>
   void visit(V& v) {
+    v.field("method", method, {finite(), "", "auto | signals | ideal"});
     v.field("force_on", force_on, {closed(0.1, 200.0), "N", "default (measured, docs/control.md)"});
     v.field("force_off", force_off, {closed(0.0, 200.0), "N", "default (measured, docs/control.md)"});
     v.field("on_time", on_time, {closed(0.0, 1.0), "s", "default"});
@@ -51,6 +56,8 @@ struct DetectionParams {
     v.field("saw_running", saw_running, {closed(0.0, 1.0), "-", "default (the kerf needs > 0.5, docs/model.md)"});
   }
   void check(ProblemList& p, const std::string& prefix) const {
+    if (method != "auto" && method != "signals" && method != "ideal")
+      p.add({prefix + "method", "\"" + method + "\"", "must be one of auto, signals, ideal"});
     p.require(force_off < force_on, prefix + "force_off", force_off, "must be < detection.force_on");
   }
 };
@@ -62,13 +69,16 @@ struct ContactSignals {
   Vec3 thrust_applied_B = Vec3::Zero();   // N, B: the controller's model of its rotors' force over the last period
   Quat q_EB = Quat::Identity();           // the estimated attitude
   double saw_speed = 0.0;                 // rad/s, the saw's ESC reading
+  bool contact_switch = false;            // a perfect contact sensor's reading (method ideal only)
 };
 
 class ContactDetector {
  public:
   /// mass: the controller's nominal mass (kg); dt: the control period (s); saw_speed_ref (rad/s);
-  /// gravity (m/s^2).
-  void configure(const DetectionParams& p, double mass, double dt, double saw_speed_ref, double gravity);
+  /// gravity (m/s^2); ideal: decide from ContactSignals::contact_switch (a perfect sensor) instead.
+  void configure(const DetectionParams& p, double mass, double dt, double saw_speed_ref, double gravity,
+                 bool ideal = false);
+  bool ideal() const { return ideal_; }
   void reset();
   /// One control step; returns in_contact().
   bool update(const ContactSignals& s);
@@ -89,7 +99,7 @@ class ContactDetector {
   double mass_ = 1.0, dt_ = 1e-3, saw_min_ = 0.0, gravity_ = 9.81;
   double b_fast_ = 1.0, b_base_ = 0.0;
   int n_on_ = 1, n_off_ = 1;
-  bool first_ = true;
+  bool first_ = true, ideal_ = false;
   Vec3 r_fast_ = Vec3::Zero(), r_base_ = Vec3::Zero();  // N, B
   double push_ = 0.0, drive_ = 0.0, force_ = 0.0;
   int count_ = 0;

@@ -157,7 +157,7 @@ struct ControllerParams {
   double feed_force = 6.0;            // N, duct push held against the kerf while cutting (not in the paper)
   double feed_force_max = 15.0;       // N, limit of the duct push while cutting (not in the paper)
   double switch_blend = 0.3;          // s, outer-loop outputs blend into the new mode (bumpless)
-  double switch_lookback = 0.05;      // s, a switch starts from the command and estimates this long before it
+  double switch_lookback = -1.0;      // s, a switch starts from the command and estimates this long before it; -1: auto
   double attitude_filter = 40.0;      // rad/s, 2nd-order prefilter of the attitude reference
   double attitude_demand_filter = 0.0;  // rad/s, first-order low-pass in front of the prefilter (0 = off)
   double observer_filter = 50.0;      // rad/s, first-order low-pass of the NDO's inputs v, G, T in free flight (0 = off: eq 36 as printed, the paper preset)
@@ -178,7 +178,7 @@ struct ControllerParams {
     v.field("feed_force", feed_force, {nonNegative(), "N", "assumption"});
     v.field("feed_force_max", feed_force_max, {nonNegative(), "N", "assumption"});
     v.field("switch_blend", switch_blend, {closed(0.0, 10.0), "s", "assumption"});
-    v.field("switch_lookback", switch_lookback, {closed(0.0, 0.25), "s", "default (> the contact detector's delay, docs/control.md)"});
+    v.field("switch_lookback", switch_lookback, {closed(-1.0, 0.25), "s", "default (-1 auto: 0 with a perfect contact sensor, 0.05 s with the detector)"});
     v.field("attitude_filter", attitude_filter, {closed(1.0, 1000.0), "rad/s", "assumption"});
     v.field("attitude_demand_filter", attitude_demand_filter, {closed(0.0, 1000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
     v.field("observer_filter", observer_filter, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off (paper preset); docs/control.md"});

@@ -98,8 +98,8 @@ const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const 
   if (switching) {
     if (params_.smc.torque_blend) {
       // The last demand, about the new rotation centre (M11): O_C into cutting, the CoM out of it.
-      const AllocationInput& before = history_.demand();  // from before the event (SwitchHistory)
-      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(before) : model_.torqueAboutCoM(before);
+      // The last demand (no state of its own to keep clean of the impact's transient).
+      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(out_.demand) : model_.torqueAboutCoM(out_.demand);
       torque_blend_.begin(U_target, U);
     }
     mode_.done();

@@ -177,7 +177,8 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
       // The PD part is taken at its value in steady flight (alpha_cmd = 0: -tau_g), not its
       // present one: the switch comes after the impact, whose transient would stay in the
       // integral once it has passed.
-      rate_int_ = model_.torqueAboutContact(history_.demand()) + f.tau_g;
+      // With no look-back (a perfect contact sensor, the switch at the event) the present PD part.
+      rate_int_ = model_.torqueAboutContact(history_.demand()) - (history_.lookback() > 0 ? Vec3(-f.tau_g) : U_pd);
     } else {
       // Out of cutting: the free-flight integral saved at contact (the kerf forces are gone).
       rate_int_ = rate_int_saved_;

@@ -67,15 +67,18 @@ EngineFactory engineFactory(const std::string& name) {
 std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm", "pid", "smc"}; }
 
 std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg) {
-  if (name == "ndo_nftsm") return std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
+  ControllerParams p = cfg.controller;
+  // switch_lookback -1 (auto): none with a perfect contact sensor (the switch comes at the event),
+  // 50 ms with the detector (longer than its delay: docs/control.md, "Contact detection").
+  if (p.switch_lookback < 0.0) p.switch_lookback = idealContactSensing(cfg) ? 0.0 : 0.05;
+  if (name == "ndo_nftsm") return std::make_unique<NdoNftsmController>(p, cfg.plant);
   if (name == "nftsm") {
-    ControllerParams p = cfg.controller;
     p.observer = false;
     return std::make_unique<NdoNftsmController>(p, cfg.plant);
   }
   // Baselines, tuned to the default NFTSM gains' closed-loop bandwidth (docs/baselines.md).
-  if (name == "pid") return std::make_unique<PidCascadeController>(cfg.controller, cfg.plant);
-  if (name == "smc") return std::make_unique<LinearSmcController>(cfg.controller, cfg.plant);
+  if (name == "pid") return std::make_unique<PidCascadeController>(p, cfg.plant);
+  if (name == "smc") return std::make_unique<LinearSmcController>(p, cfg.plant);
   return nullptr;
 }
 

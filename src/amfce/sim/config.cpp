@@ -22,6 +22,11 @@ PlantParams Config::truth() const {
   return t;
 }
 
+bool idealContactSensing(const Config& cfg) {
+  const std::string& m = cfg.detection.method;
+  return m == "ideal" || (m == "auto" && cfg.plant.sensing.profileKind() == SensingProfile::Ideal);
+}
+
 std::vector<std::string> presetNames() { return {"default", "paper"}; }
 
 bool applyPreset(const std::string& name, Config& cfg) {

@@ -69,6 +69,10 @@ struct Config {
   PlantParams truth() const;
 };
 
+/// The vehicle knows its contact from a perfect sensor: detection.method ideal, or auto with
+/// sensing.profile ideal (control/contact_detector.hpp).
+bool idealContactSensing(const Config& cfg);
+
 /// Names of the gain presets: "default" and "paper" (Table 2 as printed).
 std::vector<std::string> presetNames();
 /// Applies a preset to the controller gains; false if the name is unknown.

@@ -284,7 +284,7 @@ void creepProfile(double tau, double v, double R, double& f, double& fd, double&
 constexpr double kCreepRamp = 0.5;      // s, the creep's speed ramp
 constexpr double kSearchDwell = 0.5;    // s at the end of a search before backing off
 constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the creep's start)
-constexpr double kLostBackOffTime = 1.0;  // s, the back-off after a lost kerf
+constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
 
 }  // namespace

@@ -36,7 +36,7 @@ struct Segment {
   double creep_speed = 0.04;        // m/s: cut, along the heading until contact is detected
   double search_distance = 0.25;    // m: cut, longest creep of one attempt
   int retries = 2;                  // -: cut, new attempts after a miss or a lost kerf
-  double backoff_distance = 0.10;   // m: cut, back along the heading before a new attempt after a lost kerf
+  double backoff_distance = 0.02;   // m: cut, back along the heading before a new attempt after a lost kerf
   double feed_factor = 0.8;         // -: cut, planned feed time / expected cut time (< 1 keeps contact)
   double timeout = 20.0;            // s: cut, give up if the release does not come this long after contact
   double stop_duration = 0.5;       // s: cut, smooth stop at contact and after release

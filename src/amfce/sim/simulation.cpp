@@ -56,7 +56,7 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
       log_(cfg.simulation.log_rate) {
   plant_.reset(start_, RotorVec::Zero());
   detector_.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl_, cfg.plant.saw.speed_ref,
-                       cfg.plant.environment.gravity);
+                       cfg.plant.environment.gravity, idealContactSensing(cfg));
   if (cfg.plant.sensing.profileKind() != SensingProfile::Ideal) {
     sensed_ = std::make_unique<SensedEstimator>(cfg.plant.sensing, *engine_, cfg.plant.environment.gravity);
     estimator_ = sensed_.get();
@@ -131,6 +131,9 @@ void Simulation::sense(double t, const RigidBodyState& truth) {
   v_prev_E_ = truth.v_EB_E;
   sg.thrust_applied_B = last_co_ != nullptr ? last_co_->thrust_applied_B : Vec3::Zero();
   sg.q_EB = est_->q_EB;
+  // The sensor model of a perfect contact switch (detection.method ideal): the plant's own state,
+  // read here in the sensing step like every ideal sensor, never by the mission or controller.
+  sg.contact_switch = detector_.ideal() && state_->cut.phase == ContactPhase::InKerf;
 }
 
 bool Simulation::stop() {

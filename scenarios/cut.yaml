@@ -58,7 +58,8 @@ mission:
   # a release before half the expected cut time is a lost kerf: back off backoff_distance and
   # creep again. No release within timeout of the contact fails the mission.
   - type: cut
-    approach_duration: 3.0  # s
+    approach: aim           # aim | creep
+    approach_duration: 5.0  # s
     standoff: 0.08          # m
     creep_speed: 0.04       # m/s
     search_distance: 0.25   # m

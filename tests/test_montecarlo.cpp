@@ -158,8 +158,8 @@ TEST(MonteCarlo, SampledValuesInsideTheirRanges) {
     EXPECT_NEAR(t.environment.wind.norm(), a.wind_speed, 1e-12);
   }
   EXPECT_EQ(s.config.plant.branch.diameter, 0.03);
-  // The gust window is the mission as flown (~47 s for cut), not its budget with the timeouts.
-  EXPECT_NEAR(missionDuration(s), 47.4, 1.0);
+  // The gust window is the mission as flown (~49 s for cut), not its budget with the timeouts.
+  EXPECT_NEAR(missionDuration(s), 49.4, 1.0);
 
   // Range rules.
   MonteCarloRanges bad;

@@ -56,6 +56,7 @@ void expectSameSegment(const Segment& file, const Segment& builtin, const std::s
   EXPECT_EQ(file.ramp, builtin.ramp);
   EXPECT_EQ(file.saw_on, builtin.saw_on);
   EXPECT_EQ(file.approach_duration, builtin.approach_duration);
+  EXPECT_EQ(file.approach, builtin.approach);
   EXPECT_EQ(file.standoff, builtin.standoff);
   EXPECT_EQ(file.creep_speed, builtin.creep_speed);
   EXPECT_EQ(file.search_distance, builtin.search_distance);

@@ -155,11 +155,17 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
     }
     case SegmentType::Cut:
       checkKeys(n, prefix,
-                {"type", "approach_duration", "standoff", "creep_speed", "search_distance", "retries",
+                {"type", "approach", "approach_duration", "standoff", "creep_speed", "search_distance", "retries",
                  "backoff_distance", "feed_factor", "timeout", "stop_duration", "ramp"},
                 c);
       readNumber(n, "approach_duration", prefix, open(0.0, 600.0), s.approach_duration, c);
       readNumber(n, "standoff", prefix, closed(0.0, 2.0), s.standoff, c);
+      if (const YAML::Node a = n["approach"]) {
+        const std::string v = a.IsScalar() ? a.Scalar() : param_io_detail::nodeText(a);
+        if (v == "aim") s.approach = ApproachKind::Aim;
+        else if (v == "creep") s.approach = ApproachKind::Creep;
+        else c.add(prefix + "approach", v, "must be one of: aim, creep");
+      }
       readNumber(n, "creep_speed", prefix, closed(0.001, 1.0), s.creep_speed, c);
       readNumber(n, "search_distance", prefix, closed(0.01, 5.0), s.search_distance, c);
       if (n["retries"]) readLeaf(n["retries"], prefix + "retries", FieldInfo{closed(0.0, 20.0), "", ""}, s.retries, c.problems);

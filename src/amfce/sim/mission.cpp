@@ -12,6 +12,7 @@ constexpr double kRecoveryWindow = 5.0;  // s after release counted as the recov
 // and acceleration are small but not zero; a quintic of length T that must return to its start
 // turns them into excursions growing like T^2 (a 3600 s hold after a take-off went 40 m down).
 constexpr double kSettleMax = 10.0;
+constexpr double kIntoBark = 0.03;       // m, an `aim` approach aims this far into the bark (stopped at contact)
 constexpr double kLandSink = 0.05;       // m, the landing reference ends below the resting height
 
 /// Smoothstep velocity ramp: s(x) = 3x^2 - 2x^3; position integral and derivative.
@@ -171,7 +172,9 @@ void Mission::beginSegment(double t) {
       // between the hover point and the branch); stop short of the bark by at most `standoff`
       // (a hover point already closer creeps from where it is).
       const double gap = along - rho;
-      const Vec3 tip_target = axis - (rho + std::min(s.standoff, gap)) * heading_E_;
+      // aim: 3 cm into the bark (stopped at contact); creep: `standoff` short of it.
+      const Vec3 tip_target = s.approach == ApproachKind::Aim ? Vec3(axis - (rho - kIntoBark) * heading_E_)
+                                                              : Vec3(axis - (rho + std::min(s.standoff, gap)) * heading_E_);
       setQuintic(t, r.p_E + (tip_target - tip_E), r.psi, s.approach_duration);
       cut_stage_ = CutStage::Approach;
       attempts_ = 0;
@@ -320,7 +323,14 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
   }
   if (cut_stage_ == CutStage::Approach) {
     evalQuintic(t);
-    if (t >= q_.t0 + q_.x.duration() && !sensors.contact) startCreep(t);
+    if (s.approach == ApproachKind::Aim) {
+      if (!sensors.contact && t - t_seg_ > s.approach_duration + s.timeout) {
+        fail("no contact with the branch");
+        return;
+      }
+    } else if (t >= q_.t0 + q_.x.duration() && !sensors.contact) {
+      startCreep(t);
+    }
   }
   if (cut_stage_ == CutStage::BackOff) {
     evalQuintic(t);
@@ -351,7 +361,9 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
       // position, which a controller with a tracking error reaches ahead of or behind its
       // reference; the feed adds to it.
       const Reference r = out_.ref;
-      const Vec3 p1 = r.p_E + ((sensors.p_E - r.p_E).dot(heading_E_)) * heading_E_ + 0.5 * s.stop_duration * r.v_E;
+      const Vec3 at_bark = s.approach == ApproachKind::Creep ? Vec3(((sensors.p_E - r.p_E).dot(heading_E_)) * heading_E_)
+                                                             : Vec3(Vec3::Zero());  // aim: from the reference
+      const Vec3 p1 = r.p_E + at_bark + 0.5 * s.stop_duration * r.v_E;
       q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
       evalQuintic(t);
     } else if (t_searched_ >= 0.0 && t - t_searched_ > kSearchDwell) {
@@ -474,7 +486,7 @@ MissionSpec cutMission() {
   m.segments.push_back(saw);
   m.segments.push_back(seg(SegmentType::Hold, 2.0));  // blade spin-up
   Segment cut = seg(SegmentType::Cut, 0.0);
-  cut.approach_duration = 3.0;
+  cut.approach_duration = 5.0;
   m.segments.push_back(cut);
   m.segments.push_back(seg(SegmentType::Hold, 2.0));
   Segment off = seg(SegmentType::Saw, 0.0);

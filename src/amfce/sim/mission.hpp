@@ -17,6 +17,11 @@ enum class SegmentType : std::uint8_t { Takeoff, Hold, Goto, Step, Circle, Saw, 
 
 const char* segmentTypeName(SegmentType t);
 
+/// How a cut segment approaches the bark: `aim` (a quintic of approach_duration aimed 3 cm into
+/// the nominal bark, stopped at contact) or `creep` (to `standoff`, then at creep_speed until the
+/// contact is detected, with search and retries).
+enum class ApproachKind : std::uint8_t { Aim, Creep };
+
 /// One mission segment; which fields matter depends on the type (docs/scenarios.md).
 struct Segment {
   SegmentType type = SegmentType::Hold;
@@ -31,7 +36,8 @@ struct Segment {
   double laps = 1.0;                // -: circle
   double ramp = 4.0;                // s: circle speed ramp; cut feed ramp
   bool saw_on = false;              // saw
-  double approach_duration = 3.0;   // s: cut, move from the current reference to `standoff` before the bark
+  ApproachKind approach = ApproachKind::Aim;  // cut: aim | creep
+  double approach_duration = 5.0;   // s: cut, the approach's quintic (aim: to the bark; creep: to `standoff`)
   double standoff = 0.08;           // m: cut, where the creep starts, short of the nominal bark
   double creep_speed = 0.04;        // m/s: cut, along the heading until contact is detected
   double search_distance = 0.25;    // m: cut, longest creep of one attempt

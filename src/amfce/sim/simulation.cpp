@@ -133,7 +133,10 @@ void Simulation::sense(double t, const RigidBodyState& truth) {
   sg.q_EB = est_->q_EB;
   // The sensor model of a perfect contact switch (detection.method ideal): the plant's own state,
   // read here in the sensing step like every ideal sensor, never by the mission or controller.
-  sg.contact_switch = detector_.ideal() && state_->cut.phase == ContactPhase::InKerf;
+  // It reports the saw in the cut from its first entry into a kerf until the branch has fallen
+  // (the idealised setting: a blade that slips out of the kerf is still "in the cut").
+  const CutState& cs = state_->cut;
+  sg.contact_switch = detector_.ideal() && (cs.phase == ContactPhase::InKerf || (cs.t_contact >= 0.0 && !cs.branch_cut));
 }
 
 bool Simulation::stop() {

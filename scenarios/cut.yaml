@@ -62,8 +62,9 @@ mission:
     approach_duration: 5.0  # s
     standoff: 0.08          # m
     creep_speed: 0.04       # m/s
-    search_distance: 0.25   # m
-    retries: 2
+    search_distance: 0.15   # m
+    retries: 4
+    sweep_step: 0.025       # m
     backoff_distance: 0.02  # m
     feed_factor: 0.8        # -, planned feed time / expected cut time (< 1 keeps the blade pressed)
     timeout: 20.0           # s

@@ -2,6 +2,7 @@
 // ESC signals, the creeping approach, against the plant's true contact state.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,13 +15,15 @@ using namespace amfce;
 
 namespace {
 
-RunMetrics flyCut(const std::string& sensing) {
+RunMetrics flyCut(const std::string& sensing, const std::vector<std::string>& sets = {},
+                  StateEstimator* estimator = nullptr) {
   SetupRequest req;
   req.scenario = "cut";
   req.sensing = sensing;
+  req.sets = sets;
   amfce::Setup s;
   EXPECT_TRUE(resolveSetup(req, s).empty());
-  s.config.detection.method = "signals";
+  if (std::find(sets.begin(), sets.end(), "detection.method=ideal") == sets.end()) s.config.detection.method = "signals";
   for (Segment& g : s.scenario.mission.segments)
     if (g.type == SegmentType::Cut) {
       g.approach = ApproachKind::Creep;
@@ -28,6 +31,7 @@ RunMetrics flyCut(const std::string& sensing) {
     }
   auto ctl = makeController("ndo_nftsm", s.config);
   Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+  if (estimator != nullptr) sim.setEstimator(estimator);
   sim.setSeed(1);
   return sim.run();
 }
@@ -67,3 +71,20 @@ TEST(Detection, MissionAndControllersDoNotReadThePlantsContactState) {
       EXPECT_EQ(text.find(needle), std::string::npos) << f.filename() << " mentions " << needle;
   }
 }
+
+// The cutting mode with the force feed and live altitude and roll loops (controller.feed_control
+// force, controller.cut_hold false) on the physical kerf with the vehicle's own RTK sensors and
+// the detector: the cut goes through, the attitude stays within 1.5 deg of its pre-contact value
+// and the allocation saturates less than 5 % of the time.
+TEST(Detection, ForceFeedWithLiveLoopsCutsOnThePhysicalKerfWithRtk) {
+  const RunMetrics m = flyCut("rtk", {"controller.feed_control=force", "controller.cut_hold=false",
+                                      "contact.kerf_model=physical"});
+  ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_TRUE(m.cut.completed);
+  EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 1.5);
+  EXPECT_LT(m.saturation_fraction, 0.05);
+  EXPECT_LT(m.recovery_time_s, 2.0);
+  EXPECT_LT(m.detection.contact_delay_s, 0.05);
+  EXPECT_EQ(m.detection.false_contacts, 0);
+}
+

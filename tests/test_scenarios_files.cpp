@@ -61,6 +61,7 @@ void expectSameSegment(const Segment& file, const Segment& builtin, const std::s
   EXPECT_EQ(file.creep_speed, builtin.creep_speed);
   EXPECT_EQ(file.search_distance, builtin.search_distance);
   EXPECT_EQ(file.retries, builtin.retries);
+  EXPECT_EQ(file.sweep_step, builtin.sweep_step);
   EXPECT_EQ(file.backoff_distance, builtin.backoff_distance);
   EXPECT_EQ(file.feed_factor, builtin.feed_factor);
   EXPECT_EQ(file.timeout, builtin.timeout);

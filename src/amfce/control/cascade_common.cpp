@@ -49,6 +49,8 @@ CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& no
   F_t_max = 4.0 * nominal.rotors.thrust_coefficient * nominal.rotors.speed_max * nominal.rotors.speed_max;
   J_free = airframe.inertia_B.diagonal();
   r_C_B = airframe.saw_tip_B;
+  force_feed = params.feed_control == "force";
+  cut_hold = params.cut_hold;
   // eq 30 (M11): parallel-axis inertia about the contact point O_C.
   J_cut = parallelAxis(airframe.inertia_B, mass, r_C_B).diagonal();
 }
@@ -134,7 +136,7 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
 
   // Altitude, mass form (C3): m z_ddot = m g + T_z + d_z, T_z = -c(phi)c(theta) F_t - s(theta) F_h.
   const double tilt = std::max(cf * ct, std::cos(p.tilt_max));
-  if (cutting) {
+  if (cutting && model.cut_hold) {
     // The kerf holds the saw tip: height and lateral position are constrained. Their loops
     // hold the lift and roll they had at contact (a loop fighting the constraint would make
     // the kerf carry part of the weight, or roll against the kerf's lateral hold).
@@ -153,6 +155,12 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
   const double cp = std::cos(e.psi), sp = std::sin(e.psi);
   u1 = cp * a.a_x + sp * a.a_y;
   u2 = -sp * a.a_x + cp * a.a_y;
+  if (cutting && model.force_feed) {
+    // Force feed: along the heading only the reference's acceleration and velocity damping on top
+    // of feed_force; no position term, so an error of the position estimate cannot pull the blade
+    // out of the kerf (the kerf bottom, not the estimate, sets where the saw is along the feed).
+    u1 = cp * a.a_ref_x + sp * a.a_ref_y + p.feed_damping * (cp * a.v_err_x + sp * a.v_err_y);
+  }
   const double F = std::max(F_t, 1e-3 * m * g);  // guards the divisions below (C5)
 
   if (!cutting) {
@@ -165,7 +173,7 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
     // from the contact instant (the kerf constrains the lateral position, see above).
     const HorizontalCommand c =
         cuttingMap(u1, u2, F, m, e.phi, e.theta, p.feed_force, p.feed_force_max, p.cut_pitch_max, p.tilt_max);
-    phi_des = hold_phi_;
+    phi_des = model.cut_hold ? hold_phi_ : c.phi_des;
     theta_des = c.theta_des;
     F_h = c.F_h;
   }

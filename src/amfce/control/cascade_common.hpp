@@ -60,6 +60,8 @@ struct CascadeModel {
   Vec3 J_free = Vec3::Zero();  // kg m^2, diagonal about the CoM
   Vec3 J_cut = Vec3::Zero();   // kg m^2, diagonal about O_C (eq 30)
   Vec3 r_C_B = Vec3::Zero();   // m, contact point (saw tip) from the CoM
+  bool force_feed = false;     // controller.feed_control == "force"
+  bool cut_hold = true;        // controller.cut_hold
 
   /// Gravity acts at the CoM, r = -r_C from O_C: moment (-r_C) x F_g (B frame), N m.
   Vec3 gravityMomentAboutContact(const Mat3& R_EB) const;
@@ -124,6 +126,8 @@ class ModeSwitch {
 struct OuterDemand {
   double a_x = 0.0, a_y = 0.0, a_z = 0.0;
   double d_z = 0.0;
+  double v_err_x = 0.0, v_err_y = 0.0;  // m/s, E: v_ref - v, for the force feed (controller.feed_control)
+  double a_ref_x = 0.0, a_ref_y = 0.0;  // m/s^2, E: the reference's acceleration
 };
 
 /// Outer stage of the cascade: demand -> (F_t, F_h, phi_des, theta_des), the cutting holds,

@@ -24,6 +24,7 @@
 
 #include "amfce/core/math.hpp"
 #include "amfce/core/reflect.hpp"
+#include "amfce/core/text.hpp"
 
 namespace amfce {
 
@@ -57,7 +58,7 @@ struct DetectionParams {
   }
   void check(ProblemList& p, const std::string& prefix) const {
     if (method != "auto" && method != "signals" && method != "ideal")
-      p.add({prefix + "method", "\"" + method + "\"", "must be one of auto, signals, ideal"});
+      p.add({prefix + "method", quoted(method), "must be one of auto, signals, ideal"});
     p.require(force_off < force_on, prefix + "force_off", force_off, "must be < detection.force_on");
   }
 };

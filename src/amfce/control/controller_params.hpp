@@ -6,6 +6,7 @@
 
 #include "amfce/control/gains.hpp"
 #include "amfce/core/reflect.hpp"
+#include "amfce/core/text.hpp"
 
 namespace amfce {
 
@@ -156,6 +157,9 @@ struct ControllerParams {
   double cut_pitch_max = 0.035;       // rad, pitch allowed while cutting to back off (C5)
   double feed_force = 6.0;            // N, duct push held against the kerf while cutting (not in the paper)
   double feed_force_max = 15.0;       // N, limit of the duct push while cutting (not in the paper)
+  std::string feed_control = "position";  // position: the x_K law tracks the feed reference; force: feed_force plus velocity damping only
+  double feed_damping = 2.0;          // 1/s, force feed: duct force m feed_damping (v_ref - v) along the heading
+  bool cut_hold = true;               // while cutting, hold the lift and roll of the contact instant (false: live altitude and lateral loops)
   double switch_blend = 0.3;          // s, outer-loop outputs blend into the new mode (bumpless)
   double switch_lookback = -1.0;      // s, a switch starts from the command and estimates this long before it; -1: auto
   double attitude_filter = 40.0;      // rad/s, 2nd-order prefilter of the attitude reference
@@ -177,6 +181,9 @@ struct ControllerParams {
     v.field("cut_pitch_max", cut_pitch_max, {closed(0.0, 0.5), "rad", "assumption"});
     v.field("feed_force", feed_force, {nonNegative(), "N", "assumption"});
     v.field("feed_force_max", feed_force_max, {nonNegative(), "N", "assumption"});
+    v.field("feed_control", feed_control, {finite(), "", "position | force (docs/control.md, the cutting mode)"});
+    v.field("feed_damping", feed_damping, {closed(0.0, 100.0), "1/s", "assumption"});
+    v.field("cut_hold", cut_hold, {});
     v.field("switch_blend", switch_blend, {closed(0.0, 10.0), "s", "assumption"});
     v.field("switch_lookback", switch_lookback, {closed(-1.0, 0.25), "s", "default (-1 auto: 0 with a perfect contact sensor, 0.05 s with the detector)"});
     v.field("attitude_filter", attitude_filter, {closed(1.0, 1000.0), "rad/s", "assumption"});
@@ -190,6 +197,8 @@ struct ControllerParams {
   void check(ProblemList& p, const std::string& prefix) const {
     p.require(feed_force <= feed_force_max, prefix + "feed_force", feed_force, "must be <= " + prefix + "feed_force_max");
     p.require(rate_outer <= rate_inner, prefix + "rate_outer", rate_outer, "must be <= " + prefix + "rate_inner");
+    if (feed_control != "position" && feed_control != "force")
+      p.add({prefix + "feed_control", quoted(feed_control), "must be one of: position, force"});
     if (observer_discretisation != "euler" && observer_discretisation != "zoh")
       p.add({prefix + "observer_discretisation", observer_discretisation, "must be one of: euler, zoh"});
   }

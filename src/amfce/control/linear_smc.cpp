@@ -68,6 +68,10 @@ void LinearSmcController::setMode(FlightMode mode) { mode_.request(mode); }
 
 void LinearSmcController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
   OuterDemand a;
+  a.v_err_x = ref.v_E.x() - s.v_EB_E.x();
+  a.v_err_y = ref.v_E.y() - s.v_EB_E.y();
+  a.a_ref_x = ref.a_E.x();
+  a.a_ref_y = ref.a_E.y();
   a.a_z = ref.a_E.z() + law_[kZ].evaluate(s.p_EB_E.z() - ref.p_E.z(), s.v_EB_E.z() - ref.v_E.z());
   a.a_x = ref.a_E.x() + law_[kX].evaluate(s.p_EB_E.x() - ref.p_E.x(), s.v_EB_E.x() - ref.v_E.x());
   a.a_y = ref.a_E.y() + law_[kY].evaluate(s.p_EB_E.y() - ref.p_E.y(), s.v_EB_E.y() - ref.v_E.y());

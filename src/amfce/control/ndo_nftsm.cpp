@@ -74,6 +74,10 @@ void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, cons
   const NftsmTerms tx = law_[kX].evaluate(s.p_EB_E.x() - ref.p_E.x(), s.v_EB_E.x() - ref.v_E.x());
   const NftsmTerms ty = law_[kY].evaluate(s.p_EB_E.y() - ref.p_E.y(), s.v_EB_E.y() - ref.v_E.y());
   OuterDemand a;
+  a.v_err_x = ref.v_E.x() - s.v_EB_E.x();
+  a.v_err_y = ref.v_E.y() - s.v_EB_E.y();
+  a.a_ref_x = ref.a_E.x();
+  a.a_ref_y = ref.a_E.y();
   a.a_z = ref.a_E.z() + tz.e2_ddot_cmd;
   a.d_z = translationalEstimate(2);
   a.a_x = ref.a_E.x() + tx.e2_ddot_cmd - translationalEstimate(0) / m;

@@ -94,6 +94,10 @@ void PidCascadeController::outerLoop(const RigidBodyState& s, const Euler& e, co
     a[k] = ref.a_E[k] + g.vel_P * e_v[k] + vel_int_[k] - g.vel_D * (acc_f_[k] - ref.a_E[k]);
   }
   OuterDemand d;
+  d.v_err_x = ref.v_E.x() - s.v_EB_E.x();
+  d.v_err_y = ref.v_E.y() - s.v_EB_E.y();
+  d.a_ref_x = ref.a_E.x();
+  d.a_ref_y = ref.a_E.y();
   d.a_x = a.x();
   d.a_y = a.y();
   d.a_z = a.z();

@@ -25,4 +25,12 @@ inline std::string fixed(double x, int decimals) {
   return buf;
 }
 
+/// "x" (built with +=: GCC 12 warns falsely on a + chain of a literal and a string).
+inline std::string quoted(const std::string& x) {
+  std::string q = "\"";
+  q += x;
+  q += "\"";
+  return q;
+}
+
 }  // namespace amfce

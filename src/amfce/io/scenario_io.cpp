@@ -155,7 +155,7 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
     }
     case SegmentType::Cut:
       checkKeys(n, prefix,
-                {"type", "approach", "approach_duration", "standoff", "creep_speed", "search_distance", "retries",
+                {"type", "approach", "approach_duration", "standoff", "creep_speed", "search_distance", "retries", "sweep_step",
                  "backoff_distance", "feed_factor", "timeout", "stop_duration", "ramp"},
                 c);
       readNumber(n, "approach_duration", prefix, open(0.0, 600.0), s.approach_duration, c);
@@ -170,6 +170,7 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
       readNumber(n, "search_distance", prefix, closed(0.01, 5.0), s.search_distance, c);
       if (n["retries"]) readLeaf(n["retries"], prefix + "retries", FieldInfo{closed(0.0, 20.0), "", ""}, s.retries, c.problems);
       readNumber(n, "backoff_distance", prefix, closed(0.0, 2.0), s.backoff_distance, c);
+      readNumber(n, "sweep_step", prefix, closed(0.0, 1.0), s.sweep_step, c);
       readNumber(n, "feed_factor", prefix, closed(0.1, 2.0), s.feed_factor, c);
       readNumber(n, "timeout", prefix, open(0.0, 3600.0), s.timeout, c);
       readNumber(n, "stop_duration", prefix, open(0.0, 60.0), s.stop_duration, c);

@@ -178,6 +178,9 @@ void Mission::beginSegment(double t) {
       setQuintic(t, r.p_E + (tip_target - tip_E), r.psi, s.approach_duration);
       cut_stage_ = CutStage::Approach;
       attempts_ = 0;
+      misses_ = 0;
+      line_set_ = false;
+      shift_pending_ = false;
       had_contact_ = false;
       cut_time_ = 0.0;
       t_searched_ = -1.0;
@@ -287,6 +290,7 @@ void creepProfile(double tau, double v, double R, double& f, double& fd, double&
 constexpr double kCreepRamp = 0.5;      // s, the creep's speed ramp
 constexpr double kSearchDwell = 0.5;    // s at the end of a search before backing off
 constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the creep's start)
+constexpr double kShiftTime = 1.0;      // s, the sideways move to the next creep line
 constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
 
@@ -297,6 +301,10 @@ void Mission::startCreep(double t) {
   t_creep_ = t;
   t_searched_ = -1.0;
   creep_start_E_ = out_.ref.p_E;
+  if (!line_set_) {
+    line_start_E_ = creep_start_E_;
+    line_set_ = true;
+  }
   q_ = PoseQuintic(t, out_.ref.p_E, Vec3::Zero(), Vec3::Zero(), out_.ref.psi, 0.0, out_.ref.p_E, out_.ref.psi, 1e-3);
 }
 
@@ -335,6 +343,11 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
   if (cut_stage_ == CutStage::BackOff) {
     evalQuintic(t);
     if (t < q_.t0 + q_.x.duration()) return;
+    if (shift_pending_) {  // clear of the branch: now sideways to the next line
+      shift_pending_ = false;
+      backOff(t, shift_to_E_, kShiftTime);
+      return;
+    }
     startCreep(t);
   }
   if (cut_stage_ == CutStage::Creep || cut_stage_ == CutStage::Approach) {
@@ -380,6 +393,16 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
         return;
       }
       ++attempts_;
+      // A miss: the branch is beside the blade (position and heading errors, the branch's own
+      // uncertainty). Back to the centre line's start, shifted sideways: +1, -1, +2, -2, ... steps.
+      ++misses_;
+      const int k = (misses_ + 1) / 2;
+      const double side = (misses_ % 2 == 1) ? 1.0 : -1.0;
+      const Vec3 lateral_E(-heading_E_.y(), heading_E_.x(), 0.0);
+      // Straight back along the creep's own line first (a sideways move near the branch would
+      // sweep the blade into it from the side), then sideways.
+      shift_to_E_ = line_start_E_ + side * k * s.sweep_step * lateral_E;
+      shift_pending_ = true;
       backOff(t, creep_start_E_, kBackOffTime);
     }
     return;

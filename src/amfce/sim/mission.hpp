@@ -40,8 +40,9 @@ struct Segment {
   double approach_duration = 5.0;   // s: cut, the approach's quintic (aim: to the bark; creep: to `standoff`)
   double standoff = 0.08;           // m: cut, where the creep starts, short of the nominal bark
   double creep_speed = 0.04;        // m/s: cut, along the heading until contact is detected
-  double search_distance = 0.25;    // m: cut, longest creep of one attempt
-  int retries = 2;                  // -: cut, new attempts after a miss or a lost kerf
+  double search_distance = 0.15;    // m: cut, longest creep of one attempt (past the bark by no more than the branch's radius and its uncertainty)
+  int retries = 4;                  // -: cut, new attempts after a miss or a lost kerf
+  double sweep_step = 0.025;        // m: cut, lateral shift of the creep line per attempt after a miss (+1, -1, +2, -2, ... steps)
   double backoff_distance = 0.02;   // m: cut, back along the heading before a new attempt after a lost kerf
   double feed_factor = 0.8;         // -: cut, planned feed time / expected cut time (< 1 keeps contact)
   double timeout = 20.0;            // s: cut, give up if the release does not come this long after contact
@@ -118,6 +119,11 @@ class Mission {
   double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
+  Vec3 line_start_E_ = Vec3::Zero();   // m, E: where the first creep began (the sweep's centre line)
+  bool line_set_ = false;
+  int misses_ = 0;
+  bool shift_pending_ = false;          // after a back-off straight back: move sideways to shift_to_E_
+  Vec3 shift_to_E_ = Vec3::Zero();
   int attempts_ = 0;
   bool had_contact_ = false;
   bool saw_ = false;

@@ -284,9 +284,19 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
   S.finished = static_cast<long>(rows.size());
   S.interrupted = interrupted;
   S.cuts = cuts;
-  std::vector<double> ff, rp, rec, dur;
+  std::vector<double> ff, rp, rec, dur, cd, rd;
   for (const RunRow& r : rows) {
     const RunMetrics& m = r.metrics;
+    const DetectionMetrics& d = m.detection;
+    if (d.true_contacts > 0) ++S.runs_with_contact;
+    if (d.true_contacts > 0 && d.contact_delay_s >= 0.0 && d.contact_delay_s <= 0.05) ++S.contact_within_50ms;
+    if (d.contact_delay_s >= 0.0) cd.push_back(d.contact_delay_s);
+    if (d.release_delay_s >= 0.0) {
+      rd.push_back(d.release_delay_s);
+      if (d.release_delay_s <= 0.1) ++S.release_within_100ms;
+    }
+    S.false_contacts += d.false_contacts;
+    S.false_releases += d.false_releases;
     switch (m.status) {
       case RunStatus::Completed: ++S.completed; break;
       case RunStatus::Crashed: ++S.crashed; break;
@@ -297,6 +307,7 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
     if (m.cut.completed) ++S.cut_through;
     if (m.free_flight.samples > 0) ff.push_back(m.free_flight.pos_rms_m);
     if (m.cut.t_contact_s >= 0.0) rp.push_back(m.cut.max_roll_pitch_dev_deg);
+    if (m.cut.completed) ++S.runs_released;
     if (m.cut.completed) {
       rec.push_back(m.recovery_time_s);
       dur.push_back(m.cut.duration_s);
@@ -307,6 +318,8 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
   S.cutting_roll_pitch_dev_deg = percentilesOf(std::move(rp));
   S.recovery_time_s = percentilesOf(std::move(rec));
   S.cut_duration_s = percentilesOf(std::move(dur));
+  S.contact_delay_s = percentilesOf(std::move(cd));
+  S.release_delay_s = percentilesOf(std::move(rd));
   return S;
 }
 
@@ -445,7 +458,8 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
       "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
       "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
       "cut_through,t_contact_s,t_release_s,cut_duration_s,cut_roll_pitch_dev_deg,cut_yaw_dev_deg,cut_pos_dev_m,"
-      "recovery_time_s,saturation_fraction,effort_rms,max_rotor_speed,control_steps,reason\n";
+      "recovery_time_s,saturation_fraction,effort_rms,max_rotor_speed,control_steps,"
+      "contact_delay_s,release_delay_s,false_contacts,false_releases,reason\n";
   std::string s = header;
   s.reserve(s.size() + rows.size() * 640);
   auto put = [&s](double x) {
@@ -499,6 +513,15 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
     put(m.max_rotor_speed);
     s += std::to_string(m.control_steps);
     s += ',';
+    // Delays: empty when the event did not happen.
+    if (m.detection.contact_delay_s >= 0.0) appendNumber(s, m.detection.contact_delay_s);
+    s += ',';
+    if (m.detection.release_delay_s >= 0.0) appendNumber(s, m.detection.release_delay_s);
+    s += ',';
+    s += std::to_string(m.detection.false_contacts);
+    s += ',';
+    s += std::to_string(m.detection.false_releases);
+    s += ',';
     s += csvText(m.reason);
     s += '\n';
   }
@@ -529,8 +552,16 @@ std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& range
   s += "    \"free_flight_pos_rms_m\": " + percentilesJson(S.free_flight_pos_rms_m) + ",\n";
   s += "    \"cutting_roll_pitch_dev_deg\": " + percentilesJson(S.cutting_roll_pitch_dev_deg) + ",\n";
   s += "    \"recovery_time_s\": " + percentilesJson(S.recovery_time_s) + ",\n";
-  s += "    \"cut_duration_s\": " + percentilesJson(S.cut_duration_s) + "\n";
+  s += "    \"cut_duration_s\": " + percentilesJson(S.cut_duration_s) + ",\n";
+  s += "    \"contact_delay_s\": " + percentilesJson(S.contact_delay_s) + ",\n";
+  s += "    \"release_delay_s\": " + percentilesJson(S.release_delay_s) + "\n";
   s += "  },\n";
+  s += "  \"detection\": {\"runs_with_contact\": " + std::to_string(S.runs_with_contact) +
+       ", \"contact_within_50ms\": " + std::to_string(S.contact_within_50ms) +
+       ", \"runs_cut_through\": " + std::to_string(S.runs_released) +
+       ", \"release_within_100ms\": " + std::to_string(S.release_within_100ms) +
+       ", \"false_contacts\": " + std::to_string(S.false_contacts) +
+       ", \"false_releases\": " + std::to_string(S.false_releases) + "},\n";
   s += "  \"ranges\": {";
   MonteCarloRanges copy = ranges;
   JsonFields jf(s);

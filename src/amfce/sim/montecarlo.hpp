@@ -189,6 +189,14 @@ struct MonteCarloSummary {
   Percentiles cutting_roll_pitch_dev_deg;  // runs that reached contact
   Percentiles recovery_time_s;          // runs that cut through
   Percentiles cut_duration_s;           // runs that cut through
+  // The contact detector against the truth (RunMetrics::detection).
+  long runs_with_contact = 0;           // runs in which the saw entered a kerf
+  long contact_within_50ms = 0;         // ... and the first contact was detected within 50 ms
+  long runs_released = 0;               // runs with a true cut through (or break-off)
+  long release_within_100ms = 0;        // ... detected within 100 ms
+  long false_contacts = 0, false_releases = 0;  // over all runs
+  Percentiles contact_delay_s;          // runs with a detected first contact
+  Percentiles release_delay_s;          // runs with a detected release
 };
 
 struct MonteCarloResult {

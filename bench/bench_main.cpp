@@ -83,6 +83,7 @@ struct ClosedLoop {
     sg.q_EB = ps.body.q_EB;
     sg.contact_switch = ps.cut.phase == ContactPhase::InKerf;  // a perfect contact sensor
     sg.saw_speed = ps.saw_speed;
+    sg.saw_on = mission.output().saw_on;
     v_prev = ps.body.v_EB_E;
     MissionSensors sensors;
     sensors.contact = detector.update(sg);

@@ -6,9 +6,10 @@
 // X_B, minus what the controller's model says its rotors and ducts gave it over the same period,
 //   r = m f_Bx - F_x,applied        (N, B frame; f_B the specific force, m the nominal mass)
 // so r is the external force along the heading (the branch's push is r < 0). A slow baseline
-// (low-pass, frozen while anything is detected) takes out what the model gets wrong at rest
+// (low-pass, frozen while in contact and for at most 0.2 s while a push builds up) takes out what the model gets wrong at rest
 // (accelerometer bias estimate, drag, duct thrust error); the push p = -(r_fast - r_base).
-// Contact: the saw is running (ESC reading) and p > force_on for on_time. Release: the whole
+// Contact: the saw is commanded on and running (ESC reading) and p > force_on for on_time (a
+// switched-off blade spinning down and the landing gear touching the ground are not a cut). Release: the whole
 // external force (all three axes of the residual, baseline removed: the kerf's walls hold the
 // blade across the feed too) is below force_off while the vehicle's own drive along the feed (its thrust and the pull of its
 // tilt, D = F_x,applied - m g sin(theta): the model's force on the body along X_B apart from the
@@ -70,6 +71,7 @@ struct ContactSignals {
   Vec3 thrust_applied_B = Vec3::Zero();   // N, B: the controller's model of its rotors' force over the last period
   Quat q_EB = Quat::Identity();           // the estimated attitude
   double saw_speed = 0.0;                 // rad/s, the saw's ESC reading
+  bool saw_on = false;                    // the saw is commanded on (a blade spinning down cuts nothing)
   bool contact_switch = false;            // a perfect contact sensor's reading (method ideal only)
 };
 
@@ -104,6 +106,7 @@ class ContactDetector {
   Vec3 r_fast_ = Vec3::Zero(), r_base_ = Vec3::Zero();  // N, B
   double push_ = 0.0, drive_ = 0.0, force_ = 0.0;
   int count_ = 0;
+  double frozen_ = 0.0;  // s the baseline has been frozen for
   bool contact_ = false;
   double t_contact_ = -1.0, t_release_ = -1.0;
   int contacts_ = 0;

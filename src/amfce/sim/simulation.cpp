@@ -131,6 +131,7 @@ void Simulation::sense(double t, const RigidBodyState& truth) {
   v_prev_E_ = truth.v_EB_E;
   sg.thrust_applied_B = last_co_ != nullptr ? last_co_->thrust_applied_B : Vec3::Zero();
   sg.q_EB = est_->q_EB;
+  sg.saw_on = mission_.output().saw_on;  // the command in force since the last step
   // The sensor model of a perfect contact switch (detection.method ideal): the plant's own state,
   // read here in the sensing step like every ideal sensor, never by the mission or controller.
   // It reports the saw in the cut from its first entry into a kerf until the branch has fallen

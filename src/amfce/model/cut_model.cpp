@@ -22,6 +22,28 @@ CutModel::CutModel(const PlantParams& p, const Airframe& af) : sp_(p.saw), br_(p
   total_area_ = kPi * rho_b_ * rho_b_;
   reach_ = (af.saw_tip_B.norm() + 0.5 * br_.diameter) * (1.0 + 1e-6) + 1e-6;
   cut_dir_B_ = -(af.saw.spin_axis_B.cross(af.saw_tip_B - af.saw_hub_B)).normalized();
+  rim_ = ct_.contact_point == "rim";
+  hub_B_ = af.saw_hub_B;
+  tip_B_ = af.saw_tip_B;
+  spin_B_ = af.saw.spin_axis_B;
+  blade_r_ = sp_.blade_radius;
+}
+
+void CutModel::contactPoint(const Vec3& p_EB_E, const Mat3& R_EB, Vec3& contact_B, Vec3& cut_dir_B) const {
+  contact_B = tip_B_;
+  cut_dir_B = cut_dir_B_;
+  if (!rim_) return;
+  constexpr double kRimArc = 1.0472;  // rad, 60 deg either side of straight ahead (the boom and frame behind)
+  const Vec3 hub_E = p_EB_E + R_EB * hub_B_;
+  const Vec3 to_axis_B = R_EB.transpose() * Vec3(br_.base.x() - hub_E.x(), br_.base.y() - hub_E.y(), 0.0);
+  const Vec3 in_plane = to_axis_B - to_axis_B.dot(spin_B_) * spin_B_;  // the blade's plane (horizontal)
+  const double n = in_plane.norm();
+  if (n < 1e-9) return;
+  double a = std::atan2(in_plane.y(), in_plane.x());  // from X_B, about Z_B (the blade spins about -Z_B)
+  a = clamp(a, -kRimArc, kRimArc);
+  const Vec3 u(std::cos(a), std::sin(a), 0.0);
+  contact_B = hub_B_ + blade_r_ * u;
+  cut_dir_B = -(spin_B_.cross(u)).normalized();
 }
 
 double CutModel::advanceSawSpeed(double s0, double h, bool saw_on, const CutState& cs, double force_scale) const {
@@ -45,17 +67,21 @@ CutEvent CutModel::updatePhase(CutState& cs, const Vec3& p_T, const Vec3& d, dou
   }
   if (!cs.branch_cut && on_bark && rho > 1e-9) {
     // The blade re-enters an existing kerf only at its height and from its side; elsewhere a
-    // started cut is bark like any other (one kerf per branch in this model).
+    // started cut is bark like any other (one kerf per branch), unless contact.recut.
     const bool old_kerf = cs.cut_area > 0.0;
     const bool into_old_kerf = old_kerf && std::fabs(p_T.z() - cs.z_cut) <= 0.5 * sp_.kerf &&
                                (-d / rho).dot(cs.feed_dir_E) > std::cos(0.2);
-    if (running(saw_speed) && (!old_kerf || into_old_kerf)) {
+    // contact.recut: a blade that meets the bark away from the started kerf starts a new one
+    // there (the started one is abandoned: its cross-section no longer counts).
+    const bool fresh = !old_kerf || (ct_.recut && !into_old_kerf);
+    if (running(saw_speed) && (fresh || into_old_kerf)) {
       cs.phase = ContactPhase::InKerf;
-      if (!old_kerf) {  // a new kerf
+      if (fresh) {  // a new kerf
         cs.feed_dir_E = -d / rho;
         cs.entry_point_E = Vec3(br_.base.x(), br_.base.y(), p_T.z()) + rho_b_ * (d / rho);
         cs.z_cut = p_T.z();
         cs.depth = 0.0;
+        cs.cut_area = 0.0;
       }
       if (cs.t_contact < 0.0) cs.t_contact = t;
       return CutEvent::EnteredKerf;

@@ -114,6 +114,13 @@ class CutModel {
   /// The blade speed (rad/s) after h (s) from s0 by RK4 of its own equation, cs held.
   double advanceSawSpeed(double s0, double h, bool saw_on, const CutState& cs, double force_scale) const;
 
+  /// contact.contact_point rim: the blade can meet the branch anywhere on its front arc.
+  bool rimContact() const { return rim_; }
+  /// The blade's point nearest the branch axis (B, m from the CoM) and the teeth's cutting
+  /// direction there, for the body at p_EB_E with attitude R_EB: the rim point of the horizontal
+  /// blade towards the axis, within kRimArc of straight ahead (the tip and cutDirB() for `tip`).
+  void contactPoint(const Vec3& p_EB_E, const Mat3& R_EB, Vec3& contact_B, Vec3& cut_dir_B) const;
+
   // --- The tip against the branch (Section 2.6) ---
   /// Horizontal offset (m, E, z = 0) of the point p_E from the branch axis.
   Vec3 radial(const Vec3& p_E) const {
@@ -210,6 +217,9 @@ class CutModel {
   double total_area_ = 0.0;  // m^2, branch cross-section
   double reach_ = 0.0;       // m, |saw_tip_B| + radius with the margin of outOfReach
   Vec3 cut_dir_B_ = Vec3::UnitX();
+  bool rim_ = false;
+  Vec3 hub_B_ = Vec3::Zero(), tip_B_ = Vec3::Zero(), spin_B_ = -Vec3::UnitZ();
+  double blade_r_ = 0.1;
 };
 
 }  // namespace amfce

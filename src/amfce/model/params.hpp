@@ -123,6 +123,8 @@ struct ContactParams {
                                    //  ~0.16 along it, where ~18.5 kg move)
   double engage_force = 2.0;       // N, feed force at which the blade cuts at full power (linear below)
   double release_distance = 0.01;  // m, the tip leaves the kerf when pulled back this far out of the bark
+  bool recut = false;              // a blade meeting the bark away from a started kerf starts a new one (false: one kerf per branch)
+  std::string contact_point = "tip";  // where the blade meets the branch: tip (the paper's point, eq 30) | rim (the rim point nearest the branch, native engine)
                                    //  (the 0.2 m disc is still in the slot of a 3 cm branch until then)
   // The kerf's holding law (Section 2.6, docs/model.md "The kerf"): "universal_joint" (the
   // paper's idealisation, the tip held across the feed in every direction) or "physical" (the slot
@@ -138,6 +140,8 @@ struct ContactParams {
     v.field("damping", damping, {nonNegative(), "N s/m", "assumption"});
     v.field("engage_force", engage_force, {nonNegative(), "N", "assumption"});
     v.field("release_distance", release_distance, {positive(), "m", "assumption"});
+    v.field("recut", recut, {});
+    v.field("contact_point", contact_point, {finite(), "", "tip | rim (docs/model.md, the kerf)"});
     v.field("kerf_model", kerf_model, {finite(), "", "universal_joint | physical"});
     v.field("kerf_friction", kerf_friction, {nonNegative(), "-", "literature: wood on dry steel, 0.2-0.6"});
     v.field("kerf_slip_speed", kerf_slip_speed, {positive(), "m/s", "assumption"});
@@ -152,6 +156,8 @@ struct ContactParams {
     bool physical = false;
     if (!kerfModelKind(physical))
       p.add({prefix + "kerf_model", "\"" + kerf_model + "\"", "must be one of universal_joint, physical"});
+    if (contact_point != "tip" && contact_point != "rim")
+      p.add({prefix + "contact_point", "\"" + contact_point + "\"", "must be one of tip, rim"});
   }
 };
 

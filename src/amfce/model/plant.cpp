@@ -40,7 +40,10 @@ void Plant::updateCut(double h) {
     CutModel::clearEngagement(cs);
     return;
   }
-  const Vec3 p_T = sawTipE();
+  // The blade's point that meets the branch (the tip, or the rim point nearest it), held over the step.
+  const Mat3 R_EB = d_.x.body.q_EB.toRotationMatrix();
+  cm.contactPoint(d_.x.body.p_EB_E, R_EB, cs.contact_B, cs.cut_dir_B);
+  const Vec3 p_T = d_.x.body.p_EB_E + R_EB * cs.contact_B;
   const Vec3 d = cm.radial(p_T);
   const bool on_bark = cm.insideBranch(cs, p_T, d.norm());
   cm.updatePhase(cs, p_T, d, d_.x.saw_speed, on_bark, d_.t);

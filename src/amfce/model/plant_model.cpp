@@ -174,8 +174,10 @@ void unpack(const PlantX& x, PlantState& s) {
   out.saw = m.cut.sawTorques(b.saw_speed, u.saw_on, cs, d.faults.faults.cutting_force_scale);
   out.cutting_on = cs.engaged;
   if (out.cutting_on) {
-    out.cutting.force_B = out.saw.F_x * m.cut.cutDirB();
-    out.cutting.torque_B = af.saw_tip_B.cross(out.cutting.force_B);  // eq 26-27: F_x l_s about Z_B
+    // eq 26-27: F_x l_s about Z_B, at the blade's contact point (the tip unless contact_point rim).
+    const bool rim = m.cut.rimContact();
+    out.cutting.force_B = out.saw.F_x * (rim ? cs.cut_dir_B : m.cut.cutDirB());
+    out.cutting.torque_B = (rim ? cs.contact_B : af.saw_tip_B).cross(out.cutting.force_B);
   }
   out.saw_reaction.torque_B = -(J_C * out.saw.acc + out.saw.T0) * af.saw.spin_axis_B;
   {
@@ -213,7 +215,7 @@ void unpack(const PlantX& x, PlantState& s) {
   // Saw-tip contact with the branch (Section 2.6, Figure 2).
   out.contact_on = cs.phase != ContactPhase::None;
   if (out.contact_on) {
-    const Vec3& tip_B = m.airframe.saw_tip_B;
+    const Vec3& tip_B = m.cut.rimContact() ? cs.contact_B : m.airframe.saw_tip_B;
     const Vec3 p_T = b.p_E + b.R_EB * tip_B;
     const Vec3 v_T = b.v_E + b.R_EB * b.omega_B.cross(tip_B);
     out.contact_force_E = m.cut.tipForceE(cs, p_T, v_T);

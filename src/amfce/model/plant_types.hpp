@@ -37,6 +37,10 @@ struct CutState {
   double t_contact = -1.0;       // s, first touch with the saw running
   double t_release = -1.0;       // s, cut through
   bool broken = false;           // the branch broke off before the cut was through (a fault)
+  // contact.contact_point rim: the blade's point nearest the branch and the teeth's cutting
+  // direction there (B); zero until the first hybrid update (then the tip's).
+  Vec3 contact_B = Vec3::Zero();  // m, from the CoM
+  Vec3 cut_dir_B = Vec3::Zero();  // unit
   /// The branch is off at time t (s): cut through, or broken off before the cut was (`broke`).
   void release(double t, bool broke) {
     branch_cut = true;

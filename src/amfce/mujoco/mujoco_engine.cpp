@@ -49,6 +49,9 @@ Vec3 vec3(const mjtNum* v) { return Vec3(v[0], v[1], v[2]); }
 }  // namespace
 
 MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : model_(p), data_(model_) {
+  if (p.contact.contact_point != "tip")
+    throw std::invalid_argument("key 'contact.contact_point' = " + p.contact.contact_point +
+                                ": this engine resolves the blade's contact at the tip only (use the native engine)");
   MjcfOptions opt = o;
   opt.timestep = model_.h;
   xml_ = buildMjcf(p, opt);

@@ -34,12 +34,12 @@ struct DetectionParams {
   /// ESC) or "ideal" (a perfect contact sensor: the paper's idealised setting). "auto": ideal with
   /// sensing.profile ideal, signals with the vehicle's own sensors (rtk, mocap).
   std::string method = "auto";
-  double force_on = 3.0;          // N, push along the feed that declares contact
-  double force_off = 1.5;         // N, push below which the contact is over
+  double force_on = 4.0;          // N, push along the feed that declares contact
+  double force_off = 2.5;         // N, external force below which the contact is over
   double on_time = 0.004;         // s, the push must last this long above force_on
   double off_time = 0.02;         // s, ... and this long below force_off
   double drive_margin = 0.5;      // N, the drive must exceed the push by this for a release
-  double hold_time = 0.3;         // s after a contact with no release decision
+  double hold_time = 1.0;         // s after a contact with no release decision
   double filter = 150.0;          // rad/s, first-order low-pass of the residual (IMU noise)
   double baseline_filter = 2.0;   // rad/s, the slow baseline (frozen while in contact)
   double saw_running = 0.5;       // -, share of saw.speed_ref the ESC must read for a contact

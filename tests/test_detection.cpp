@@ -88,3 +88,77 @@ TEST(Detection, ForceFeedWithLiveLoopsCutsOnThePhysicalKerfWithRtk) {
   EXPECT_EQ(m.detection.false_contacts, 0);
 }
 
+
+namespace {
+
+/// truth_branch_y: moves the simulated branch sideways (m, E) while the mission aims at the nominal one.
+RunMetrics flyFile(const std::string& file, const std::vector<std::string>& sets = {}, double truth_branch_y = 0.0) {
+  SetupRequest req;
+  req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/" + file;
+  req.sets = sets;
+  amfce::Setup s;
+  const auto errors = resolveSetup(req, s);
+  EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
+  auto ctl = makeController("ndo_nftsm", s.config);
+  PlantParams truth = s.config.truth();
+  truth.branch.base.y() += truth_branch_y;
+  Simulation sim(s.config, truth, s.scenario.mission, *ctl);
+  sim.setSeed(1);
+  return sim.run();
+}
+
+}  // namespace
+
+// The cut with the vehicle's own sensors as shipped (scenarios/cut_rtk.yaml): through, with the
+// detector's delays within the acceptance goals and no false decision.
+TEST(Detection, CutRtkScenarioCutsWithItsOwnSensors) {
+  const RunMetrics m = flyFile("cut_rtk.yaml");
+  ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
+  EXPECT_TRUE(m.cut.completed);
+  EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 2.0);
+  EXPECT_LT(m.saturation_fraction, 0.05);
+  EXPECT_GE(m.detection.contact_delay_s, 0.0);
+  EXPECT_LT(m.detection.contact_delay_s, 0.05);
+  EXPECT_GE(m.detection.release_delay_s, 0.0);
+  EXPECT_LT(m.detection.release_delay_s, 0.10);
+  EXPECT_EQ(m.detection.false_contacts, 0);
+  EXPECT_EQ(m.detection.false_releases, 0);
+  EXPECT_GT(m.estimation.free_flight.samples, 0);
+  EXPECT_GT(m.estimation.free_flight.pos_rms_m, 0.0) << "rtk sensing: the estimate is not the truth";
+}
+
+// A branch 2.5 cm to the side of the line the saw is aimed along (more than its 1.5 cm radius):
+// the blade's rim meets it on the first creep; a point tip passes beside it, and the search finds
+// it only on its next line, shifted sideways by sweep_step (2.5 cm), after backing off. Perfect
+// contact sensor and truth sensing, so that only the contact geometry differs.
+TEST(Detection, BladeRimMeetsABranchBesideTheTip) {
+  const std::vector<std::string> common{"sensing.profile=ideal", "detection.method=ideal",
+                                        "contact.kerf_model=universal_joint"};
+  std::vector<std::string> tip = common, rim = common;
+  tip.push_back("contact.contact_point=tip");
+  rim.push_back("contact.contact_point=rim");
+  // The mission aims at the nominal branch (6, 0): only the truth's branch is moved.
+  const RunMetrics mt = flyFile("cut_rtk.yaml", tip, 0.025);
+  const RunMetrics mr = flyFile("cut_rtk.yaml", rim, 0.025);
+  ASSERT_EQ(mr.status, RunStatus::Completed) << mr.reason;
+  EXPECT_TRUE(mr.cut.completed);
+  ASSERT_EQ(mt.status, RunStatus::Completed) << mt.reason;
+  EXPECT_TRUE(mt.cut.completed);
+  // The first creep line: contact within 31 s; the second starts after the search and back-off.
+  EXPECT_LT(mr.cut.t_contact_s, 31.0);
+  EXPECT_GT(mt.cut.t_contact_s, mr.cut.t_contact_s + 3.0);
+}
+
+// Straight ahead the rim point is the tip: the cut is the same within rounding.
+TEST(Detection, BladeRimStraightAheadIsTheTip) {
+  const std::vector<std::string> common{"sensing.profile=ideal", "detection.method=ideal", "uncertainty.com_shift=[0,0,0]"};
+  std::vector<std::string> tip = common, rim = common;
+  tip.push_back("contact.contact_point=tip");
+  rim.push_back("contact.contact_point=rim");
+  const RunMetrics mt = flyFile("cut_rtk.yaml", tip);
+  const RunMetrics mr = flyFile("cut_rtk.yaml", rim);
+  ASSERT_TRUE(mt.cut.completed);
+  ASSERT_TRUE(mr.cut.completed);
+  EXPECT_NEAR(mr.cut.duration_s, mt.cut.duration_s, 0.01);
+  EXPECT_NEAR(mr.cut.max_roll_pitch_dev_deg, mt.cut.max_roll_pitch_dev_deg, 0.05);
+}

@@ -94,6 +94,15 @@ inline double wrapAngle(double a) {
   return a - kPi;
 }
 
+/// wrapAngle without the fmod call when a + pi is already in [0, 2 pi): fmod returns its
+/// argument unchanged there, so the result is identical (bit for bit).
+inline double wrapAngleFast(double a) {
+  double x = a + kPi;
+  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
+  if (x <= 0.0) x += 2.0 * kPi;
+  return x - kPi;
+}
+
 /// Parallel-axis inertia about a point at r (from the CoM): J + m (|r|^2 I - r r^T) (eq 30, M11).
 inline Mat3 parallelAxis(const Mat3& J_com, double mass, const Vec3& r) {
   return J_com + mass * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());

@@ -64,15 +64,6 @@ namespace metrics_detail {
 
 inline constexpr double kRecoveryBand = 0.02;  // m, "back within 2 cm"
 
-/// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
-/// fmod returns its argument unchanged there, so the result is identical.
-inline double wrapAngleFast(double a) {
-  double x = a + kPi;
-  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
-  if (x <= 0.0) x += 2.0 * kPi;
-  return x - kPi;
-}
-
 }  // namespace metrics_detail
 
 inline void PhaseAccumulator::add(double pos_m, double att_deg) {
@@ -106,7 +97,6 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
   const MissionOutput& mo = s.mission;
   const ControlOutput& co = s.control;
   const Euler& e1 = s.euler;
-  using metrics_detail::wrapAngleFast;
   const double pos_err = (b.p_EB_E - mo.ref.p_E).norm();
   const Vec3 att_err(wrapAngleFast(e1.phi - co.att_ref.phi), wrapAngleFast(e1.theta - co.att_ref.theta),
                      wrapAngleFast(e1.psi - co.att_ref.psi));

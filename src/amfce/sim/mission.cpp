@@ -20,15 +20,6 @@ double rampPos(double x) { return x * x * x - 0.5 * x * x * x * x; }
 double rampVel(double x) { return 3.0 * x * x - 2.0 * x * x * x; }
 double rampAcc(double x) { return 6.0 * x - 6.0 * x * x; }
 
-/// wrapAngle (core/math.hpp) without the fmod call when a + pi is already in [0, 2 pi):
-/// fmod returns its argument unchanged there, so the result is identical.
-inline double wrapAngleFast(double a) {
-  double x = a + kPi;
-  if (!(x >= 0.0 && x < 2.0 * kPi)) x = std::fmod(x, 2.0 * kPi);
-  if (x <= 0.0) x += 2.0 * kPi;
-  return x - kPi;
-}
-
 }  // namespace
 
 const char* segmentTypeName(SegmentType t) {

@@ -76,14 +76,8 @@ struct ClosedLoop {
   bool period() {
     const PlantState& ps = plant.state();
     // The contact detector on the true specific force of the last period (an ideal IMU).
-    ContactSignals sg;
-    sg.t = plant.time();
-    sg.specific_force_B = ps.body.q_EB.conjugate() * ((ps.body.v_EB_E - v_prev) / dt_ctrl - Vec3(0.0, 0.0, gravity));
-    sg.thrust_applied_B = thrust_prev;
-    sg.q_EB = ps.body.q_EB;
-    sg.contact_switch = ps.cut.phase == ContactPhase::InKerf;  // a perfect contact sensor
-    sg.saw_speed = ps.saw_speed;
-    sg.saw_on = mission.output().saw_on;
+    const ContactSignals sg =
+        truthContactSignals(plant.time(), ps, v_prev, dt_ctrl, gravity, thrust_prev, mission.output().saw_on);
     v_prev = ps.body.v_EB_E;
     MissionSensors sensors;
     sensors.contact = detector.update(sg);

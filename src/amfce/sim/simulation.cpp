@@ -32,6 +32,19 @@ double timeLimit(const Config& cfg, const Mission& mission) {
 
 }  // namespace
 
+ContactSignals truthContactSignals(double t, const PlantState& ps, const Vec3& v_prev_E, double dt, double gravity,
+                                   const Vec3& thrust_applied_B, bool saw_on) {
+  ContactSignals sg;
+  sg.t = t;
+  sg.specific_force_B = ps.body.q_EB.conjugate() * ((ps.body.v_EB_E - v_prev_E) / dt - Vec3(0.0, 0.0, gravity));
+  sg.thrust_applied_B = thrust_applied_B;
+  sg.q_EB = ps.body.q_EB;
+  sg.contact_switch = ps.cut.phase == ContactPhase::InKerf;
+  sg.saw_speed = ps.saw_speed;
+  sg.saw_on = saw_on;
+  return sg;
+}
+
 const char* runStatusName(RunStatus s) {
   switch (s) {
     case RunStatus::Completed: return "completed";

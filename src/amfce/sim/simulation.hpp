@@ -38,6 +38,12 @@ struct StepResult {
 
 class FaultInjector;
 
+/// The contact detector's inputs read from the truth, for loops without sensors: an ideal IMU
+/// (the specific force over the last period dt, from the velocity v_prev_E at its start), the
+/// true saw speed and a perfect contact switch (detection.method ideal).
+ContactSignals truthContactSignals(double t, const PlantState& ps, const Vec3& v_prev_E, double dt, double gravity,
+                                   const Vec3& thrust_applied_B, bool saw_on);
+
 /// Builds the engine that integrates `truth` (io/setup.hpp's engineFactory names them); an empty
 /// factory means the native plant.
 using EngineFactory = std::function<std::unique_ptr<Engine>(const PlantParams& truth)>;

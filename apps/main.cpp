@@ -184,9 +184,10 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     line("recovery", m.recovery);
     if (m.cut.t_contact_s >= 0.0)
       std::printf("  cut: %s, contact %.2f s, release %.2f s (%.2f s), roll/pitch dev %.3f deg, yaw dev %.3f deg, "
-                  "pos dev %.4f m, recovery %.2f s\n",
+                  "pos dev %.4f m, recovery %.2f s (band %.1f cm)\n",
                   m.cut.completed ? "through" : "NOT through", m.cut.t_contact_s, m.cut.t_release_s, m.cut.duration_s,
-                  m.cut.max_roll_pitch_dev_deg, m.cut.max_yaw_dev_deg, m.cut.max_pos_dev_m, m.recovery_time_s);
+                  m.cut.max_roll_pitch_dev_deg, m.cut.max_yaw_dev_deg, m.cut.max_pos_dev_m, m.recovery_time_s,
+                  100.0 * m.recovery_band_m);
     const DetectionMetrics& d = m.detection;
     if (d.true_contacts > 0 || d.contacts > 0) {
       auto ms = [](double x) { return x >= 0.0 ? std::to_string(static_cast<int>(std::lround(1e3 * x))) + " ms" : std::string("none"); };

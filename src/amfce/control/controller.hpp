@@ -57,6 +57,10 @@ class Controller {
   virtual void reset(const RigidBodyState& s, const RotorVec& w) = 0;
   /// Mode switch, bumpless (the next update keeps its torque command continuous).
   virtual void setMode(FlightMode mode) = 0;
+  /// Ground contact from the land detector (control/land_detector.hpp). While landed, the
+  /// controller holds its observers and integrators at zero: they would integrate the ground's
+  /// reaction. A controller without either may ignore it.
+  virtual void setLanded(bool landed) { (void)landed; }
   /// One control period; `estimate` is the state estimate the controller reads.
   virtual const ControlOutput& update(const RigidBodyState& estimate, const Reference& ref) = 0;
 };

@@ -98,6 +98,14 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     v_f_[i] = lowPass(v_f_[i], rate[i], obs_b_);
     v_f_[kX + i] = lowPass(v_f_[kX + i], s.v_EB_E[i], obs_b_);
   }
+  if (landed_) {
+    // On the ground the observers would read the ground's reaction as the disturbance and wind
+    // up against it (control/land_detector.hpp): held at zero until lift-off.
+    for (int i = 0; i < 3; ++i) {
+      ndo_[i].setEstimate(0.0, J[i], v_f_[i]);
+      ndo_[kX + i].setEstimate(0.0, model_.mass, v_f_[kX + i]);
+    }
+  }
 
   if (switching) {
     // Translational estimates: saved and held while cutting, restored at release. The
@@ -174,7 +182,9 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     // Logged: the live estimate (the observers keep observing the contact while cutting).
     out_.d_hat[kX + i] = params_.observer ? ndo_[kX + i].estimate(model_.mass, v_f_[kX + i]) : 0.0;
   }
-  if (params_.observer) {
+  if (landed_) {
+    obs_filter_reset_ = true;  // the observers restart from the inputs of the first airborne step
+  } else if (params_.observer) {
     // While cutting, the translational estimates keep tracking the contact forces (logged), but
     // the position law uses the values held from the contact instant: the kerf constrains the
     // translation, and a law that integrated the contact force would fight the constraint (the

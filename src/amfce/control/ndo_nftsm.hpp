@@ -29,6 +29,7 @@ class NdoNftsmController final : public Controller {
   const char* name() const override { return params_.observer ? "ndo_nftsm" : "nftsm"; }
   void reset(const RigidBodyState& s, const RotorVec& w) override;
   void setMode(FlightMode mode) override;
+  void setLanded(bool landed) override { landed_ = landed; }
   const ControlOutput& update(const RigidBodyState& estimate, const Reference& ref) override;
 
   double dt() const { return dt_; }
@@ -62,6 +63,7 @@ class NdoNftsmController final : public Controller {
   double obs_b_free_ = 1.0, obs_b_cut_ = 1.0;
   ChannelVec v_f_{}, G_f_{}, T_f_{};
   bool obs_filter_reset_ = true;  // set G_f, T_f to the next inputs (start, mode switch)
+  bool landed_ = false;           // on the ground (land detector): observers held at zero
   ControlOutput out_{};
 };
 

@@ -103,6 +103,10 @@ void PidCascadeController::outerLoop(const RigidBodyState& s, const Euler& e, co
   d.a_z = a.z();
   outer_.update(e, d, cutting, model_, params_);
   if (cutting) return;  // integrators held while cutting (the kerf constrains the translation)
+  if (landed_) {         // on the ground: held at zero (control/land_detector.hpp)
+    vel_int_.setZero();
+    return;
+  }
 
   // Anti-windup as PX4. Vertical: no integration while the lift is at a limit in the error's
   // direction (NED: a negative velocity error asks for more lift).
@@ -196,7 +200,8 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
   // the integrator in the saturating direction; the allocator reports the axis only).
   const bool sat_rp = (last_flags & allocation_flag::kRollPitch) != 0;
   const bool sat_yaw = (last_flags & allocation_flag::kYaw) != 0;
-  for (int i = 0; i < 3; ++i) {
+  if (landed_) rate_int_.setZero();  // on the ground: held at zero (control/land_detector.hpp)
+  for (int i = 0; i < 3 && !landed_; ++i) {
     if ((i < 2 && sat_rp) || (i == 2 && sat_yaw)) continue;
     const PidAttitudeGains& g = *att_[i];
     rate_int_[i] = limitedStep(rate_int_[i], rate_int_[i] + f.J[i] * g.rate_I * e_w[i] * dt_, g.i_max);

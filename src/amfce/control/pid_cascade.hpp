@@ -56,6 +56,7 @@ class PidCascadeController final : public Controller {
   const char* name() const override { return "pid"; }
   void reset(const RigidBodyState& s, const RotorVec& w) override;
   void setMode(FlightMode mode) override;
+  void setLanded(bool landed) override { landed_ = landed; }
   const ControlOutput& update(const RigidBodyState& estimate, const Reference& ref) override;
 
  private:
@@ -72,6 +73,7 @@ class PidCascadeController final : public Controller {
   OuterStage outer_;
   // Position loop.
   Vec3 vel_int_ = Vec3::Zero();  // m/s^2, integral term
+  bool landed_ = false;          // on the ground (land detector): integrators held at zero
   Vec3 v_prev_ = Vec3::Zero();   // m/s, velocity at the last outer step
   Vec3 acc_f_ = Vec3::Zero();    // m/s^2, low-passed measured acceleration
   double outer_elapsed_ = 0.0;   // s since the last outer step

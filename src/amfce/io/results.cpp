@@ -124,6 +124,7 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"missed_contact\": " + std::string(d.missed_contact ? "true" : "false") + "\n";
   s += "  },\n";
   s += "  \"recovery_time_s\": " + jnum(m.recovery_time_s) + ",\n";
+  s += "  \"recovery_band_m\": " + jnum(m.recovery_band_m) + ",\n";
   s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";
   s += "  \"effort_rms\": " + jnum(m.effort_rms) + ",\n";
   s += "  \"max_rotor_speed\": " + jnum(m.max_rotor_speed) + ",\n";

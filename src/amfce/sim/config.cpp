@@ -8,6 +8,7 @@ void Config::check(ProblemList& p) const {
   plant.check(p);
   controller.check(p, "controller.");
   detection.check(p, "detection.");
+  land_detector.check(p, "land_detector.");
   // The control period must be a whole number of plant steps.
   const double n = 1.0 / (controller.rate_inner * plant.integrator.dt);
   p.require(n >= 1.0 - 1e-9 && std::fabs(n - std::round(n)) < 1e-6, "controller.rate_inner", controller.rate_inner,

@@ -6,6 +6,7 @@
 
 #include "amfce/control/contact_detector.hpp"
 #include "amfce/control/controller_params.hpp"
+#include "amfce/control/land_detector.hpp"
 #include "amfce/model/params.hpp"
 
 namespace amfce {
@@ -53,6 +54,7 @@ struct Config {
   PlantParams plant{};
   ControllerParams controller{};
   DetectionParams detection{};
+  LandDetectorParams land_detector{};
   SimulationParams simulation{};
   UncertaintyParams uncertainty{};
 
@@ -61,6 +63,7 @@ struct Config {
     plant.visit(v);  // vehicle, rotors, ducts, saw, branch, contact, ground, environment, integrator
     v.group("controller", controller);
     v.group("detection", detection);
+    v.group("land_detector", land_detector);
     v.group("simulation", simulation);
     v.group("uncertainty", uncertainty);
   }

@@ -22,6 +22,35 @@ class PhaseAccumulator {
   double pos2_ = 0.0, pos_max_ = 0.0, att2_ = 0.0, att_max_ = 0.0;
 };
 
+/// The distribution of the free-flight position error (m) in 1 mm bins up to 1 m (beyond: the
+/// last bin), for its quantiles; fixed size, no heap.
+class ErrorHistogram {
+ public:
+  static constexpr int kBins = 1000;
+  static constexpr double kBinWidth = 1e-3;  // m
+  void add(double err_m) {
+    const int k = err_m >= kBins * kBinWidth ? kBins - 1 : static_cast<int>(err_m / kBinWidth);
+    ++bins_[static_cast<std::size_t>(std::max(k, 0))];
+    ++n_;
+  }
+  /// The error (m) below which a share q of the samples lies: the upper edge of its bin; 0
+  /// with no samples.
+  double quantile(double q) const {
+    if (n_ == 0) return 0.0;
+    const double need = q * static_cast<double>(n_);
+    long c = 0;
+    for (int k = 0; k < kBins; ++k) {
+      c += bins_[static_cast<std::size_t>(k)];
+      if (static_cast<double>(c) >= need) return (k + 1) * kBinWidth;
+    }
+    return kBins * kBinWidth;
+  }
+
+ private:
+  std::array<long, kBins> bins_{};
+  long n_ = 0;
+};
+
 /// While cutting: the largest roll and pitch deviation from the attitude held just before
 /// contact (the mean over the last kHistory control steps before the first Cutting step), and
 /// the largest yaw and position deviation from the reference.
@@ -58,11 +87,18 @@ class MetricsObserver final : public StepObserver {
   double effort2_ = 0.0;
   double max_rotor_speed_ = 0.0;           // rad/s
   double last_out_of_band_ = -1.0;         // s, last recovery step beyond the band; -1: none
+  ErrorHistogram free_flight_err_;          // m, the free-flight position error before the recovery
+  double recovery_band_ = -1.0;             // m, set when the recovery starts; -1: not yet
 };
 
 namespace metrics_detail {
 
-inline constexpr double kRecoveryBand = 0.02;  // m, "back within 2 cm"
+// Recovered: the position error is back within the band, and stays there, for the rest of the
+// recovery phase. The band is the larger of 2 cm and the error the same vehicle showed 99 % of
+// the time in free flight before the cut: with sensor noise (the rtk profile's 1-1.5 cm) a fixed
+// 2 cm band measures the noise floor, not the recovery (docs/results.md, "Metrics").
+inline constexpr double kRecoveryBand = 0.02;        // m, the least band: "back within 2 cm"
+inline constexpr double kRecoveryBandQuantile = 0.99;  // -, of the free-flight error
 
 }  // namespace metrics_detail
 
@@ -115,14 +151,21 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
   max_rotor_speed_ = w_max;
   switch (mo.phase) {
     case MissionPhase::Flight:
-    case MissionPhase::Approach: free_flight_.add(pos_err, att_deg); break;
+    case MissionPhase::Approach:
+      free_flight_.add(pos_err, att_deg);
+      if (recovery_band_ < 0.0) free_flight_err_.add(pos_err);
+      break;
     case MissionPhase::Cutting: cutting_.add(pos_err, att_deg); break;
     case MissionPhase::Recovery: recovery_.add(pos_err, att_deg); break;
     default: break;
   }
   cut_.add(mo.phase, e1, att_err.z(), pos_err);
-  if (mo.phase == MissionPhase::Recovery && pos_err > metrics_detail::kRecoveryBand)
-    last_out_of_band_ = s.engine.time();
+  if (mo.phase == MissionPhase::Recovery) {
+    if (recovery_band_ < 0.0)
+      recovery_band_ = std::max(metrics_detail::kRecoveryBand,
+                                free_flight_err_.quantile(metrics_detail::kRecoveryBandQuantile));
+    if (pos_err > recovery_band_) last_out_of_band_ = s.engine.time();
+  }
   return false;
 }
 

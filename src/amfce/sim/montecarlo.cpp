@@ -458,7 +458,7 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
       "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
       "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
       "cut_through,t_contact_s,t_release_s,cut_duration_s,cut_roll_pitch_dev_deg,cut_yaw_dev_deg,cut_pos_dev_m,"
-      "recovery_time_s,saturation_fraction,effort_rms,max_rotor_speed,control_steps,"
+      "recovery_time_s,recovery_band_m,saturation_fraction,effort_rms,max_rotor_speed,control_steps,"
       "contact_delay_s,release_delay_s,false_contacts,false_releases,reason\n";
   std::string s = header;
   s.reserve(s.size() + rows.size() * 640);
@@ -508,6 +508,7 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
     put(m.cut.max_yaw_dev_deg);
     put(m.cut.max_pos_dev_m);
     put(m.recovery_time_s);
+    put(m.recovery_band_m);
     put(m.saturation_fraction);
     put(m.effort_rms);
     put(m.max_rotor_speed);

@@ -51,7 +51,8 @@ struct RunMetrics {
   CutMetrics cut;
   EstimationMetrics estimation;
   DetectionMetrics detection;
-  double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays below 2 cm
+  double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays within recovery_band_m
+  double recovery_band_m = 0.0;      // max(2 cm, p99 of the free-flight |p - p_ref|); 0 before a recovery
   double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
   double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps
   double max_rotor_speed = 0.0;      // rad/s

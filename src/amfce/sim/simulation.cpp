@@ -70,6 +70,13 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
   plant_.reset(start_, RotorVec::Zero());
   detector_.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl_, cfg.plant.saw.speed_ref,
                        cfg.plant.environment.gravity, idealContactSensing(cfg));
+  {
+    const Airframe nominal = makeAirframe(cfg.plant);
+    land_.configure(cfg.land_detector, nominal.mass * cfg.plant.environment.gravity, dt_ctrl_);
+    // Lift per w^2 (up is -Z_B); the ducts thrust forwards and count nothing.
+    const Mat<6, kRotors> B = effectivenessMatrix(nominal);
+    for (int k = 0; k < kRotors; ++k) thrust_per_w2_[k] = std::max(0.0, -B(2, k));
+  }
   if (cfg.plant.sensing.profileKind() != SensingProfile::Ideal) {
     sensed_ = std::make_unique<SensedEstimator>(cfg.plant.sensing, *engine_, cfg.plant.environment.gravity);
     estimator_ = sensed_.get();
@@ -111,6 +118,11 @@ void Simulation::begin() {
   active_estimator_->reset(truth);
   est_ = &active_estimator_->estimate(plant_.time(), truth);
   controller_.reset(*est_, plant_.state().w);
+  {
+    const RotorVec& w = plant_.state().w;  // the ESC readings at rest
+    land_.reset(*est_, thrust_per_w2_.dot(w.cwiseProduct(w)));
+    controller_.setLanded(land_.landed());
+  }
   mission_.start(plant_.time());
   detector_.reset();
   signals_ = ContactSignals{};
@@ -181,6 +193,7 @@ bool Simulation::advance() {
     return stop();
   }
   controller_.setMode(mo.mode);
+  controller_.setLanded(land_.update(est));
   const ControlOutput& co = drop ? *last_co_ : controller_.update(est, mo.ref);
   last_co_ = &co;
   ++steps_;

@@ -116,6 +116,7 @@ class Simulation {
   const ControlOutput& control() const { return last_co_ != nullptr ? *last_co_ : no_control_; }
   /// The contact detector the mission and the controller's mode follow (control/contact_detector.hpp).
   const ContactDetector& detector() const { return detector_; }
+  const LandDetector& landDetector() const { return land_; }
   /// What the detector read in the last step (the vehicle's own signals).
   const ContactSignals& signals() const { return signals_; }
   long controlSteps() const { return steps_; }
@@ -148,6 +149,8 @@ class Simulation {
   const ExternalWrenchSource* other_wrench_ = nullptr;
   std::unique_ptr<FaultInjector> injector_;
   ContactDetector detector_;
+  LandDetector land_;
+  Vec<kRotors> thrust_per_w2_ = Vec<kRotors>::Zero();  // N per (rad/s)^2, the nominal main rotors' lift (ducts: 0)
   ContactSignals signals_;
   Vec3 v_prev_E_ = Vec3::Zero();  // m/s, the true velocity at the previous step (ideal IMU)
   double t_prev_ = 0.0;           // s

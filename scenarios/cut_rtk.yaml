@@ -3,7 +3,8 @@
 # - sensing: RTK-GNSS, heading, IMU and ESCs fused by the Kalman filter (sensing.profile rtk);
 # - the mission and the controller switch modes on the contact detector (detection.method signals);
 # - the approach creeps along the heading until the detector fires (approach: creep);
-# - the cutting mode pushes with the force feed and keeps its altitude and roll loops live;
+# - the cutting mode pushes with the force feed, keeps its altitude and roll loops live and holds
+#   the pitch reference of the contact instant (controller.cut_pitch hold);
 # - the kerf holds the blade only out of its plane (contact.kerf_model physical), the blade meets
 #   the branch anywhere on its front rim (contact.contact_point rim) and a blade that meets the bark
 #   beside its kerf starts a new one (contact.recut).
@@ -31,6 +32,7 @@ params:
   controller:
     feed_control: force
     cut_hold: false
+    cut_pitch: hold
   contact:
     kerf_model: physical
     contact_point: rim

@@ -344,6 +344,35 @@ TEST(Engines, ExportedMjcfCompilesInMuJoCosOwnCompiler) {
   fs::remove_all(dir);
 }
 
+// contact.contact_point rim in MuJoCo: the contact sphere follows the blade's rim point nearest the
+// branch, so a branch 2.5 cm beside the aim line (more than its 1.5 cm radius) is met on the first
+// creep as on the native engine, where the tip alone passes beside it and finds it only on the
+// search's next line. Perfect contact sensor and truth sensing, so only the geometry differs.
+TEST(Engines, MuJoCoBladeRimMeetsABranchBesideTheTip) {
+  auto fly = [](const std::string& engine, const std::string& point) {
+    SetupRequest req;
+    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut_rtk.yaml";
+    req.sets = {"sensing.profile=ideal", "detection.method=ideal", "contact.kerf_model=universal_joint",
+                "contact.contact_point=" + point};
+    amfce::Setup s;
+    EXPECT_TRUE(resolveSetup(req, s).empty());
+    auto ctl = makeController("ndo_nftsm", s.config);
+    PlantParams truth = s.config.truth();
+    truth.branch.base.y() += 0.025;  // the mission aims at the nominal branch
+    std::unique_ptr<Engine> eng;
+    if (engine == "mujoco") eng = std::make_unique<mj::MujocoEngine>(truth);
+    Simulation sim(s.config, truth, s.scenario.mission, *ctl, std::move(eng));
+    return sim.run();
+  };
+  const RunMetrics mr = fly("mujoco", "rim"), mt = fly("mujoco", "tip"), nr = fly("native", "rim");
+  ASSERT_EQ(mr.status, RunStatus::Completed) << mr.reason;
+  EXPECT_TRUE(mr.cut.completed);
+  ASSERT_TRUE(nr.cut.completed);
+  EXPECT_LT(mr.cut.t_contact_s, 31.0);
+  EXPECT_NEAR(mr.cut.t_contact_s, nr.cut.t_contact_s, 0.1);
+  EXPECT_GT(mt.cut.t_contact_s, mr.cut.t_contact_s + 3.0);
+}
+
 }  // namespace
 }  // namespace amfce
 

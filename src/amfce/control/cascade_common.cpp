@@ -51,6 +51,7 @@ CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& no
   r_C_B = airframe.saw_tip_B;
   force_feed = params.feed_control == "force";
   cut_hold = params.cut_hold;
+  cut_pitch_hold = params.cut_pitch == "hold";
   // eq 30 (M11): parallel-axis inertia about the contact point O_C.
   J_cut = parallelAxis(airframe.inertia_B, mass, r_C_B).diagonal();
 }
@@ -113,6 +114,7 @@ void OuterStage::reset(const Euler& e, const AllocationInput& now, int outer_eve
   step_ = 0;
   blend_elapsed_ = 1e9;
   hold_valid_ = false;
+  pitch_hold_valid_ = false;
   phi_f.reset(e.phi);
   theta_f.reset(e.theta);
   phi_lp = e.phi;
@@ -164,6 +166,7 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
   const double F = std::max(F_t, 1e-3 * m * g);  // guards the divisions below (C5)
 
   if (!cutting) {
+    pitch_hold_valid_ = false;
     const HorizontalCommand c = freeFlightMap(u1, u2, F, m, p.tilt_max);
     phi_des = c.phi_des;
     theta_des = c.theta_des;
@@ -174,7 +177,11 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
     const HorizontalCommand c =
         cuttingMap(u1, u2, F, m, e.phi, e.theta, p.feed_force, p.feed_force_max, p.cut_pitch_max, p.tilt_max);
     phi_des = model.cut_hold ? hold_phi_ : c.phi_des;
-    theta_des = c.theta_des;
+    if (model.cut_pitch_hold && !pitch_hold_valid_) {
+      hold_theta_ = theta_des;  // still the free-flight reference of the last outer step
+      pitch_hold_valid_ = true;
+    }
+    theta_des = (model.cut_pitch_hold ? hold_theta_ : 0.0) + c.theta_des;
     F_h = c.F_h;
   }
 }

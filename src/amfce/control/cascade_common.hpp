@@ -62,6 +62,7 @@ struct CascadeModel {
   Vec3 r_C_B = Vec3::Zero();   // m, contact point (saw tip) from the CoM
   bool force_feed = false;     // controller.feed_control == "force"
   bool cut_hold = true;        // controller.cut_hold
+  bool cut_pitch_hold = false; // controller.cut_pitch == "hold"
 
   /// Gravity acts at the CoM, r = -r_C from O_C: moment (-r_C) x F_g (B frame), N m.
   Vec3 gravityMomentAboutContact(const Mat3& R_EB) const;
@@ -163,6 +164,8 @@ class OuterStage {
   double blend_elapsed_ = 1e9;           // s since the last mode switch
   bool hold_valid_ = false;              // cutting: lift and roll held from the contact instant
   double hold_F_t_ = 0.0, hold_phi_ = 0.0;
+  bool pitch_hold_valid_ = false;        // cutting with cut_pitch hold: the pitch reference of the contact instant
+  double hold_theta_ = 0.0;
 };
 
 /// The demand and the observer estimates of the last control steps. A mode switch is decided by

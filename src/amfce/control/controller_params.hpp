@@ -159,6 +159,10 @@ struct ControllerParams {
   double feed_force_max = 15.0;       // N, limit of the duct push while cutting (not in the paper)
   std::string feed_control = "position";  // position: the x_K law tracks the feed reference; force: feed_force plus velocity damping only
   double feed_damping = 2.0;          // 1/s, force feed: duct force m feed_damping (v_ref - v) along the heading
+  // While cutting, the pitch reference: "zero" (eq 46, theta_des = 0) or "hold" (the free-flight
+  // pitch reference at the contact): in a kerf that holds the blade's height, a pitch change moves
+  // the CoM by l_s dtheta (2 m per rad: 3.5 cm per degree), which the altitude loop cannot undo.
+  std::string cut_pitch = "zero";
   bool cut_hold = true;               // while cutting, hold the lift and roll of the contact instant (false: live altitude and lateral loops)
   double switch_blend = 0.3;          // s, outer-loop outputs blend into the new mode (bumpless)
   double switch_lookback = -1.0;      // s, a switch starts from the command and estimates this long before it; -1: auto
@@ -183,6 +187,7 @@ struct ControllerParams {
     v.field("feed_force_max", feed_force_max, {nonNegative(), "N", "assumption"});
     v.field("feed_control", feed_control, {finite(), "", "position | force (docs/control.md, the cutting mode)"});
     v.field("feed_damping", feed_damping, {closed(0.0, 100.0), "1/s", "assumption"});
+    v.field("cut_pitch", cut_pitch, {finite(), "", "zero | hold (docs/control.md, the cutting mode)"});
     v.field("cut_hold", cut_hold, {});
     v.field("switch_blend", switch_blend, {closed(0.0, 10.0), "s", "assumption"});
     v.field("switch_lookback", switch_lookback, {closed(-1.0, 0.25), "s", "default (-1 auto: 0 with a perfect contact sensor, 0.05 s with the detector)"});
@@ -197,6 +202,8 @@ struct ControllerParams {
   void check(ProblemList& p, const std::string& prefix) const {
     p.require(feed_force <= feed_force_max, prefix + "feed_force", feed_force, "must be <= " + prefix + "feed_force_max");
     p.require(rate_outer <= rate_inner, prefix + "rate_outer", rate_outer, "must be <= " + prefix + "rate_inner");
+    if (cut_pitch != "zero" && cut_pitch != "hold")
+      p.add({prefix + "cut_pitch", quoted(cut_pitch), "must be one of: zero, hold"});
     if (feed_control != "position" && feed_control != "force")
       p.add({prefix + "feed_control", quoted(feed_control), "must be one of: position, force"});
     if (observer_discretisation != "euler" && observer_discretisation != "zoh")

@@ -49,9 +49,6 @@ Vec3 vec3(const mjtNum* v) { return Vec3(v[0], v[1], v[2]); }
 }  // namespace
 
 MujocoEngine::MujocoEngine(const PlantParams& p, const MjcfOptions& o) : model_(p), data_(model_) {
-  if (p.contact.contact_point != "tip")
-    throw std::invalid_argument("key 'contact.contact_point' = " + p.contact.contact_point +
-                                ": this engine resolves the blade's contact at the tip only (use the native engine)");
   MjcfOptions opt = o;
   opt.timestep = model_.h;
   xml_ = buildMjcf(p, opt);
@@ -107,7 +104,7 @@ void MujocoEngine::setFaults(const PlantFaults& f) {
 
 void MujocoEngine::breakBranch() {
   // The branch breaks off before the cut is through (CutModel::breakOff), and the crown falls.
-  if (!model_.cut.breakOff(data_.x.cut, model_.sawTipE(data_.x.body), data_.t)) return;
+  if (!model_.cut.breakOff(data_.x.cut, model_.sawTipE(data_.x.body), data_.t)) return;  // the tip, as the native plant
   kerf_speed_ = 0.0;
   setKerf(false);
   releaseCrown();
@@ -124,6 +121,7 @@ void MujocoEngine::reset(const RigidBodyState& s0, const RotorVec& w0, double t0
   data_.forces = ForceBreakdown{};
   readout_ = ContactReadout{};
   setKerf(false);
+  placeContactSphere(model_.airframe.saw_tip_B);
   if (stem_geom_ >= 0) {
     for (int k = 0; k < 3; ++k) {
       m_->geom_size[3 * stem_geom_ + k] = stem_size0_[k];
@@ -212,7 +210,7 @@ void MujocoEngine::readContacts() {
   readout_.kerf_friction_E = kerf_friction_E_;
   readout_.tip_force_E = fromWorld(tip_W);
   if (model_.cut.kerfHold().physical) readout_.tip_force_E += kerf_friction_E_;
-  const Vec3 tip_B = model_.airframe.saw_tip_B;
+  const Vec3& tip_B = contactB();
   ForceBreakdown& F = data_.forces;
   F.contact_force_E = readout_.tip_force_E;
   F.contact.force_B = R_BE * F.contact_force_E;
@@ -275,7 +273,7 @@ void MujocoEngine::applyKerfFriction() {
   if (!hold.physical || cs.phase != ContactPhase::InKerf || data_.faults.faults.contact_lost) return;
   const RigidBodyState& s = data_.x.body;
   const Mat3 R_EB = s.q_EB.toRotationMatrix();
-  const Vec3& tip_B = model_.airframe.saw_tip_B;
+  const Vec3& tip_B = contactB();
   const Vec3 r_E = R_EB * tip_B;
   const Vec3 v_T = s.v_EB_E + R_EB * s.omega_B.cross(tip_B);
   const Vec3& n = cs.feed_dir_E;
@@ -286,6 +284,15 @@ void MujocoEngine::applyKerfFriction() {
     d_->xfrc_applied[6 * body_ + k] += F_W[k];
     d_->xfrc_applied[6 * body_ + 3 + k] += T_W[k];
   }
+}
+
+const Vec3& MujocoEngine::contactB() const {
+  return model_.cut.rimContact() ? data_.x.cut.contact_B : model_.airframe.saw_tip_B;
+}
+
+void MujocoEngine::placeContactSphere(const Vec3& contact_B) {
+  // The vehicle body's frame is B (mjcf.cpp), so the geom's position is the point in B.
+  for (int k = 0; k < 3; ++k) m_->geom_pos[3 * tip_geom_ + k] = contact_B[k];
 }
 
 void MujocoEngine::placeKerf() {
@@ -320,7 +327,13 @@ void MujocoEngine::updateCut() {
     return;
   }
   const double saw_speed = data_.x.saw_speed;
-  const Vec3 p_T = model_.sawTipE(data_.x.body);
+  // The blade's point that meets the branch (the tip, or with contact.contact_point rim the rim
+  // point nearest the branch, as the native plant), held over the next substep: the contact
+  // sphere is moved there, so MuJoCo's bark and kerf contacts act at that point.
+  const Mat3 R_EB = data_.x.body.q_EB.toRotationMatrix();
+  cm.contactPoint(data_.x.body.p_EB_E, R_EB, cs.contact_B, cs.cut_dir_B);
+  placeContactSphere(cs.contact_B);
+  const Vec3 p_T = data_.x.body.p_EB_E + R_EB * cs.contact_B;
   switch (cm.updatePhase(cs, p_T, cm.radial(p_T), saw_speed, readout_.bark, data_.t)) {
     case CutEvent::EnteredKerf:
       placeKerf();

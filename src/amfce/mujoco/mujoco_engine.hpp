@@ -64,6 +64,10 @@ class MujocoEngine final : public Engine {
   void writeBody(const RigidBodyState& s);
   void readContacts();
   void updateCut();
+  /// The blade's contact point in B: the tip, or the rim point of the cut state (contact_point rim).
+  const Vec3& contactB() const;
+  /// Moves the saw's contact sphere to `contact_B` (B frame, m).
+  void placeContactSphere(const Vec3& contact_B);
   void placeKerf();
   void applyKerfFriction();
   void setKerf(bool in_kerf);

@@ -89,6 +89,7 @@ class MetricsObserver final : public StepObserver {
   double last_out_of_band_ = -1.0;         // s, last recovery step beyond the band; -1: none
   ErrorHistogram free_flight_err_;          // m, the free-flight position error before the recovery
   double recovery_band_ = -1.0;             // m, set when the recovery starts; -1: not yet
+  bool recovery_closed_ = false;            // the reference moved on: the recovery window is over
 };
 
 namespace metrics_detail {
@@ -99,6 +100,10 @@ namespace metrics_detail {
 // 2 cm band measures the noise floor, not the recovery (docs/results.md, "Metrics").
 inline constexpr double kRecoveryBand = 0.02;        // m, the least band: "back within 2 cm"
 inline constexpr double kRecoveryBandQuantile = 0.99;  // -, of the free-flight error
+// The recovery is judged while the reference rests after the cut (its stop runs at the feed speed,
+// about 1 cm/s); the window closes when the reference next moves faster than this (the back-off
+// of the cut scenario), whose tracking error belongs to free flight, not to the recovery.
+inline constexpr double kRecoveryRefSpeed = 0.05;  // m/s
 
 }  // namespace metrics_detail
 
@@ -160,11 +165,14 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
     default: break;
   }
   cut_.add(mo.phase, e1, att_err.z(), pos_err);
-  if (mo.phase == MissionPhase::Recovery) {
+  if (mo.phase == MissionPhase::Recovery && !recovery_closed_) {
     if (recovery_band_ < 0.0)
       recovery_band_ = std::max(metrics_detail::kRecoveryBand,
                                 free_flight_err_.quantile(metrics_detail::kRecoveryBandQuantile));
-    if (pos_err > recovery_band_) last_out_of_band_ = s.engine.time();
+    if (mo.ref.v_E.norm() > metrics_detail::kRecoveryRefSpeed)
+      recovery_closed_ = true;  // the mission's next motion: its tracking error is not the cut's
+    else if (pos_err > recovery_band_)
+      last_out_of_band_ = s.engine.time();
   }
   return false;
 }

@@ -1,11 +1,13 @@
-# circle: the built-in `amfce run circle` as a file (`amfce run scenarios/circle.yaml` flies the same).
+# circle: the built-in `amfce run circle` as a file (`amfce run scenarios/circle.yaml` flies the same),
+# with the vehicle's own sensors (RTK-GNSS, heading, IMU, ESCs fused by the Kalman filter), as
+# outdoors. scenarios/circle_ideal.yaml is the same lap on the true state.
 # The free-flight experiment of Section 4.3: the robot flies around a tree that is the centre of
 # a circular trajectory (Figures 7-10). The paper gives neither radius nor speed; 4 m at 0.6 m/s,
 # 3 m above the ground, is this project's choice (docs/scenarios.md).
 # Format: docs/scenarios.md. Frames: earth E is North-East-Down (z down, so a height h is z = -h),
 # body B is Forward-Right-Down. Lengths in m, times in s, angles in degrees (yaw_deg).
 name: circle
-description: "free-flight experiment (Section 4.3): one lap of r = 4 m at 3 m around a tree, nose at the tree"
+description: "free-flight experiment (Section 4.3): one lap of r = 4 m at 3 m around a tree, nose at the tree; rtk sensing"
 
 # On the ground 4 m south of the tree, nose north at the tree (on the circle, so the lap starts
 # without a jump). The landing gear holds the CoM 0.35 m above z = 0.
@@ -14,6 +16,11 @@ start:
   yaw_deg: 0.0                  # deg
 
 params:
+  # The vehicle's own sensors, the contact detector on them.
+  sensing:
+    profile: rtk
+  detection:
+    method: signals
   # The tree at the centre of the circle: a 0.3 m trunk, 6 m tall, standing at the origin of E.
   # (Free flight only: no cut segment, so the saw never engages it.)
   branch:

@@ -47,10 +47,10 @@ bool near(double value, double expected, double rel) { return std::fabs(value - 
 // Each baseline flies the three built-in scenarios to the end; in `cut` the branch is cut through.
 TEST(Baselines, CompleteHoverCircleAndCut) {
   for (const std::string& c : kBaselines) {
-    for (const char* sc : {"hover", "circle", "cut"}) {
+    for (const char* sc : {"hover", "circle_ideal", "cut_ideal"}) {
       const Flight f = fly(sc, c, "default", 100.0);
       EXPECT_EQ(f.metrics.status, RunStatus::Completed) << c << " " << sc << ": " << f.metrics.reason;
-      if (std::string(sc) == "cut") {
+      if (std::string(sc) == "cut_ideal") {
         EXPECT_TRUE(f.metrics.cut.completed) << c;
         EXPECT_GT(f.metrics.cutting.samples, 300) << c;
       }
@@ -348,14 +348,14 @@ class SwitchRecorder final : public Controller {
 // release is not checked: there the kerf forces vanish at once, and the controllers that had
 // learnt them (observer estimates, integrals) drop them on purpose (docs/control.md).
 TEST(ControllerContract, ContactSwitchIsBumplessInTheCut) {
-  const Config cfg = defaultConfig("cut");
+  const Config cfg = defaultConfig("cut_ideal");
   const Airframe a = makeAirframe(cfg.plant);
   const LinearisedChannel roll = linearisedNftsm(cfg.controller.gains.roll);
   const double dF_max =
       2.0 * a.inertia_B(0, 0) * roll.wn * roll.wn * (0.1 / kDegPerRad) / (cfg.plant.vehicle.arm_length / std::sqrt(2.0));
   for (const std::string& name : controllerNames()) {
     SetupRequest req;
-    req.scenario = "cut";
+    req.scenario = "cut_ideal";
     req.preset = "default";
     amfce::Setup s;
     ASSERT_TRUE(resolveSetup(req, s).empty());

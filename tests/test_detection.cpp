@@ -18,7 +18,7 @@ namespace {
 RunMetrics flyCut(const std::string& sensing, const std::vector<std::string>& sets = {},
                   StateEstimator* estimator = nullptr) {
   SetupRequest req;
-  req.scenario = "cut";
+  req.scenario = "cut_ideal";
   req.sensing = sensing;
   req.sets = sets;
   amfce::Setup s;
@@ -109,10 +109,10 @@ RunMetrics flyFile(const std::string& file, const std::vector<std::string>& sets
 
 }  // namespace
 
-// The cut with the vehicle's own sensors as shipped (scenarios/cut_rtk.yaml): through, with the
+// The cut with the vehicle's own sensors as shipped (scenarios/cut.yaml, the built-in cut): through, with the
 // detector's delays within the acceptance goals and no false decision.
 TEST(Detection, CutRtkScenarioCutsWithItsOwnSensors) {
-  const RunMetrics m = flyFile("cut_rtk.yaml");
+  const RunMetrics m = flyFile("cut.yaml");
   ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
   EXPECT_TRUE(m.cut.completed);
   EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 2.0);
@@ -138,8 +138,8 @@ TEST(Detection, BladeRimMeetsABranchBesideTheTip) {
   tip.push_back("contact.contact_point=tip");
   rim.push_back("contact.contact_point=rim");
   // The mission aims at the nominal branch (6, 0): only the truth's branch is moved.
-  const RunMetrics mt = flyFile("cut_rtk.yaml", tip, 0.025);
-  const RunMetrics mr = flyFile("cut_rtk.yaml", rim, 0.025);
+  const RunMetrics mt = flyFile("cut.yaml", tip, 0.025);
+  const RunMetrics mr = flyFile("cut.yaml", rim, 0.025);
   ASSERT_EQ(mr.status, RunStatus::Completed) << mr.reason;
   EXPECT_TRUE(mr.cut.completed);
   ASSERT_EQ(mt.status, RunStatus::Completed) << mt.reason;
@@ -155,8 +155,8 @@ TEST(Detection, BladeRimStraightAheadIsTheTip) {
   std::vector<std::string> tip = common, rim = common;
   tip.push_back("contact.contact_point=tip");
   rim.push_back("contact.contact_point=rim");
-  const RunMetrics mt = flyFile("cut_rtk.yaml", tip);
-  const RunMetrics mr = flyFile("cut_rtk.yaml", rim);
+  const RunMetrics mt = flyFile("cut.yaml", tip);
+  const RunMetrics mr = flyFile("cut.yaml", rim);
   ASSERT_TRUE(mt.cut.completed);
   ASSERT_TRUE(mr.cut.completed);
   EXPECT_NEAR(mr.cut.duration_s, mt.cut.duration_s, 0.01);

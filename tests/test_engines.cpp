@@ -119,7 +119,7 @@ TEST(Engines, OpenLoopAgreesAndConvergesWithTheStep) {
 /// The cut scenario's true plant (its saw payload included).
 PlantParams resolveCutTruth() {
   SetupRequest req;
-  req.scenario = "cut";
+  req.scenario = "cut_ideal";
   Setup s;
   EXPECT_TRUE(resolveSetup(req, s).empty());
   return s.config.truth();
@@ -171,13 +171,13 @@ TEST_P(ClosedLoop, BothEnginesCompleteWithAgreeingMetrics) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Engines, ClosedLoop,
-                         ::testing::Values(EngineCase{"hover", 0.02, 1e-4}, EngineCase{"circle", 0.10, 1e-4},
-                                           EngineCase{"cut", 0.10, 1e-4}),
+                         ::testing::Values(EngineCase{"hover", 0.02, 1e-4}, EngineCase{"circle_ideal", 0.10, 1e-4},
+                                           EngineCase{"cut_ideal", 0.10, 1e-4}),
                          [](const auto& i) { return std::string(i.param.scenario); });
 
 TEST(Engines, CutThroughOnBothWithThePivotAtTheTip) {
-  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native");
-  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "mujoco");
+  const Flight a = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "native");
+  const Flight b = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "mujoco");
   const CutMetrics &ca = a.metrics.cut, &cb = b.metrics.cut;
   std::printf("cut native / mujoco: contact %.3f / %.3f s, duration %.3f / %.3f s, roll/pitch %.3f / %.3f deg, "
               "yaw %.3f / %.3f deg, recovery %.2f / %.2f s\n",
@@ -257,8 +257,8 @@ KerfSlip kerfSlip(const Flight& f, const Vec3& tip_B, const Vec3& base_E) {
 // time within 10 % and the same lateral tip motion (docs/engines.md).
 TEST(Engines, CutThroughOnBothWithThePhysicalKerf) {
   const std::vector<std::string> sets = {"contact.kerf_model=physical"};
-  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native", sets);
-  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "mujoco", sets);
+  const Flight a = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "native", sets);
+  const Flight b = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "mujoco", sets);
   const CutMetrics &ca = a.metrics.cut, &cb = b.metrics.cut;
   const PlantParams truth = resolveCutTruth();
   const Airframe af = makeAirframe(truth);
@@ -284,8 +284,8 @@ TEST(Engines, CutThroughOnBothWithThePhysicalKerf) {
 // contact.kerf_model: universal_joint is the kerf as it was: the physical law's parameters do
 // not reach it, the flight is the same bit for bit.
 TEST(Engines, UniversalJointKerfIgnoresTheFrictionParameters) {
-  const Flight a = fly("cut", "ndo_nftsm", "default", 1000.0, "native", {"contact.kerf_model=universal_joint"});
-  const Flight b = fly("cut", "ndo_nftsm", "default", 1000.0, "native",
+  const Flight a = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "native", {"contact.kerf_model=universal_joint"});
+  const Flight b = fly("cut_ideal", "ndo_nftsm", "default", 1000.0, "native",
                        {"contact.kerf_model=universal_joint", "contact.kerf_friction=0.9", "contact.kerf_slip_speed=1"});
   ASSERT_TRUE(a.metrics.cut.completed);
   EXPECT_EQ(a.metrics.cut.duration_s, b.metrics.cut.duration_s);
@@ -300,7 +300,7 @@ TEST(Engines, UniversalJointKerfIgnoresTheFrictionParameters) {
 
 TEST(Engines, TheCutThroughCrownFallsAwayInMuJoCo) {
   SetupRequest req;
-  req.scenario = "cut";
+  req.scenario = "cut_ideal";
   amfce::Setup s;
   ASSERT_TRUE(resolveSetup(req, s).empty());
   auto ctl = makeController("ndo_nftsm", s.config);
@@ -351,7 +351,7 @@ TEST(Engines, ExportedMjcfCompilesInMuJoCosOwnCompiler) {
 TEST(Engines, MuJoCoBladeRimMeetsABranchBesideTheTip) {
   auto fly = [](const std::string& engine, const std::string& point) {
     SetupRequest req;
-    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut_rtk.yaml";
+    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut.yaml";
     req.sets = {"sensing.profile=ideal", "detection.method=ideal", "contact.kerf_model=universal_joint",
                 "contact.contact_point=" + point};
     amfce::Setup s;

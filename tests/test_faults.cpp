@@ -220,7 +220,7 @@ class RecordingEngine final : public Engine {
 /// `cut` with the default controller and `faults`, logged at 1 kHz.
 CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false, const std::string& engine = "native") {
   SetupRequest req;
-  req.scenario = "cut";
+  req.scenario = "cut_ideal";
   req.sets = {"simulation.log_rate=1000"};
   amfce::Setup s;
   EXPECT_TRUE(resolveSetup(req, s).empty());
@@ -456,7 +456,7 @@ TEST(EstimatorFaults, GustFollowsTheOneMinusCosineFromItsStart) {
 // attitude error (deg) from the fault's start for the survivors.
 TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
   SetupRequest req;
-  req.scenario = "cut";
+  req.scenario = "cut_ideal";
   amfce::Setup s;
   ASSERT_TRUE(resolveSetup(req, s).empty());
   const std::vector<FaultCase> cases = faultCatalogue(true, 0.0);

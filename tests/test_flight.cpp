@@ -40,7 +40,7 @@ TEST(Flight, HoverSettlesAndStepsDoNotOvershoot) {
 // circle (Section 4.3): RMS position error over the lap at most 5 cm, attitude tracking error
 // at most 1 deg; the nose points at the tree all the way round.
 TEST(Flight, CircleTracksTheLap) {
-  const Flight f = fly("circle", "ndo_nftsm", "default", 100.0);
+  const Flight f = fly("circle_ideal", "ndo_nftsm", "default", 100.0);
   ASSERT_EQ(f.metrics.status, RunStatus::Completed) << f.metrics.reason;
   EXPECT_LE(f.metrics.free_flight.pos_rms_m, 0.05);
   EXPECT_LE(f.metrics.free_flight.att_max_deg, 1.0);
@@ -62,7 +62,7 @@ TEST(Flight, CircleTracksTheLap) {
 // 1 deg of their pre-contact values and yaw within 1 deg of its reference; after the release
 // the vehicle is back within 2 cm of its reference within 2 s. Contact near 30 s, cut ~4 s.
 TEST(Flight, CutScenarioCutsAndRecovers) {
-  const Flight f = fly("cut", "ndo_nftsm", "default", 100.0);
+  const Flight f = fly("cut_ideal", "ndo_nftsm", "default", 100.0);
   const RunMetrics& m = f.metrics;
   ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
   ASSERT_TRUE(m.cut.completed);
@@ -77,8 +77,8 @@ TEST(Flight, CutScenarioCutsAndRecovers) {
 // The observer earns its place: without it (the `nftsm` controller) the cutting phase is
 // measurably worse, here with the unmodelled saw payload of the cut scenario.
 TEST(Flight, ObserverImprovesTheCuttingPhase) {
-  const Flight with = fly("cut", "ndo_nftsm", "default", 100.0);
-  const Flight without = fly("cut", "nftsm", "default", 100.0);
+  const Flight with = fly("cut_ideal", "ndo_nftsm", "default", 100.0);
+  const Flight without = fly("cut_ideal", "nftsm", "default", 100.0);
   ASSERT_EQ(with.metrics.status, RunStatus::Completed);
   ASSERT_TRUE(without.metrics.cut.t_contact_s > 0.0);
   EXPECT_GT(without.metrics.cutting.pos_rms_m, 2.0 * with.metrics.cutting.pos_rms_m);
@@ -91,7 +91,7 @@ TEST(Flight, ObserverImprovesTheCuttingPhase) {
 // Yaw does not meet it (0.45 measured): its observer bandwidth is bounded in cutting and a
 // 1.7 Hz yaw-roll mode excited at contact is faster than it (docs/control.md).
 TEST(Flight, ObserverTracksTheDisturbanceWhileCutting) {
-  const Flight f = fly("cut");
+  const Flight f = fly("cut_ideal");
   ASSERT_TRUE(f.metrics.cut.completed);
   const double t_rel = f.metrics.cut.t_release_s;
   auto ratio = [&](const char* ch, double t_from) {
@@ -138,9 +138,9 @@ TEST(Flight, OutputMapsInvertEq40) {
 
 // Same inputs give the same log and metrics (the wall-clock time aside).
 TEST(Flight, RunsAreReproducible) {
-  const Flight a = fly("cut", "ndo_nftsm", "default", 100.0), b = fly("cut", "ndo_nftsm", "default", 100.0);
+  const Flight a = fly("cut_ideal", "ndo_nftsm", "default", 100.0), b = fly("cut_ideal", "ndo_nftsm", "default", 100.0);
   EXPECT_EQ(a.log.text(), b.log.text());
-  RunInfo info{"cut", "ndo_nftsm", "default", "native", 0};
+  RunInfo info{"cut_ideal", "ndo_nftsm", "default", "native", 0};
   RunMetrics ma = a.metrics, mb = b.metrics;
   ma.wall_time_s = mb.wall_time_s = 0.0;
   EXPECT_EQ(metricsJson(info, ma), metricsJson(info, mb));
@@ -149,7 +149,7 @@ TEST(Flight, RunsAreReproducible) {
 // The paper preset (Table 2 as printed) runs every scenario to a clean end: completed, or
 // stopped with a reason; never NaN.
 TEST(Flight, PaperPresetEndsCleanly) {
-  for (const char* sc : {"hover", "circle", "cut"}) {
+  for (const char* sc : {"hover", "circle_ideal", "cut_ideal"}) {
     const Flight f = fly(sc, "ndo_nftsm", "paper", 100.0);
     if (f.metrics.status != RunStatus::Completed) {
       EXPECT_FALSE(f.metrics.reason.empty()) << sc;

@@ -101,7 +101,7 @@ struct GroundWatch final : StepObserver {
 
 }  // namespace
 
-// The rtk cut's Monte Carlo run 847 (seed 0, default ranges): on the ground the roll estimate is
+// The rtk cut's Monte Carlo run 847 (scenarios/cut.yaml before the pitch hold) (seed 0, default ranges): on the ground the roll estimate is
 // 0.5 deg off; without the land detector the roll observer wound up against the gear to -31 N m
 // and the vehicle rolled over at lift-off (60 deg at 2.96 s). With it, the observers stay at zero
 // until the vehicle is airborne, which the detector says within 0.5 s of the true lift-off, and
@@ -109,7 +109,7 @@ struct GroundWatch final : StepObserver {
 TEST(LandDetector, TheRtkCutTakesOffWhereTheGroundWoundTheObserverUp) {
   for (bool enabled : {false, true}) {
     SetupRequest req;
-    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut_rtk.yaml";
+    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut.yaml";
     req.sets = {std::string("land_detector.enabled=") + (enabled ? "true" : "false")};
     amfce::Setup su;
     ASSERT_TRUE(resolveSetup(req, su).empty());
@@ -156,9 +156,9 @@ TEST(RecoveryBand, HistogramQuantile) {
 // Ideal sensing keeps the 2 cm band (its free-flight error is millimetres); rtk's centimetre noise
 // widens it to its own free-flight p99, between 2 and 5 cm.
 TEST(RecoveryBand, IdealKeepsTwoCentimetresRtkWidensToItsNoise) {
-  for (const char* scenario : {"cut", "cut_rtk"}) {
+  for (const char* scenario : {"cut_ideal", "cut"}) {
     SetupRequest req;
-    req.scenario = std::string(scenario) == "cut" ? "cut" : std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut_rtk.yaml";
+    req.scenario = scenario;
     amfce::Setup su;
     ASSERT_TRUE(resolveSetup(req, su).empty());
     auto ctl = makeController("ndo_nftsm", su.config);
@@ -166,7 +166,7 @@ TEST(RecoveryBand, IdealKeepsTwoCentimetresRtkWidensToItsNoise) {
     sim.setSeed(1);
     const RunMetrics m = sim.run();
     ASSERT_TRUE(m.cut.completed) << scenario;
-    if (std::string(scenario) == "cut") {
+    if (std::string(scenario) == "cut_ideal") {
       EXPECT_EQ(m.recovery_band_m, 0.02);
     } else {
       EXPECT_GT(m.recovery_band_m, 0.02);

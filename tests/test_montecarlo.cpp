@@ -80,7 +80,7 @@ void expectSameRow(const RunRow& a, const RunRow& b) {
 /// The cut scenario's 8-run Monte Carlo with 1 thread, computed once for several tests.
 const MonteCarloResult& cutSerial() {
   static const MonteCarloResult r = [] {
-    const amfce::Setup s = setupOf("cut");
+    const amfce::Setup s = setupOf("cut_ideal");
     return runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, MonteCarloRanges{}, 8, 1, 42);
   }();
   return r;
@@ -146,7 +146,7 @@ TEST(MonteCarlo, SampledValuesInsideTheirRanges) {
   EXPECT_GT(pos_noise_max, 0.0045);
 
   // Diameter from the configured one: 3 cm -> 2.5..3.5 cm; the truth moves, the model does not.
-  const amfce::Setup s = setupOf("cut");
+  const amfce::Setup s = setupOf("cut_ideal");
   for (std::uint64_t i = 0; i < 200; ++i) {
     const RunSample a = drawSample(r, 5, i, T);
     const PlantParams t = applySample(s.config, s.scenario.mission, a);
@@ -235,7 +235,7 @@ TEST(MonteCarlo, MujocoEngineCampaignIsDeterministicAcrossThreadCounts) {
 
 TEST(MonteCarlo, EverySampledBodyIsPhysical) {
   // The sampled truth is a rigid body: its inertia passes the same check as a user's config.
-  const amfce::Setup s = setupOf("cut");
+  const amfce::Setup s = setupOf("cut_ideal");
   int cut_to_limit = 0;
   for (long i = 0; i < 2000; ++i) {
     const RunSample smp = drawSample(MonteCarloRanges{}, 3, i, 60.0);
@@ -250,7 +250,7 @@ TEST(MonteCarlo, EverySampledBodyIsPhysical) {
 }
 
 TEST(MonteCarlo, DeterministicAcrossThreadCounts) {
-  const amfce::Setup s = setupOf("cut");
+  const amfce::Setup s = setupOf("cut_ideal");
   const MonteCarloResult& r1 = cutSerial();
   long calls = 0;
   const MonteCarloResult r2 = runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, MonteCarloRanges{}, 8, 2,
@@ -282,7 +282,7 @@ TEST(MonteCarlo, DeterministicAcrossThreadCounts) {
 }
 
 TEST(MonteCarlo, StopFlagKeepsFinishedRows) {
-  const amfce::Setup s = setupOf("cut");
+  const amfce::Setup s = setupOf("cut_ideal");
   std::atomic<bool> stop{false};
   std::atomic<int> made{0};
   // The factory is called once to check the name, then once per run: the third run raises the

@@ -208,7 +208,7 @@ TEST(NoAlloc, CounterSeesAllocations) {
 // Take-off, free flight, approach, contact, the whole cut in the kerf, release and recovery:
 // every control period (mission, mode switch, controller, plant) without one allocation.
 TEST(NoAlloc, CutClosedLoopThroughContactAndRelease) {
-  ClosedLoop loop("cut");
+  ClosedLoop loop("cut_ideal");
   long allocations = 0;
   std::size_t first = 0;
   bool alive = true;
@@ -238,7 +238,7 @@ TEST(NoAlloc, CutClosedLoopThroughContactAndRelease) {
 
 // The first 5000 periods of the hover scenario (take-off and its steps) and of the circle.
 TEST(NoAlloc, HoverAndCircleFirstPeriods) {
-  for (const char* name : {"hover", "circle"}) {
+  for (const char* name : {"hover", "circle_ideal"}) {
     ClosedLoop loop(name);
     long allocations = 0;
     bool alive = true;
@@ -258,7 +258,7 @@ TEST(NoAlloc, HoverAndCircleFirstPeriods) {
 // (the injector sizes everything when it is built, before the loop).
 TEST(NoAlloc, FaultInjectionSteps) {
   Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
+  const Config cfg = scenarioConfig("cut_ideal", sc);
   Plant plant(cfg.truth());
   plant.reset(startState(sc.mission), RotorVec::Constant(plant.hoverSpeed()));
   std::vector<FaultSpec> faults;
@@ -297,7 +297,7 @@ TEST(NoAlloc, FaultInjectionSteps) {
 /// Simulation::run of the cut mission on the native or the MuJoCo engine, counting allocations.
 void expectCutRunAllocatesNothing(bool mujoco) {
   Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
+  const Config cfg = scenarioConfig("cut_ideal", sc);
   NdoNftsmController controller(cfg.controller, cfg.plant);
   const PlantParams truth = cfg.truth();
   std::unique_ptr<Engine> engine;
@@ -336,7 +336,7 @@ class CountingSink final : public LogSink {
 // (reset) and finish are outside the count.
 TEST(NoAlloc, SimulationStepByStepWithLogRows) {
   Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
+  const Config cfg = scenarioConfig("cut_ideal", sc);
   NdoNftsmController controller(cfg.controller, cfg.plant);
   Simulation sim(cfg, cfg.truth(), sc.mission, controller);
   CountingSink sink;
@@ -364,7 +364,7 @@ TEST(NoAlloc, SimulationRunWithoutSinkMujocoEngine) { expectCutRunAllocatesNothi
 
 TEST(NoAlloc, AllocatorAllocate) {
   Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
+  const Config cfg = scenarioConfig("cut_ideal", sc);
   const Airframe af = makeAirframe(cfg.plant);
   const Allocator alloc(af, cfg.controller.gamma, af.saw_tip_B);
   const double hover = af.mass * cfg.plant.environment.gravity;
@@ -409,7 +409,7 @@ TEST(NoAlloc, PlantStepHoverAndInKerf) {
   }
   // In the kerf: the cut scenario flown (not counted) to contact, then the plant alone.
   {
-    ClosedLoop loop("cut");
+    ClosedLoop loop("cut_ideal");
     while (loop.plant.state().cut.phase != ContactPhase::InKerf && loop.steps < 60000) ASSERT_TRUE(loop.period());
     ASSERT_EQ(loop.plant.state().cut.phase, ContactPhase::InKerf);
     for (int i = 0; i < 500; ++i) ASSERT_TRUE(loop.period());  // into the cut, blade engaged
@@ -429,7 +429,7 @@ TEST(NoAlloc, PlantStepHoverAndInKerf) {
 
 TEST(NoAlloc, ControlLawsAndObservers) {
   Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
+  const Config cfg = scenarioConfig("cut_ideal", sc);
   const ChannelSet& g = cfg.controller.gains;
   const std::array<Nftsm, kChannels> laws{Nftsm(g.roll), Nftsm(g.pitch), Nftsm(g.yaw),
                                           Nftsm(g.x),    Nftsm(g.y),     Nftsm(g.z)};
@@ -481,7 +481,7 @@ TEST(NoAlloc, SensingPipelineStep) {
 // the controller's estimate, logging the estimate beside the truth: nothing allocates.
 TEST(NoAlloc, SimulationStepsWithRtkSensing) {
   Scenario sc;
-  Config cfg = scenarioConfig("cut", sc);
+  Config cfg = scenarioConfig("cut_ideal", sc);
   cfg.plant.sensing.profile = "rtk";
   NdoNftsmController controller(cfg.controller, cfg.plant);
   Simulation sim(cfg, cfg.truth(), sc.mission, controller);

@@ -52,8 +52,8 @@ RunSample compareNoise() {
 // the cut within 1 deg and no worse than the PID's, saturation under 5 %.
 TEST(Noise, WhiteRateAndPositionNoiseInTheCut) {
   NoisyEstimator e1(compareNoise()), e2(compareNoise());
-  const RunMetrics ndo = flyWith("cut", "ndo_nftsm", e1);
-  const RunMetrics pid = flyWith("cut", "pid", e2);
+  const RunMetrics ndo = flyWith("cut_ideal", "ndo_nftsm", e1);
+  const RunMetrics pid = flyWith("cut_ideal", "pid", e2);
   ASSERT_EQ(ndo.status, RunStatus::Completed) << ndo.reason;
   ASSERT_TRUE(ndo.cut.completed);
   ASSERT_TRUE(pid.cut.completed);
@@ -68,8 +68,8 @@ TEST(Noise, WhiteRateAndPositionNoiseInTheCut) {
 // (At 0.005 rad/s of white rate noise the lap is 12.5 mm against the PID's 5.5 mm: docs/control.md.)
 TEST(Noise, WhiteRateAndPositionNoiseOnTheCircle) {
   NoisyEstimator e1(compareNoise()), e2(compareNoise());
-  const RunMetrics ndo = flyWith("circle", "ndo_nftsm", e1);
-  const RunMetrics pid = flyWith("circle", "pid", e2);
+  const RunMetrics ndo = flyWith("circle_ideal", "ndo_nftsm", e1);
+  const RunMetrics pid = flyWith("circle_ideal", "pid", e2);
   ASSERT_EQ(ndo.status, RunStatus::Completed) << ndo.reason;
   EXPECT_LT(ndo.free_flight.pos_rms_m, 0.01);
   EXPECT_LE(ndo.free_flight.pos_rms_m, pid.free_flight.pos_rms_m);
@@ -83,8 +83,8 @@ TEST(Noise, NavigationFilterErrorClassInTheCut) {
   EstimateErrorLevels l;
   l.velocity_tau = 0.5;
   EstimateErrorEstimator e1(l), e2(l);
-  const RunMetrics ndo = flyWith("cut", "ndo_nftsm", e1);
-  const RunMetrics pid = flyWith("cut", "pid", e2);
+  const RunMetrics ndo = flyWith("cut_ideal", "ndo_nftsm", e1);
+  const RunMetrics pid = flyWith("cut_ideal", "pid", e2);
   ASSERT_EQ(ndo.status, RunStatus::Completed) << ndo.reason;
   ASSERT_TRUE(ndo.cut.completed);
   EXPECT_LT(ndo.free_flight.pos_rms_m, 0.05);

@@ -91,7 +91,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadRender{"odd_width", {"hover", "--out", "o", "--width", "161"}, "key 'width' = 161"},
         BadRender{"zero_fps", {"hover", "--out", "o", "--fps", "0"}, "key 'fps' = 0"},
         BadRender{"window_backwards", {"hover", "--out", "o", "--from", "2", "--to", "1"}, "key 'to' = 1"},
-        BadRender{"strip_not_png", {"cut", "--out", "o", "--strip", "s.jpg"}, "key 'strip' = s.jpg"},
+        BadRender{"strip_not_png", {"cut_ideal", "--out", "o", "--strip", "s.jpg"}, "key 'strip' = s.jpg"},
         BadRender{"strip_without_cut", {"hover", "--out", "o", "--strip", "s.png"}, "does not cut the branch"},
         BadRender{"unknown_scenario", {"nosuch", "--out", "o"}, "nosuch"},
         BadRender{"unknown_controller", {"hover", "--out", "o", "--controller", "lqr"}, "key 'controller' = lqr"}),
@@ -211,7 +211,7 @@ TEST_F(RenderCli, VideoIsAnMp4OfTheFramesOrSaysWhatIsMissing) {
 // The strip of the cut: four frames (approach, contact, cutting, release), each half size.
 TEST_F(RenderCli, CutStripHasFourHalfSizeTilesOrSaysWhatIsMissing) {
   const auto before = snapshot(work_);
-  const Result r = render({"cut", "--fps", "5", "--from", "48", "--width", "160", "--height", "90", "--out", "o",
+  const Result r = render({"cut_ideal", "--fps", "5", "--from", "48", "--width", "160", "--height", "90", "--out", "o",
                            "--no-video", "--strip", "strip.png"});
   if (r.code == 3) {
     expectRefusal(r, 3, "error: render: ", before);

@@ -143,7 +143,7 @@ TEST_P(ScenarioFileMatchesBuiltin, FliesLikeTheBuiltin) {
   EXPECT_EQ(amfce::metricsJson(info, mf), amfce::metricsJson(info, mb));
 }
 
-INSTANTIATE_TEST_SUITE_P(Builtins, ScenarioFileMatchesBuiltin, ::testing::Values("hover", "circle", "cut"),
+INSTANTIATE_TEST_SUITE_P(Builtins, ScenarioFileMatchesBuiltin, ::testing::Values("hover", "circle", "cut", "circle_ideal", "cut_ideal"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(ScenarioFiles, EveryBuiltinHasAFile) {

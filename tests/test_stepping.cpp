@@ -74,7 +74,7 @@ void expectSameRun(const RunMetrics& a, const CsvLog& la, const RunMetrics& b, c
 
 /// The reference: the cut scenario through run().
 struct CutByRun {
-  Rig rig{"cut"};
+  Rig rig{"cut_ideal"};
   RunMetrics m;
   CutByRun() {
     m = rig.sim->run();
@@ -87,7 +87,7 @@ struct CutByRun {
 
 TEST(Stepping, OneStepAtATimeEqualsRun) {
   const CutByRun ref;
-  Rig r("cut");
+  Rig r("cut_ideal");
   Simulation& sim = *r.sim;
   long steps = 0;
   StepResult res;
@@ -114,7 +114,7 @@ TEST(Stepping, OneStepAtATimeEqualsRun) {
 
 TEST(Stepping, ChunksOfStepsEqualRun) {
   const CutByRun ref;
-  Rig r("cut");
+  Rig r("cut_ideal");
   const long chunks[] = {1, 7, 250, 1000, 3};
   StepResult res;
   for (int i = 0; !res.ended; ++i) {
@@ -133,7 +133,7 @@ TEST(Stepping, ChunksOfStepsEqualRun) {
 
 TEST(Stepping, ResetAndRunAgainRepeatTheRun) {
   const CutByRun ref;
-  Rig r("cut");
+  Rig r("cut_ideal");
   r.sim->step(3000);  // part of the way, then back to the start
   r.sim->reset();
   EXPECT_EQ(r.sim->controlSteps(), 0);
@@ -150,7 +150,7 @@ TEST(Stepping, ResetAndRunAgainRepeatTheRun) {
 
 #ifdef AMFCE_WITH_MUJOCO
 TEST(Stepping, ChunksOfStepsEqualRunOnMuJoCo) {
-  Rig a("cut", "mujoco"), b("cut", "mujoco");
+  Rig a("cut_ideal", "mujoco"), b("cut_ideal", "mujoco");
   const RunMetrics ma = a.sim->run();
   ASSERT_EQ(ma.status, RunStatus::Completed) << ma.reason;
   while (!b.sim->step(333).ended) {
@@ -177,7 +177,7 @@ double col(const LogRow& r, const char* name) {
 }
 
 TEST(Stepping, AccessorsDescribeTheLastStep) {
-  Rig r("cut");
+  Rig r("cut_ideal");
   RowCheck rows;
   r.sim->setLogSink(&rows);
   Simulation& sim = *r.sim;
@@ -240,7 +240,7 @@ TEST(Stepping, EstimateIsWhatTheControllerRead) {
 }
 
 TEST(Stepping, FinishBeforeTheEndReportsAStoppedRun) {
-  Rig r("cut");
+  Rig r("cut_ideal");
   r.sim->step(2000);
   const RunMetrics m = r.sim->finish();
   EXPECT_EQ(m.status, RunStatus::Failed);
@@ -276,7 +276,7 @@ class StopAt final : public StepObserver {
 
 TEST(Stepping, AddedObserversSeeEveryStepAndMayEndTheRun) {
   const CutByRun ref;
-  Rig r("cut");
+  Rig r("cut_ideal");
   StopAt never(1e9);
   r.sim->addObserver(never);
   const RunMetrics m = r.sim->run();
@@ -284,7 +284,7 @@ TEST(Stepping, AddedObserversSeeEveryStepAndMayEndTheRun) {
   EXPECT_EQ(never.seen, m.control_steps);  // the mission ends without advancing: every step observed
   expectSameRun(ref.m, ref.rig.log, m, r.log);  // an observer that never ends changes nothing
 
-  Rig q("cut");
+  Rig q("cut_ideal");
   StopAt stop(5.0);
   q.sim->addObserver(stop);
   const RunMetrics ms = q.sim->run();

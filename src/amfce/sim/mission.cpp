@@ -484,6 +484,18 @@ MissionSpec circleMission() {
 }
 
 MissionSpec cutMission() {
+  // The cut of cutIdealMission() with the vehicle's own contact detection: the approach creeps
+  // along the heading from 8 cm short of the nominal bark until the detector fires, with a search.
+  MissionSpec m = cutIdealMission();
+  for (Segment& g : m.segments)
+    if (g.type == SegmentType::Cut) {
+      g.approach = ApproachKind::Creep;
+      g.approach_duration = 3.0;
+    }
+  return m;
+}
+
+MissionSpec cutIdealMission() {
   // Timeline of Section 4.4: free flight 0-29 s, contact near 30 s, cut ~4 s, recovery after 34 s.
   MissionSpec m;
   auto seg = [](SegmentType t, double d) { Segment s; s.type = t; s.duration = d; return s; };

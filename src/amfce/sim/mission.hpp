@@ -135,6 +135,7 @@ RigidBodyState startState(const MissionSpec& spec);
 /// The built-in scenarios' missions (also as YAML files under scenarios/).
 MissionSpec hoverMission();
 MissionSpec circleMission();
-MissionSpec cutMission();
+MissionSpec cutMission();       // creeping approach (the vehicle detects the contact itself)
+MissionSpec cutIdealMission();  // the approach aimed 3 cm into the nominal bark (a perfect contact sensor)
 
 }  // namespace amfce

@@ -1,15 +1,14 @@
-# circle_rtk: the circle of scenarios/circle.yaml flown with the vehicle's own sensors (RTK-GNSS,
-# heading, IMU, ESCs and the Kalman filter) and the contact detector armed: the saw runs through the
-# lap (switched off before the landing), so any push the detector took for a cut would count as a
-# false contact. `amfce montecarlo scenarios/circle_rtk.yaml --runs 1000` counts them with the
-# default wind and gusts (docs/control.md, "Contact detection").
+# circle_saw: the circle of scenarios/circle.yaml (the vehicle's own sensors) with the contact
+# detector armed: the saw runs through the lap (switched off before the landing), so any push the
+# detector took for a cut would count as a false contact. `amfce montecarlo scenarios/circle_saw.yaml
+# --runs 1000` counts them with the default wind and gusts (docs/control.md, "Contact detection").
 # The rest as in scenarios/circle.yaml:
 # The free-flight experiment of Section 4.3: the robot flies around a tree that is the centre of
 # a circular trajectory (Figures 7-10). The paper gives neither radius nor speed; 4 m at 0.6 m/s,
 # 3 m above the ground, is this project's choice (docs/scenarios.md).
 # Format: docs/scenarios.md. Frames: earth E is North-East-Down (z down, so a height h is z = -h),
 # body B is Forward-Right-Down. Lengths in m, times in s, angles in degrees (yaw_deg).
-name: circle_rtk
+name: circle_saw
 description: "the free-flight lap with the vehicle's own sensors and the contact detector armed (saw on): false contacts"
 
 # On the ground 4 m south of the tree, nose north at the tree (on the circle, so the lap starts

@@ -1,22 +1,16 @@
-# cut_rtk: the cut of scenarios/cut.yaml as a vehicle flies it outdoors with its own sensors and
-# no perfect contact sensor (docs/control.md, "Contact detection" and "Cutting-mode options"):
-# - sensing: RTK-GNSS, heading, IMU and ESCs fused by the Kalman filter (sensing.profile rtk);
-# - the mission and the controller switch modes on the contact detector (detection.method signals);
-# - the approach creeps along the heading until the detector fires (approach: creep);
-# - the cutting mode pushes with the force feed, keeps its altitude and roll loops live and holds
-#   the pitch reference of the contact instant (controller.cut_pitch hold);
-# - the kerf holds the blade only out of its plane (contact.kerf_model physical), the blade meets
-#   the branch anywhere on its front rim (contact.contact_point rim) and a blade that meets the bark
-#   beside its kerf starts a new one (contact.recut).
-# The rest as in scenarios/cut.yaml:
+# cut_ideal: the built-in `amfce run cut_ideal` as a file (`amfce run scenarios/cut_ideal.yaml` flies
+# the same): the cut in the paper's idealised setting (Section 2.6, 3.3): the controller reads the
+# true state, a perfect contact sensor switches the modes, the approach aims 3 cm into the nominal
+# bark, the cutting mode holds the lift and roll of the contact and the kerf is the universal joint
+# (all parameter defaults). scenarios/cut.yaml is the same cut with the vehicle's own sensors.
 # The outdoor tree-cutting experiment of Section 4.4 (Figures 11-14): free flight from 0 to 29 s
 # (take off, approach the branch), cutting from about 30 to 34 s, then recovery of attitude and
 # position. The branch is fixed on the ground (Figure 11), here the default one: a 3 cm vertical
 # branch at (6, 0) m in E, 3 m tall (branch.* in `amfce params`).
 # Format: docs/scenarios.md. Frames: earth E is North-East-Down (z down, so a height h is z = -h),
 # body B is Forward-Right-Down. Lengths in m, times in s, angles in degrees (yaw_deg).
-name: cut_rtk
-description: "the outdoor cut with the vehicle's own sensors: RTK-GNSS + IMU Kalman filter, contact detected from the IMU and the saw's ESC, creeping approach, force feed, physical kerf"
+name: cut_ideal
+description: "the cut in the paper's idealised setting: true state, a perfect contact sensor, the approach aimed 3 cm into the bark, held lift and roll, the universal-joint kerf"
 
 # CoM on the ground at the origin, nose north towards the branch; the landing gear holds the CoM
 # 0.35 m above z = 0.
@@ -25,18 +19,6 @@ start:
   yaw_deg: 0.0                 # deg
 
 params:
-  sensing:
-    profile: rtk
-  detection:
-    method: signals
-  controller:
-    feed_control: force
-    cut_hold: false
-    cut_pitch: hold
-  contact:
-    kerf_model: physical
-    contact_point: rim
-    recut: true
   # A saw the controller's model does not include (Section 3.2, problem 1): the simulated vehicle
   # has +4 % mass, +8 % inertia and its CoM 2 cm forward, 1 cm down (in B). The controller keeps
   # the nominal values; the disturbance observer (eq 36-37) has to find the difference.
@@ -80,8 +62,8 @@ mission:
   # a release before half the expected cut time is a lost kerf: back off backoff_distance and
   # creep again. No release within timeout of the contact fails the mission.
   - type: cut
-    approach: creep         # aim | creep
-    approach_duration: 3.0  # s
+    approach: aim           # aim | creep
+    approach_duration: 5.0  # s
     standoff: 0.08          # m
     creep_speed: 0.04       # m/s
     search_distance: 0.15   # m

@@ -48,7 +48,7 @@ fuzz:
 
 # Regenerates docs/results.md and docs/figures/ from scratch.
 results: build
-	/usr/bin/python3 tools/make_results.py --runs $(or $(RUNS),200) --threads $(JOBS)
+	/usr/bin/python3 tools/make_results.py --runs $(or $(RUNS),1000) --threads $(JOBS)
 
 bench: build
 	./$(BUILD_DIR)/amfce_bench

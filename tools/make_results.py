@@ -2,10 +2,12 @@
 """Regenerates docs/results.md and docs/figures/ from scratch (`make results`).
 
 Runs, with the binary in build/:
-  - the two experiments of the paper (circle, cut) with both presets (default, paper),
-  - the hover scenario (default preset),
-  - the controller comparison on the cut scenario (`amfce compare cut`),
-  - a Monte Carlo campaign of the cut scenario (`amfce montecarlo cut`),
+  - the two experiments of the paper (circle, cut: the vehicle's own sensors) and their idealised
+    forms (circle_ideal, cut_ideal: true state, perfect contact sensor) with both presets,
+  - the cut with the nominal vehicle (no saw payload), and the hover scenario (default preset),
+  - the controller comparison on both cuts (`amfce compare cut`, `compare cut_ideal`),
+  - Monte Carlo campaigns of both cuts and of the lap with the saw running (false contacts),
+  - the speed of both cuts (`amfce bench`),
 then draws the figures with tools/plot_results.py and writes the tables.
 
 Usage: /usr/bin/python3 tools/make_results.py [--runs N] [--threads T]
@@ -55,7 +57,7 @@ def fmt(x, nd=3):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", type=int, default=200)
+    ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=2)
     a = ap.parse_args()
     if not os.path.exists(AMFCE):
@@ -65,29 +67,45 @@ def main():
     os.makedirs(FIGS, exist_ok=True)
 
     runs = {}
-    for sc, preset, ctl in [("hover", "default", "ndo_nftsm"), ("circle", "default", "ndo_nftsm"),
-                            ("cut", "default", "ndo_nftsm"), ("circle", "paper", "ndo_nftsm"),
-                            ("cut", "paper", "ndo_nftsm"), ("cut", "default", "nftsm")]:
-        d = os.path.join(WORK, "%s_%s_%s" % (sc, preset, ctl))
-        run(["run", sc, "--preset", preset, "--controller", ctl, "--out", d, "--quiet"], ok_codes=(0, 1))
+    nominal = ["--set", "uncertainty.mass_scale=1", "--set", "uncertainty.inertia_scale=[1,1,1]",
+               "--set", "uncertainty.com_shift=[0,0,0]"]
+    for sc, preset, ctl, extra in [("hover", "default", "ndo_nftsm", []), ("circle", "default", "ndo_nftsm", []),
+                                   ("cut", "default", "ndo_nftsm", []), ("cut", "default", "pid", []),
+                                   ("cut nominal vehicle", "default", "ndo_nftsm", nominal),
+                                   ("circle", "paper", "ndo_nftsm", []), ("cut", "paper", "ndo_nftsm", []),
+                                   ("circle_ideal", "default", "ndo_nftsm", []),
+                                   ("cut_ideal", "default", "ndo_nftsm", []),
+                                   ("cut_ideal nominal vehicle", "default", "ndo_nftsm", nominal),
+                                   ("circle_ideal", "paper", "ndo_nftsm", []),
+                                   ("cut_ideal", "paper", "ndo_nftsm", []), ("cut_ideal", "default", "nftsm", [])]:
+        d = os.path.join(WORK, "%s_%s_%s" % (sc.replace(" ", "_"), preset, ctl))
+        run(["run", sc.split(" ")[0], "--preset", preset, "--controller", ctl, "--out", d, "--quiet"] + extra,
+            ok_codes=(0, 1))
         runs[(sc, preset, ctl)] = (d, metrics(d))
 
-    # Figures of the two experiments (default preset), the cut against the observer-less law.
+    # Figures of the two experiments (default preset), the cut against the PID baseline.
     for sc in ("circle", "cut"):
         d = runs[(sc, "default", "ndo_nftsm")][0]
-        extra = ["--compare", runs[("cut", "default", "nftsm")][0]] if sc == "cut" else []
+        extra = ["--compare", runs[("cut", "default", "pid")][0]] if sc == "cut" else []
         plot(d, extra)
         for png in sorted(os.listdir(d)):
             if png.endswith(".png"):
                 shutil.copy(os.path.join(d, png), os.path.join(FIGS, "%s_%s" % (sc, png)))
 
-    cmp_dir = os.path.join(WORK, "compare_cut")
-    run(["compare", "cut", "--out", cmp_dir, "--quiet"], ok_codes=(0, 1))
-    mc_dir = os.path.join(WORK, "montecarlo_cut")
-    run(["montecarlo", "cut", "--runs", str(a.runs), "--threads", str(a.threads), "--out", mc_dir, "--quiet"])
-    with open(os.path.join(mc_dir, "summary.json")) as f:
-        mc = json.load(f)
-    bench = run(["bench", "cut", "--repeats", "10"]).stdout
+    cmp = {}
+    for sc in ("cut", "cut_ideal"):
+        cmp[sc] = os.path.join(WORK, "compare_" + sc)
+        run(["compare", sc, "--out", cmp[sc], "--quiet"], ok_codes=(0, 1))
+    mc = {}
+    ideal_runs = max(1, a.runs // 5)
+    for key, sc, n in [("cut", "cut", a.runs), ("circle_saw", "scenarios/circle_saw.yaml", a.runs),
+                       ("cut_ideal", "cut_ideal", ideal_runs)]:
+        mc_dir = os.path.join(WORK, "montecarlo_" + key)
+        run(["montecarlo", sc, "--runs", str(n), "--threads", str(a.threads), "--out", mc_dir, "--quiet"])
+        with open(os.path.join(mc_dir, "summary.json")) as f:
+            mc[key] = (n, json.load(f))
+    bench = {sc: run(["bench"] + sc.split(" ") + ["--repeats", "10"]).stdout
+             for sc in ("cut", "cut --sensing ideal", "cut_ideal")}
 
     L = []
     L.append("# Results\n")
@@ -108,7 +126,7 @@ def main():
             fmt(c["duration_s"], 2) if c["completed"] else "-",
             fmt(m["recovery_time_s"], 2) if c["completed"] else "-", fmt(m["saturation_fraction"])))
     L.append("")
-    L.append("Figures of the cut (default preset; the observer-less `nftsm` overlaid where it applies):\n")
+    L.append("Figures of the cut (default preset; the PID baseline overlaid where it applies):\n")
     for name, cap in [("trajectory", "trajectory against the reference (paper Figure 12)"),
                       ("attitude_error", "attitude errors (paper Figure 13)"),
                       ("attitude", "pitch, roll, yaw (paper Figure 14)"),
@@ -119,18 +137,50 @@ def main():
     L.append("Free-flight experiment (paper Figures 8-10):\n")
     for name in ("trajectory", "attitude_error", "attitude"):
         L.append("![circle: %s](figures/circle_%s.png)\n" % (name, name))
-    L.append("## Controller comparison (`amfce compare cut`)\n")
-    with open(os.path.join(cmp_dir, "compare.md")) as f:
-        L.append(f.read())
+    for sc in ("cut", "cut_ideal"):
+        L.append("## Controller comparison (`amfce compare %s`)\n" % sc)
+        with open(os.path.join(cmp[sc], "compare.md")) as f:
+            L.append(f.read())
+        L.append("")
+    # The Monte Carlo goals of the real-world cut, read from the summaries.
+    n_cut, S = mc["cut"]
+    n_circ, C = mc["circle_saw"]
+    det = S.get("detection", {})
+    L.append("## Monte Carlo: the cut with the vehicle's own sensors, against its goals\n")
+    L.append("| measure | value | goal |")
+    L.append("|---|---|---|")
+    L.append("| success (completed and cut through), %d runs | %.1f %% | >= 99 %% |" % (n_cut, 100.0 * S["success_rate"]))
+    L.append("| crashed | %d | 0 |" % S["status"]["crashed"])
+    L.append("| cutting roll/pitch deviation p95 | %s deg | <= 2 deg |" % fmt(S["percentiles"]["cutting_roll_pitch_dev_deg"]["p95"]))
+    L.append("| recovery time p95 | %s s | <= 2 s |" % fmt(S["percentiles"]["recovery_time_s"]["p95"], 2))
+    L.append("| contact detected within 50 ms | %s of %s runs | >= 99 %% |" % (det.get("contact_within_50ms"), det.get("runs_with_contact")))
+    L.append("| release detected within 100 ms | %s of %s runs | >= 99 %% |" % (det.get("release_within_100ms"), det.get("runs_cut_through")))
+    L.append("| false contacts: cut / %d laps with the saw on (`scenarios/circle_saw.yaml`) | %s / %s | 0 |" % (
+        n_circ, det.get("false_contacts"), C.get("detection", {}).get("false_contacts")))
     L.append("")
-    L.append("## Monte Carlo (`amfce montecarlo cut --runs %d`)\n" % a.runs)
-    L.append("```")
-    L.append(json.dumps(mc, indent=2))
-    L.append("```\n")
-    L.append("## Speed (`amfce bench cut`)\n")
-    L.append("```")
-    L.append(bench.strip())
-    L.append("```")
+    L.append("The recovery time runs from the true release until the position error stays within the band")
+    L.append("max(2 cm, p99 of the same run's free-flight error), while the reference rests after the cut.\n")
+    for key, title in [("cut", "amfce montecarlo cut --runs %d"), ("circle_saw", "amfce montecarlo scenarios/circle_saw.yaml --runs %d"),
+                       ("cut_ideal", "amfce montecarlo cut_ideal --runs %d")]:
+        n, summ = mc[key]
+        L.append("## Monte Carlo (`%s`)\n" % (title % n))
+        L.append("```")
+        L.append(json.dumps(summ, indent=2))
+        L.append("```\n")
+    import re
+    rate = {}
+    for sc, out in bench.items():
+        m_ = re.search(r"logging off:\s+(\d+) steps/s", out)
+        rate[sc] = float(m_.group(1)) if m_ else float("nan")
+    L.append("## Speed\n")
+    L.append("The cut with rtk sensing (EKF, sensors, contact detector) runs at %.2f x the speed of the same" %
+             (rate["cut"] / rate["cut --sensing ideal"]))
+    L.append("mission with `--sensing ideal` (goal >= 0.7; logging off, medians of 10).\n")
+    for sc in ("cut", "cut --sensing ideal", "cut_ideal"):
+        L.append("### `amfce bench %s`\n" % sc)
+        L.append("```")
+        L.append(bench[sc].strip())
+        L.append("```\n")
     with open(os.path.join(DOCS, "results.md"), "w") as f:
         f.write("\n".join(L) + "\n")
     print("wrote docs/results.md and docs/figures/")

@@ -82,6 +82,7 @@ struct ClosedLoop {
     MissionSensors sensors;
     sensors.contact = detector.update(sg);
     sensors.p_E = ps.body.p_EB_E;
+    sensors.q_EB = ps.body.q_EB;
     const MissionOutput& mo = mission.update(plant.time(), sensors);
     if (mo.done) return false;
     controller.setMode(mo.mode);

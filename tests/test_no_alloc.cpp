@@ -169,6 +169,7 @@ struct ClosedLoop {
     MissionSensors sensors;
     sensors.contact = detector.update(sg);
     sensors.p_E = ps.body.p_EB_E;
+    sensors.q_EB = ps.body.q_EB;
     const MissionOutput& mo = mission.update(plant.time(), sensors);
     if (mo.done) return false;
     saw_takeoff = saw_takeoff || mo.phase == MissionPhase::Takeoff;

@@ -173,6 +173,7 @@ void Mission::beginSegment(double t) {
       line_set_ = false;
       shift_pending_ = false;
       had_contact_ = false;
+      await_release_ = false;
       cut_time_ = 0.0;
       t_searched_ = -1.0;
       // Planned feed: the expected cut time K kerf (pi D^2/4) / P_c (eq 28), shortened by feed_factor.
@@ -284,8 +285,23 @@ constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the 
 constexpr double kShiftTime = 1.0;      // s, the sideways move to the next creep line
 constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
+// The vehicle's lurch: an estimated advance along the heading of more than the nominal diameter
+// plus this since the first contact can only be a cut through, whatever the detector says (a
+// rotor fault the controller's thrust model does not know keeps the force residual from vanishing;
+// the force feed would then push on into the open).
+constexpr double kThroughMargin = 0.05;  // m
+// A kerf holds the blade's height within millimetres: a saw tip whose estimated height is this far
+// from where it met the bark is not in one, whatever the detector says (its first second after a
+// contact gives no release: a blade knocked out of the kerf then would keep the cutting mode on a
+// vehicle that nothing holds). Above the estimate's error (rtk: 1-2 cm, plus 0.5 deg on the 2 m
+// boom).
+constexpr double kKerfHeightError = 0.08;  // m
 
 }  // namespace
+
+double Mission::tipHeight(const MissionSensors& sensors) const {
+  return (sensors.p_E + sensors.q_EB * (nominal_.saw.tip_position - nominal_.vehicle.com_offset)).z();
+}
 
 void Mission::startCreep(double t) {
   cut_stage_ = CutStage::Creep;
@@ -313,8 +329,16 @@ void Mission::stopReference(double t, double T) {
   evalQuintic(t);
 }
 
-void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& s) {
+void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s) {
   out_.phase = MissionPhase::Approach;
+  // After the mission itself decided the blade is out of the kerf (it fell out of it, below), the
+  // detector's contact that it has not released yet is the old one: a new contact needs a release
+  // first.
+  MissionSensors sensors = sensed;
+  if (await_release_) {
+    if (!sensed.contact) await_release_ = false;
+    sensors.contact = false;
+  }
   if (cut_stage_ == CutStage::Stop) {
     evalQuintic(t);
     out_.phase = MissionPhase::Flight;
@@ -357,7 +381,11 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
     }
     if (sensors.contact) {
       cut_stage_ = CutStage::Feed;
-      if (!had_contact_) t_contact_ = t;
+      if (!had_contact_) {
+        t_contact_ = t;
+        contact_p_E_ = sensors.p_E;
+        contact_tip_z_ = tipHeight(sensors);
+      }
       had_contact_ = true;
       t_feed_ = t;
       out_.mode = FlightMode::Cutting;
@@ -408,10 +436,13 @@ void Mission::updateCut(double t, const MissionSensors& sensors, const Segment& 
   out_.ref.p_E += f * heading_E_;
   out_.ref.v_E += fd * heading_E_;
   out_.ref.a_E += fdd * heading_E_;
-  if (!sensors.contact) {
+  const bool lurched = (sensors.p_E - contact_p_E_).dot(heading_E_) > nominal_.branch.diameter + kThroughMargin;
+  const bool fell_out = std::fabs(tipHeight(sensors) - contact_tip_z_) > kKerfHeightError;
+  if (!sensors.contact || lurched || fell_out) {
+    if (sensors.contact) await_release_ = true;
     cut_time_ += t - t_feed_;
     out_.mode = FlightMode::FreeFlight;
-    if (cut_time_ >= kThroughShare * t_cut_) {
+    if (lurched || (!fell_out && cut_time_ >= kThroughShare * t_cut_)) {
       // Through: the branch has fallen away. Smooth stop from the current reference (Recovery).
       t_release_ = t;
       cut_stage_ = CutStage::Stop;

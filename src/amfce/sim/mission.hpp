@@ -64,6 +64,7 @@ const char* missionPhaseName(MissionPhase p);
 struct MissionSensors {
   bool contact = false;     // the detector says the saw is in the cut
   Vec3 p_E = Vec3::Zero();  // m, E: the estimated position of the CoM (where the saw met the bark)
+  Quat q_EB = Quat::Identity();  // the estimated attitude (where the blade is)
 };
 
 struct MissionOutput {
@@ -99,6 +100,8 @@ class Mission {
   void evalQuintic(double t);
   void fail(const char* reason);
   void updateCut(double t, const MissionSensors& sensors, const Segment& s);
+  /// The estimated height (E z, m) of the nominal saw tip.
+  double tipHeight(const MissionSensors& sensors) const;
   void startCreep(double t);
   void backOff(double t, const Vec3& p1, double T);
   void stopReference(double t, double T);
@@ -119,6 +122,9 @@ class Mission {
   double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
+  bool await_release_ = false;         // the mission left the kerf on its own: ignore the detector's contact until it releases
+  Vec3 contact_p_E_ = Vec3::Zero();    // m, E: the estimated position at the first contact
+  double contact_tip_z_ = 0.0;         // m, E: the estimated height of the saw tip at the first contact
   Vec3 line_start_E_ = Vec3::Zero();   // m, E: where the first creep began (the sweep's centre line)
   bool line_set_ = false;
   int misses_ = 0;

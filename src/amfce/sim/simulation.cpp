@@ -187,6 +187,7 @@ bool Simulation::advance() {
   MissionSensors sensors;
   sensors.contact = detector_.update(signals_);
   sensors.p_E = est.p_EB_E;
+  sensors.q_EB = est.q_EB;
   const MissionOutput& mo = mission_.update(t, sensors);
   if (mo.done) {
     if (mo.failed) endMissionFailed(end_state_, mo.reason);

@@ -488,6 +488,44 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
   EXPECT_EQ(survived, 29);  // of the 33 faults (28 with Table 2's free-flight observer bandwidths)
 }
 
+// The built-in `cut` (the vehicle's own sensors, force feed, physical kerf): every case of `amfce
+// faults cut` for ndo_nftsm. It survives a lost contact of every length (the mission sees the saw
+// tip leave the kerf's height and backs off, or the detector's release) and the 10 ms estimate
+// delay; a rotor loss that keeps the force residual from vanishing ends in the lurch rule (an
+// advance past the branch is a cut through). Measured failures: front duct 5 stopped for 1 s or
+// for good (the force feed's actuator: the feed stops, the detector releases, the search finds
+// nothing and the mission gives the branch up), and the 50 % loss of rotor 1 (yaw lost, as in
+// cut_ideal).
+TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactAndTheEstimateDelay) {
+  SetupRequest req;
+  req.scenario = "cut";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  const std::vector<FaultCase> cases = faultCatalogue(true, 0.0);
+  const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
+  auto fails = [](const FaultRow& r) {
+    return (r.fault.fault == "rotor_stuck" && r.fault.severity != "rotor 5 stopped for 0.2 s") ||
+           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
+  };
+  int contact_loss = 0, delay10 = 0;
+  for (const FaultRow& r : rows) {
+    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
+                             r.metrics.reason;
+    if (fails(r)) {
+      EXPECT_FALSE(r.success && r.worst_att_deg < 15.0) << "documented as a failure, now survives: " << what;
+      continue;
+    }
+    EXPECT_TRUE(r.success) << what;
+    EXPECT_TRUE(r.metrics.cut.completed) << what;
+    EXPECT_LT(r.worst_pos_m, 0.8) << what;
+    if (r.fault.fault == "contact_loss") ++contact_loss;
+    if (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ++delay10;
+    if (r.fault.fault != "contact_loss") EXPECT_LT(r.worst_att_deg, 15.0) << what;
+  }
+  EXPECT_EQ(contact_loss, 3);
+  EXPECT_EQ(delay10, 1);
+}
+
 // --- the simulator's end conditions --------------------------------------------------------------------
 
 RunMetrics flyHover(const std::vector<std::string>& sets, const std::vector<FaultSpec>& faults = {},

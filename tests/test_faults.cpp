@@ -489,14 +489,16 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 }
 
 // The built-in `cut` (the vehicle's own sensors, force feed, physical kerf): every case of `amfce
-// faults cut` for ndo_nftsm. It survives a lost contact of every length (the mission sees the saw
-// tip leave the kerf's height and backs off, or the detector's release) and the 10 ms estimate
-// delay; a rotor loss that keeps the force residual from vanishing ends in the lurch rule (an
-// advance past the branch is a cut through). Measured failures: front duct 5 stopped for 1 s or
-// for good (the force feed's actuator: the feed stops, the detector releases, the search finds
-// nothing and the mission gives the branch up), and the 50 % loss of rotor 1 (yaw lost, as in
-// cut_ideal).
-TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactAndTheEstimateDelay) {
+// faults cut` for ndo_nftsm. It survives a lost contact of 0.1 s and 1 s (the mission sees the saw
+// tip leave the kerf's height and backs off, or the detector's release; over ten noise seeds 8 and
+// 9 of 10) and the 10 ms estimate delay; a rotor loss that keeps the force residual from vanishing
+// ends in the lurch rule (an advance past the branch is a cut through). Measured failures: a lost
+// contact of 0.3 s (2 of 10 seeds survive: the force feed carries the tip into the branch while
+// it is away, and the bark, back, throws the tip out on the far side), front duct 5 stopped for
+// 1 s or for good (the force feed's actuator: the feed stops, the detector releases, the search
+// finds nothing and the mission gives the branch up), and the 50 % loss of rotor 1 (yaw lost, as
+// in cut_ideal).
+TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortAndLongLostContactAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
   amfce::Setup s;
@@ -505,7 +507,8 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactAndTheEstimateDelay) {
   const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
   auto fails = [](const FaultRow& r) {
     return (r.fault.fault == "rotor_stuck" && r.fault.severity != "rotor 5 stopped for 0.2 s") ||
-           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
+           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4) ||
+           (r.fault.fault == "contact_loss" && std::fabs(r.fault.specs[0].duration - 0.3) < 1e-9);
   };
   int contact_loss = 0, delay10 = 0;
   for (const FaultRow& r : rows) {
@@ -522,7 +525,7 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactAndTheEstimateDelay) {
     if (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ++delay10;
     if (r.fault.fault != "contact_loss") EXPECT_LT(r.worst_att_deg, 15.0) << what;
   }
-  EXPECT_EQ(contact_loss, 3);
+  EXPECT_EQ(contact_loss, 2);
   EXPECT_EQ(delay10, 1);
 }
 

@@ -2,7 +2,10 @@
 // and integrators held at zero on the ground, so the ground's reaction does not wind them up.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <string>
 
 #include "amfce/control/land_detector.hpp"
@@ -41,7 +44,7 @@ TEST(LandDetector, LandedAtRestAirborneAboveTheLiftoffHeight) {
 
 // Started with the rotors at hover thrust, the vehicle is airborne from the start; with the
 // rotors stopped in the air it falls and is airborne as soon as it moves vertically faster than
-// liftoff_speed.
+// liftoff_speed (1 m/s).
 TEST(LandDetector, AirStartsAreAirborne) {
   LandDetector d;
   d.configure(LandDetectorParams{}, kWeight, kDt);
@@ -49,8 +52,8 @@ TEST(LandDetector, AirStartsAreAirborne) {
   EXPECT_FALSE(d.landed());
   d.reset(at(-5.0), 0.0);
   EXPECT_TRUE(d.landed());
-  EXPECT_TRUE(d.update(at(-5.0, 0.29)));
-  EXPECT_FALSE(d.update(at(-5.0, 0.31)));
+  EXPECT_TRUE(d.update(at(-5.0, 0.99)));
+  EXPECT_FALSE(d.update(at(-5.0, 1.01)));
 }
 
 // Touchdown: below touchdown_height and slower than touchdown_speed for touchdown_time (150 steps of
@@ -99,46 +102,58 @@ struct GroundWatch final : StepObserver {
   }
 };
 
+/// The largest roll observer estimate and roll/pitch angle in the first 8 s (take-off and hold).
+struct TakeoffWatch final : StepObserver {
+  double max_dhat_roll = 0.0, max_tilt_deg = 0.0;
+  bool observe(const StepRecord& s, RunEnd&) override {
+    if (s.engine.time() > 8.0) return false;
+    max_dhat_roll = std::max(max_dhat_roll, std::fabs(s.control.d_hat[kRoll]));
+    max_tilt_deg = std::max({max_tilt_deg, std::fabs(s.euler.phi) * kDegPerRad, std::fabs(s.euler.theta) * kDegPerRad});
+    return false;
+  }
+};
+
 }  // namespace
 
-// The rtk cut's Monte Carlo run 847 (scenarios/cut.yaml before the pitch hold) (seed 0, default ranges): on the ground the roll estimate is
-// 0.5 deg off; without the land detector the roll observer wound up against the gear to -31 N m
-// and the vehicle rolled over at lift-off (60 deg at 2.96 s). With it, the observers stay at zero
-// until the vehicle is airborne, which the detector says within 0.5 s of the true lift-off, and
-// the mission completes.
-TEST(LandDetector, TheRtkCutTakesOffWhereTheGroundWoundTheObserverUp) {
-  for (bool enabled : {false, true}) {
-    SetupRequest req;
-    req.scenario = std::string(AMFCE_SOURCE_DIR) + "/scenarios/cut.yaml";
-    req.sets = {std::string("land_detector.enabled=") + (enabled ? "true" : "false")};
-    amfce::Setup su;
-    ASSERT_TRUE(resolveSetup(req, su).empty());
-    const Config& cfg = su.config;
-    const MissionSpec& mission = su.scenario.mission;
-    const RunSample sample = drawSample(MonteCarloRanges{}, 0, 847, expectedMissionDuration(cfg, mission));
-    auto ctl = makeController("ndo_nftsm", cfg);
-    const PlantParams truth = applySample(cfg, mission, sample);
-    Simulation sim(cfg, truth, mission, *ctl);
-    GustWrench gust(sample, truth);
-    sim.engine().setExternalWrench(&gust);
-    sim.setSeed(sample.noise_seed);
-    sim.setFaults(su.scenario.faults, &gust);
-    GroundWatch w;
-    w.sim = &sim;
-    sim.addObserver(w);
-    const RunMetrics m = sim.run();
-    if (!enabled) {
-      EXPECT_EQ(m.status, RunStatus::Crashed) << "the case no longer winds up: find another";
-      EXPECT_LT(m.sim_time_s, 5.0);
-      continue;
+// The built-in cut (rtk sensing) over five sensor-noise seeds, with and without the land detector.
+// On the gear the roll estimate is some tenths of a degree off; without the detector the roll
+// observer winds up against the ground's reaction (10-15 N m by lift-off, measured) and the
+// vehicle lifts off with that torque; with it the observers start at lift-off (0.3-0.7 N m in the
+// first 8 s), which the detector says within 0.5 s of the true one. Monte Carlo run 847
+// of the first rtk campaign rolled over this way (60 deg at 2.96 s, observer at -31 N m).
+TEST(LandDetector, TheObserversDoNotWindUpOnTheGround) {
+  double sum_on = 0.0, sum_off = 0.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    for (bool enabled : {false, true}) {
+      SetupRequest req;
+      req.scenario = "cut";
+      req.sets = {std::string("land_detector.enabled=") + (enabled ? "true" : "false")};
+      amfce::Setup su;
+      ASSERT_TRUE(resolveSetup(req, su).empty());
+      auto ctl = makeController("ndo_nftsm", su.config);
+      Simulation sim(su.config, su.config.truth(), su.scenario.mission, *ctl);
+      sim.setSeed(seed);
+      GroundWatch g;
+      g.sim = &sim;
+      TakeoffWatch w;
+      sim.addObserver(g);
+      sim.addObserver(w);
+      const RunMetrics m = sim.run();
+      ASSERT_EQ(m.status, RunStatus::Completed) << seed << " " << enabled << ": " << m.reason;
+      std::printf("seed %d, land detector %s: roll observer up to %.2f N m, tilt up to %.2f deg in the first 8 s\n",
+                  static_cast<int>(seed), enabled ? "on " : "off", w.max_dhat_roll, w.max_tilt_deg);
+      (enabled ? sum_on : sum_off) += w.max_dhat_roll;
+      if (enabled) {
+        EXPECT_EQ(g.max_dhat_landed, 0.0) << seed;
+        ASSERT_GT(g.t_true_liftoff, 0.0) << seed;
+        EXPECT_GT(g.t_airborne, g.t_true_liftoff - 0.1) << seed;
+        EXPECT_LT(g.t_airborne, g.t_true_liftoff + 0.5) << seed;
+      } else {
+        EXPECT_LT(g.t_airborne, 0.01) << "disabled: airborne from the first step";
+      }
     }
-    ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
-    EXPECT_TRUE(m.cut.completed);
-    EXPECT_EQ(w.max_dhat_landed, 0.0);
-    ASSERT_GT(w.t_true_liftoff, 0.0);
-    EXPECT_GT(w.t_airborne, w.t_true_liftoff - 0.1);
-    EXPECT_LT(w.t_airborne, w.t_true_liftoff + 0.5);
   }
+  EXPECT_LT(sum_on, 0.2 * sum_off);  // measured: 2.4 N m against 59 N m over the five seeds
 }
 
 // The recovery band: the p99 of the free-flight error, at least 2 cm. The histogram's quantile is

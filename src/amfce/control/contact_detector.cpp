@@ -32,6 +32,16 @@ void ContactDetector::reset() {
   contacts_ = 0;
 }
 
+void ContactDetector::rebase(double t) {
+  if (ideal_) return;
+  if (contact_) t_release_ = t;
+  contact_ = false;
+  count_ = 0;
+  frozen_ = 0.0;
+  r_base_ = r_fast_;
+  push_ = force_ = 0.0;
+}
+
 bool ContactDetector::update(const ContactSignals& s) {
   const Vec3 r = mass_ * s.specific_force_B - s.thrust_applied_B;  // N, B: the external force
   if (first_) {

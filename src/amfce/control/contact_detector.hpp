@@ -83,6 +83,12 @@ class ContactDetector {
                  bool ideal = false);
   bool ideal() const { return ideal_; }
   void reset();
+  /// Out of contact now, on other evidence (the mission's: the blade left the kerf's height or the
+  /// vehicle advanced past the branch), and the present residual as the new baseline: an impact
+  /// that shifted the estimate's accelerometer bias (0.5 m/s^2 measured after a 130 N knock)
+  /// would otherwise hold the push above force_off and the contact for good. Nothing with the
+  /// perfect sensor (method ideal), whose switch decides alone.
+  void rebase(double t);
   /// One control step; returns in_contact().
   bool update(const ContactSignals& s);
   bool inContact() const { return contact_; }

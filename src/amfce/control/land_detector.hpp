@@ -15,7 +15,8 @@
 //   starts with its rotors at hover speed). The estimated height at reset is the ground's height.
 // - landed -> airborne: the estimated height above that ground exceeds liftoff_height, or the
 //   estimated vertical speed exceeds liftoff_speed either way (the ground holds a landed vehicle
-//   still; a vehicle started in the air with its rotors stopped falls, and is airborne).
+//   all but still: settling into its gear at the start it moves at 0.4 m/s for 50 ms; a vehicle
+//   started in the air with its rotors stopped falls, passes 1 m/s after 0.1 s, and is airborne).
 // - airborne -> landed: below touchdown_height with an estimated speed under touchdown_speed,
 //   for touchdown_time.
 // The ground is the level of the start (the scenarios' flat ground, z = 0 under the gear). No heap,
@@ -34,7 +35,7 @@ namespace amfce {
 struct LandDetectorParams {
   bool enabled = true;
   double liftoff_height = 0.05;    // m above the ground, estimated
-  double liftoff_speed = 0.3;      // m/s, estimated vertical speed
+  double liftoff_speed = 1.0;      // m/s, estimated vertical speed (above the gear's settling at the start, 0.4 m/s)
   double touchdown_height = 0.03;  // m above the ground, estimated
   double touchdown_speed = 0.1;    // m/s, estimated speed
   double touchdown_time = 0.3;     // s

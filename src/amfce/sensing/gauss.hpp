@@ -66,7 +66,41 @@ class Ziggurat {
   std::array<double, kLayers> ratio_{};
 };
 
-/// A std::mt19937_64 with ziggurat normals: the random source every sensor owns.
+/// xoshiro256++ (Blackman and Vigna, "Scrambled linear pseudorandom number generators", 2021):
+/// 256 bits of state (32 bytes, against std::mt19937_64's 2.5 kB per sensor), period 2^256 - 1,
+/// about 1 ns a draw; seeded by splitmix64 as its authors recommend. A UniformRandomBitGenerator.
+class Xoshiro256pp {
+ public:
+  using result_type = std::uint64_t;
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return ~result_type{0}; }
+  void seed(std::uint64_t x) {
+    for (std::uint64_t& w : s_) {  // splitmix64: never an all-zero state
+      x += 0x9e3779b97f4a7c15ULL;
+      std::uint64_t z = x;
+      z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+      z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+      w = z ^ (z >> 31);
+    }
+  }
+  result_type operator()() {
+    const std::uint64_t r = rotl(s_[0] + s_[3], 23) + s_[0];
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return r;
+  }
+
+ private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::array<std::uint64_t, 4> s_{1, 2, 3, 4};
+};
+
+/// An xoshiro256++ engine with ziggurat normals: the random source every sensor owns.
 class NoiseSource {
  public:
   void seed(std::uint64_t s) {
@@ -78,7 +112,7 @@ class NoiseSource {
   double symmetric() { return 2.0 * (static_cast<double>(rng_() >> 11) * 0x1.0p-53) - 1.0; }
 
  private:
-  std::mt19937_64 rng_{};
+  Xoshiro256pp rng_{};
   const Ziggurat* zig_ = &Ziggurat::tables();
 };
 

@@ -1,6 +1,6 @@
 // Sensor models between the plant and the state estimator (docs/sensing.md).
 //
-// Every sensor owns a std::mt19937_64 (NoiseSource, ziggurat normals) seeded at reset, so a (seed, truth sequence) pair gives
+// Every sensor owns an xoshiro256++ engine (NoiseSource, ziggurat normals) seeded at reset, so a (seed, truth sequence) pair gives
 // the same samples on every run. Sampling allocates nothing: delayed samples wait in fixed-size
 // rings. Each sample carries its measurement time (the truth it was taken from) and the time it
 // becomes available to the estimator (measurement time + latency, on the caller's time grid).

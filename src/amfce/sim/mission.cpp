@@ -211,6 +211,7 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
   }
   const Segment& s = spec_.segments[index_];
   out_.phase = MissionPhase::Flight;
+  out_.rebase_detector = false;
   switch (s.type) {
     case SegmentType::Circle: {
       const double tau = clamp(t - t_seg_, 0.0, circle_T_);
@@ -439,7 +440,10 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
   const bool lurched = (sensors.p_E - contact_p_E_).dot(heading_E_) > nominal_.branch.diameter + kThroughMargin;
   const bool fell_out = std::fabs(tipHeight(sensors) - contact_tip_z_) > kKerfHeightError;
   if (!sensors.contact || lurched || fell_out) {
-    if (sensors.contact) await_release_ = true;
+    if (sensors.contact) {
+      await_release_ = true;
+      out_.rebase_detector = true;
+    }
     cut_time_ += t - t_feed_;
     out_.mode = FlightMode::FreeFlight;
     if (lurched || (!fell_out && cut_time_ >= kThroughShare * t_cut_)) {

@@ -75,6 +75,10 @@ struct MissionOutput {
   bool done = false;
   bool failed = false;
   const char* reason = "";
+  // This step the mission decided on its own evidence (the saw tip left the kerf's height, or
+  // the vehicle advanced past the branch) that the blade is out of the kerf while the detector
+  // still says contact: the detector restarts from the present residual (ContactDetector::rebase).
+  bool rebase_detector = false;
 };
 
 class Mission {

@@ -189,6 +189,7 @@ bool Simulation::advance() {
   sensors.p_E = est.p_EB_E;
   sensors.q_EB = est.q_EB;
   const MissionOutput& mo = mission_.update(t, sensors);
+  if (mo.rebase_detector) detector_.rebase(t);
   if (mo.done) {
     if (mo.failed) endMissionFailed(end_state_, mo.reason);
     return stop();

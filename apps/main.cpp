@@ -95,7 +95,7 @@ struct RunOptions {
   std::string out;
   bool out_given = false;  // --out was on the command line (an empty value is then an error)
   std::string seed_text = "0";
-  unsigned long seed = 0;
+  std::uint64_t seed = 0;
   double log_rate = 0.0;
   bool force = false;
   bool quiet = false;
@@ -105,13 +105,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (req.scenario.empty()) req.scenario = "cut";
   std::vector<std::string> errors;
   // --seed: a whole number in [0, 2^64 - 1]; CLI11 would wrap "-1" and saturate large values.
-  {
-    const std::string& t = opt.seed_text;
-    const auto res = std::from_chars(t.data(), t.data() + t.size(), opt.seed);
-    if (t.empty() || res.ec != std::errc() || res.ptr != t.data() + t.size())
-      errors.push_back("error: --seed: key 'seed' = " + t + ": must be a whole number in [0, " +
-                       std::to_string(std::numeric_limits<unsigned long>::max()) + "]");
-  }
+  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, opt.seed); !e.empty()) errors.push_back(e);
   if (opt.out_given && opt.out.empty())
     errors.push_back("error: --out: key 'out' = \"\": must name a directory (omit --out for results/SCENARIO)");
   // formatNumber: the exact value (std::to_string would print 1e-7 as 0.000000).

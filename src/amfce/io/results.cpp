@@ -1,4 +1,5 @@
 #include "amfce/io/results.hpp"
+#include "amfce/core/text.hpp"
 
 #include <unistd.h>
 
@@ -12,33 +13,10 @@
 namespace amfce {
 namespace {
 
-void appendNumber(std::string& s, double x) {
-  char buf[32];
-  if (!std::isfinite(x)) {
-    s += std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
-    return;
-  }
-  // Shortest representation with at most 9 significant digits: small, stable files.
-  auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::general, 9);
-  s.append(buf, res.ptr);
-}
-
-std::string jnum(double x) {
-  if (!std::isfinite(x)) return "null";
-  std::string s;
-  appendNumber(s, x);
-  return s;
-}
-
-std::string jstr(const std::string& x) {
-  std::string s = "\"";
-  for (char c : x) {
-    if (c == '"' || c == '\\') { s += '\\'; s += c; }
-    else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof b, "\\u%04x", c); s += b; }
-    else s += c;
-  }
-  return s + "\"";
-}
+// metrics.json and log.csv: the shortest form with at most 9 significant digits (small, stable
+// files; a float's worth of precision is all a logged quantity carries).
+constexpr int kDigits = 9;
+std::string jnum(double x) { return jsonNumber(x, kDigits); }
 
 std::string phaseJson(const PhaseMetrics& p, const std::string& ind) {
   return "{\n" + ind + "  \"pos_rms_m\": " + jnum(p.pos_rms_m) + ",\n" + ind + "  \"pos_max_m\": " + jnum(p.pos_max_m) +
@@ -67,7 +45,7 @@ std::string CsvLog::text() const {
   for (const LogRow& r : rows_) {
     for (int i = 0; i < kLogColumns; ++i) {
       if (i) s += ',';
-      appendNumber(s, r[i]);
+      appendNumber(s, r[i], kDigits);
     }
     s += '\n';
   }
@@ -76,14 +54,14 @@ std::string CsvLog::text() const {
 
 std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   std::string s = "{\n";
-  s += "  \"scenario\": " + jstr(info.scenario) + ",\n";
-  s += "  \"controller\": " + jstr(info.controller) + ",\n";
-  s += "  \"preset\": " + jstr(info.preset) + ",\n";
-  s += "  \"engine\": " + jstr(info.engine) + ",\n";
+  s += "  \"scenario\": " + jsonString(info.scenario) + ",\n";
+  s += "  \"controller\": " + jsonString(info.controller) + ",\n";
+  s += "  \"preset\": " + jsonString(info.preset) + ",\n";
+  s += "  \"engine\": " + jsonString(info.engine) + ",\n";
   s += "  \"seed\": " + std::to_string(info.seed) + ",\n";
-  s += "  \"sensing\": " + jstr(info.sensing) + ",\n";
-  s += "  \"status\": " + jstr(runStatusName(m.status)) + ",\n";
-  s += "  \"reason\": " + jstr(m.reason) + ",\n";
+  s += "  \"sensing\": " + jsonString(info.sensing) + ",\n";
+  s += "  \"status\": " + jsonString(runStatusName(m.status)) + ",\n";
+  s += "  \"reason\": " + jsonString(m.reason) + ",\n";
   s += "  \"sim_time_s\": " + jnum(m.sim_time_s) + ",\n";
   s += "  \"wall_time_s\": " + jnum(m.wall_time_s) + ",\n";
   s += "  \"pos_rms_m\": " + jnum(m.overall.pos_rms_m) + ",\n";

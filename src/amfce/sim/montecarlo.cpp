@@ -21,53 +21,18 @@ double unit(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * 0x1.0p
 double uniform(std::mt19937_64& g, double lo, double hi) { return lo + (hi - lo) * unit(g); }
 double symmetric(std::mt19937_64& g, double half) { return uniform(g, -half, half); }
 
-void appendNumber(std::string& s, double x) {
-  if (!std::isfinite(x)) {
-    s += std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
-    return;
-  }
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, x);  // shortest round-trip
-  s.append(buf, res.ptr);
-}
-
-std::string num(double x) {
-  std::string s;
-  appendNumber(s, x);
-  return s;
-}
-
-std::string jnum(double x) { return std::isfinite(x) ? num(x) : "null"; }
-
-std::string jstr(const std::string& x) {
-  std::string s = "\"";
-  for (char c : x) {
-    if (c == '"' || c == '\\') {
-      s += '\\';
-      s += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      s += b;
-    } else {
-      s += c;
-    }
-  }
-  return s + "\"";
-}
-
 /// The ranges as a JSON object (one line per field).
 class JsonFields {
  public:
   explicit JsonFields(std::string& out) : out_(out) {}
-  void field(const char* name, double& v, const FieldInfo& = {}) { put(name, jnum(v)); }
+  void field(const char* name, double& v, const FieldInfo& = {}) { put(name, jsonNumber(v)); }
   void field(const char* name, Vec3& v, const FieldInfo& = {}) {
     std::string t(1, '[');
-    t += jnum(v.x());
+    t += jsonNumber(v.x());
     t += ", ";
-    t += jnum(v.y());
+    t += jsonNumber(v.y());
     t += ", ";
-    t += jnum(v.z());
+    t += jsonNumber(v.z());
     t += ']';
     put(name, t);
   }
@@ -76,15 +41,15 @@ class JsonFields {
   void put(const char* name, const std::string& value) {
     out_ += first_ ? "\n" : ",\n";
     first_ = false;
-    out_ += "    " + jstr(name) + ": " + value;
+    out_ += "    " + jsonString(name) + ": " + value;
   }
   std::string& out_;
   bool first_ = true;
 };
 
 std::string percentilesJson(const Percentiles& p) {
-  return "{\"n\": " + std::to_string(p.n) + ", \"p5\": " + jnum(p.p5) + ", \"p50\": " + jnum(p.p50) +
-         ", \"p95\": " + jnum(p.p95) + ", \"max\": " + jnum(p.max) + "}";
+  return "{\"n\": " + std::to_string(p.n) + ", \"p5\": " + jsonNumber(p.p5) + ", \"p50\": " + jsonNumber(p.p50) +
+         ", \"p95\": " + jsonNumber(p.p95) + ", \"max\": " + jsonNumber(p.max) + "}";
 }
 
 Percentiles percentilesOf(std::vector<double> v) {
@@ -532,20 +497,20 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
 std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset) {
   const MonteCarloSummary& S = r.summary;
   std::string s = "{\n";
-  s += "  \"scenario\": " + jstr(r.scenario) + ",\n";
-  s += "  \"controller\": " + jstr(r.controller) + ",\n";
-  s += "  \"preset\": " + jstr(preset) + ",\n";
+  s += "  \"scenario\": " + jsonString(r.scenario) + ",\n";
+  s += "  \"controller\": " + jsonString(r.controller) + ",\n";
+  s += "  \"preset\": " + jsonString(preset) + ",\n";
   s += "  \"seed\": " + std::to_string(r.seed) + ",\n";
   s += "  \"runs_requested\": " + std::to_string(S.requested) + ",\n";
   s += "  \"runs_finished\": " + std::to_string(S.finished) + ",\n";
   s += "  \"interrupted\": " + std::string(S.interrupted ? "true" : "false") + ",\n";
   s += "  \"threads\": " + std::to_string(r.threads) + ",\n";
-  s += "  \"wall_time_s\": " + jnum(r.wall_time_s) + ",\n";
+  s += "  \"wall_time_s\": " + jsonNumber(r.wall_time_s) + ",\n";
   s += "  \"mission_cuts\": " + std::string(S.cuts ? "true" : "false") + ",\n";
   s += "  \"success_definition\": " +
-       jstr(S.cuts ? "status completed and branch cut through" : "status completed") + ",\n";
+       jsonString(S.cuts ? "status completed and branch cut through" : "status completed") + ",\n";
   s += "  \"succeeded\": " + std::to_string(S.succeeded) + ",\n";
-  s += "  \"success_rate\": " + jnum(S.success_rate) + ",\n";
+  s += "  \"success_rate\": " + jsonNumber(S.success_rate) + ",\n";
   s += "  \"status\": {\"completed\": " + std::to_string(S.completed) + ", \"crashed\": " + std::to_string(S.crashed) +
        ", \"diverged\": " + std::to_string(S.diverged) + ", \"failed\": " + std::to_string(S.failed) + "},\n";
   s += "  \"cut_through\": " + std::to_string(S.cut_through) + ",\n";

@@ -11,6 +11,7 @@
 #include <limits>
 #include <thread>
 
+#include "amfce/io/campaign_io.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "commands.hpp"

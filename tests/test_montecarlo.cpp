@@ -8,6 +8,7 @@
 
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/setup.hpp"
+#include "amfce/io/campaign_io.hpp"
 #include "amfce/sim/montecarlo.hpp"
 
 using namespace amfce;

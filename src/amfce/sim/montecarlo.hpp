@@ -245,10 +245,5 @@ std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& sc
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
                                            const RunSample& sample, const EngineFactory& engine = {});
 
-/// runs.csv: a header and one line per row (numbers in shortest round-trip form, so equal text
-/// means equal values).
-std::string runsCsv(const std::vector<RunRow>& rows);
-/// summary.json of a result, with the ranges used and the preset named.
-std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset);
 
 }  // namespace amfce

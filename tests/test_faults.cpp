@@ -417,6 +417,31 @@ TEST(EstimatorFaults, BiasAndNoiseActOnlyWhileOn) {
   EXPECT_NEAR(sd, 0.01, 0.001);  // 1950 x 3 samples: ~1.3 % standard error
 }
 
+// The run's seed reaches a sensor_noise fault: added to the fault's own seed, so two run seeds fly
+// two noise realisations and seed 0 is the fault's own stream (the run of a simulation never seeded).
+TEST(EstimatorFaults, TheRunSeedVariesTheSensorNoiseFault) {
+  SetupRequest req;
+  req.scenario = "hover";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  FaultSpec f;
+  f.type = FaultType::SensorNoise;
+  f.noise_position = 0.003;
+  f.start = 6.0;
+  auto fly = [&](long seed) {
+    auto ctl = makeController("ndo_nftsm", s.config);
+    Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl);
+    if (seed >= 0) sim.setSeed(static_cast<std::uint64_t>(seed));
+    sim.setFaults({f});
+    return sim.run();
+  };
+  const RunMetrics unseeded = fly(-1), s0 = fly(0), s7 = fly(7), s8 = fly(8);
+  EXPECT_EQ(s0.overall.pos_rms_m, unseeded.overall.pos_rms_m);
+  EXPECT_EQ(s0.overall.att_rms_deg, unseeded.overall.att_rms_deg);
+  EXPECT_NE(s7.overall.pos_rms_m, s8.overall.pos_rms_m);
+  EXPECT_NE(s7.overall.pos_rms_m, s0.overall.pos_rms_m);
+}
+
 TEST(EstimatorFaults, GustFollowsTheOneMinusCosineFromItsStart) {
   Plant plant(quiet());
   FaultSpec g;

@@ -14,10 +14,15 @@ constexpr FaultType kAllTypes[kFaultTypes] = {
     FaultType::ContactLoss, FaultType::Gust,      FaultType::SensorNoise, FaultType::SensorBias,
     FaultType::EstimateDelay, FaultType::DroppedStep};
 
-std::vector<FaultSpec> noiseFaults(const std::vector<FaultSpec>& faults) {
+/// The sensor_noise faults, each seeded by its own `seed` plus the run's seed (so `--seed` varies
+/// the noise and seed 0 keeps the fault's own stream).
+std::vector<FaultSpec> noiseFaults(const std::vector<FaultSpec>& faults, std::uint64_t run_seed) {
   std::vector<FaultSpec> n;
   for (const FaultSpec& f : faults)
-    if (f.type == FaultType::SensorNoise) n.push_back(f);
+    if (f.type == FaultType::SensorNoise) {
+      n.push_back(f);
+      n.back().seed = f.seed + run_seed;
+    }
   return n;
 }
 
@@ -169,12 +174,12 @@ void FaultWrench::wrench(double t, const RigidBodyState& s, Vec3& force_E, Vec3&
 // --- FaultInjector -----------------------------------------------------------------------------
 
 FaultInjector::FaultInjector(const std::vector<FaultSpec>& faults, const PlantParams& truth, double dt_ctrl,
-                             StateEstimator& inner, const ExternalWrenchSource* other_wrench)
+                             StateEstimator& inner, const ExternalWrenchSource* other_wrench, std::uint64_t run_seed)
     : faults_(faults),
       state_(faults.size()),
       truth_(truth),
       dt_ctrl_(dt_ctrl),
-      est_(inner, noiseFaults(faults), dt_ctrl),
+      est_(inner, noiseFaults(faults, run_seed), dt_ctrl),
       wrench_(other_wrench, faults.size()) {
   std::size_t n = 0;
   for (std::size_t i = 0; i < faults_.size(); ++i) {

@@ -60,9 +60,10 @@ class FaultWrench final : public ExternalWrenchSource {
 class FaultInjector {
  public:
   /// `truth`: the engine's parameters (for the gust's drag); `dt_ctrl` (s): the control period;
-  /// `inner`: the estimator the faults act on; `other_wrench`: an external wrench kept besides the gusts.
+  /// `inner`: the estimator the faults act on; `other_wrench`: an external wrench kept besides the gusts;
+  /// `run_seed`: the run's seed (Simulation::setSeed), added to each sensor_noise fault's own seed.
   FaultInjector(const std::vector<FaultSpec>& faults, const PlantParams& truth, double dt_ctrl, StateEstimator& inner,
-                const ExternalWrenchSource* other_wrench);
+                const ExternalWrenchSource* other_wrench, std::uint64_t run_seed = 0);
 
   /// Once per control step at time t (s), before the estimate: starts and ends faults and sets
   /// the engine's faults when they change.

@@ -103,7 +103,7 @@ void Simulation::beginFaults() {
     injector_.reset();
   }
   if (faults_.empty()) return;
-  injector_ = std::make_unique<FaultInjector>(faults_, plant_.params(), dt_ctrl_, *estimator_, other_wrench_);
+  injector_ = std::make_unique<FaultInjector>(faults_, plant_.params(), dt_ctrl_, *estimator_, other_wrench_, seed_);
   active_estimator_ = &injector_->estimator();
   if (injector_->hasGust()) plant_.setExternalWrench(&injector_->wrench());
   plant_.setFaults(PlantFaults{});

@@ -63,9 +63,10 @@ class Simulation {
   /// The estimator the controller reads. The default follows sensing.profile: the truth for
   /// `ideal`, the vehicle's sensors and Kalman filter (SensedEstimator) for `rtk` and `mocap`.
   void setEstimator(StateEstimator* est) { estimator_ = est; }
-  /// Seed of the default estimator's sensor noise (0 unless set); a run with the same seed
-  /// repeats exactly.
+  /// The run's seed (0 unless set): the vehicle's sensors' noise and, added to each fault's own
+  /// `seed`, the sensor_noise faults' streams; a run with the same seed repeats exactly.
   void setSeed(std::uint64_t seed) {
+    seed_ = seed;
     if (sensed_) sensed_->setSeed(seed);
   }
   Engine& engine() { return *engine_; }
@@ -150,6 +151,7 @@ class Simulation {
   std::unique_ptr<FaultInjector> injector_;
   ContactDetector detector_;
   LandDetector land_;
+  std::uint64_t seed_ = 0;  // the run's seed (setSeed): the sensors' and the sensor_noise faults' streams
   Vec<kRotors> thrust_per_w2_ = Vec<kRotors>::Zero();  // N per (rad/s)^2, the nominal main rotors' lift (ducts: 0)
   ContactSignals signals_;
   Vec3 v_prev_E_ = Vec3::Zero();  // m/s, the true velocity at the previous step (ideal IMU)

@@ -476,6 +476,21 @@ TEST(EstimatorFaults, GustFollowsTheOneMinusCosineFromItsStart) {
 
 // --- survival of the default controller in `cut` ----------------------------------------------------
 
+/// Every row of a fault table: a documented failure (`fails`) must still not survive within 15 deg;
+/// each other row goes to `survivor` with its one-line description.
+template <class Fails, class Survivor>
+void checkFaultRows(const std::vector<FaultRow>& rows, Fails fails, Survivor survivor) {
+  for (const FaultRow& r : rows) {
+    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
+                             r.metrics.reason;
+    if (fails(r)) {
+      EXPECT_FALSE(r.success && r.worst_att_deg < 15.0) << "documented as a failure, now survives: " << what;
+      continue;
+    }
+    survivor(r, what);
+  }
+}
+
 // The documented set (docs/reliability.md): every case of `amfce faults cut` for ndo_nftsm, with
 // the outcome measured. Survived = completed with the branch off; `worst` bounds the worst
 // attitude error (deg) from the fault's start for the survivors.
@@ -496,20 +511,14 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
     return r.fault.fault == "contact_loss" || (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4);
   };
   int survived = 0;
-  for (const FaultRow& r : rows) {
-    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
-                             r.metrics.reason;
-    if (fails(r)) {
-      EXPECT_FALSE(r.success && r.worst_att_deg < 15.0) << "documented as a failure, now survives: " << what;
-      continue;
-    }
+  checkFaultRows(rows, fails, [&](const FaultRow& r, const std::string& what) {
     EXPECT_TRUE(r.success) << what;
     EXPECT_EQ(r.metrics.status, RunStatus::Completed) << what;
     EXPECT_TRUE(r.metrics.cut.completed) << what;
     EXPECT_LT(r.worst_att_deg, 15.0) << what;
     EXPECT_LT(r.worst_pos_m, 0.5) << what;
     if (r.fault.fault != "none") survived += r.success ? 1 : 0;
-  }
+  });
   EXPECT_EQ(survived, 29);  // of the 33 faults (28 with Table 2's free-flight observer bandwidths)
 }
 
@@ -536,20 +545,14 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortAndLongLostContactAndTheEsti
            (r.fault.fault == "contact_loss" && std::fabs(r.fault.specs[0].duration - 0.3) < 1e-9);
   };
   int contact_loss = 0, delay10 = 0;
-  for (const FaultRow& r : rows) {
-    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
-                             r.metrics.reason;
-    if (fails(r)) {
-      EXPECT_FALSE(r.success && r.worst_att_deg < 15.0) << "documented as a failure, now survives: " << what;
-      continue;
-    }
+  checkFaultRows(rows, fails, [&](const FaultRow& r, const std::string& what) {
     EXPECT_TRUE(r.success) << what;
     EXPECT_TRUE(r.metrics.cut.completed) << what;
     EXPECT_LT(r.worst_pos_m, 0.8) << what;
     if (r.fault.fault == "contact_loss") ++contact_loss;
     if (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ++delay10;
     if (r.fault.fault != "contact_loss") EXPECT_LT(r.worst_att_deg, 15.0) << what;
-  }
+  });
   EXPECT_EQ(contact_loss, 2);
   EXPECT_EQ(delay10, 1);
 }

@@ -68,10 +68,10 @@ Simulation::Simulation(const Config& cfg, const PlantParams& truth, const Missio
       end_(cfg.simulation, timeLimit(cfg, mission_)),
       log_(cfg.simulation.log_rate) {
   plant_.reset(start_, RotorVec::Zero());
-  detector_.configure(cfg.detection, makeAirframe(cfg.plant).mass, dt_ctrl_, cfg.plant.saw.speed_ref,
-                       cfg.plant.environment.gravity, idealContactSensing(cfg));
   {
-    const Airframe nominal = makeAirframe(cfg.plant);
+    const Airframe nominal = makeAirframe(cfg.plant);  // the controller's model of the vehicle
+    detector_.configure(cfg.detection, nominal.mass, dt_ctrl_, cfg.plant.saw.speed_ref, cfg.plant.environment.gravity,
+                        idealContactSensing(cfg));
     land_.configure(cfg.land_detector, nominal.mass * cfg.plant.environment.gravity, dt_ctrl_);
     // Lift per w^2 (up is -Z_B); the ducts thrust forwards and count nothing.
     const Mat<6, kRotors> B = effectivenessMatrix(nominal);

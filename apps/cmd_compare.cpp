@@ -42,7 +42,7 @@ std::string compareCsv(const std::vector<CompareRow>& rows) {
       "cut_pos_rms_m,cut_pos_max_m,cut_att_rms_deg,cut_att_max_deg,"
       "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
       "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
-      "effort_rms,saturation_fraction,cut_duration_s,recovery_time_s,cut_roll_pitch_dev_deg,cut_pos_dev_m,"
+      "effort_rms,saturation_fraction,cut_duration_s,recovery_time_s,cut_roll_pitch_dev_deg,cut_pos_dev_m,cut_rotor_speed_ratio,"
       "sim_time_s,wall_time_s,reason\n";
   for (const CompareRow& r : rows) {
     const RunMetrics& m = r.metrics;
@@ -62,7 +62,7 @@ std::string compareCsv(const std::vector<CompareRow>& rows) {
       put(num(p->att_max_deg));
     }
     for (double x : {m.effort_rms, m.saturation_fraction, m.cut.duration_s, m.recovery_time_s,
-                     m.cut.max_roll_pitch_dev_deg, m.cut.max_pos_dev_m, m.sim_time_s})
+                     m.cut.max_roll_pitch_dev_deg, m.cut.max_pos_dev_m, m.cut.max_rotor_speed_ratio, m.sim_time_s})
       put(num(x));
     put(num(m.wall_time_s, 4));
     put(csvText(m.reason));

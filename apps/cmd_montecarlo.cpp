@@ -215,6 +215,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
     printPercentiles("cutting roll/pitch dev (deg)", S.cutting_roll_pitch_dev_deg);
     printPercentiles("recovery time (s)", S.recovery_time_s);
     printPercentiles("cut duration (s)", S.cut_duration_s);
+    if (S.cuts) printPercentiles("cut peak rotor speed / limit", S.cut_rotor_speed_ratio);
     std::printf("  results in %s/\n", dir.c_str());
   }
   return r.summary.interrupted ? 130 : 0;

@@ -188,7 +188,11 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
       std::printf("  detection: contact %s, release %s after the truth, %d false contacts, %d false releases\n",
                   ms(d.contact_delay_s).c_str(), ms(d.release_delay_s).c_str(), d.false_contacts, d.false_releases);
     }
-    std::printf("  saturation %.2f %%, results in %s/\n", 100.0 * m.saturation_fraction, dir.c_str());
+    if (m.cut.t_contact_s >= 0.0)
+      std::printf("  saturation %.2f %%, peak rotor speed while cutting %.1f %% of its limit, results in %s/\n",
+                  100.0 * m.saturation_fraction, 100.0 * m.cut.max_rotor_speed_ratio, dir.c_str());
+    else
+      std::printf("  saturation %.2f %%, results in %s/\n", 100.0 * m.saturation_fraction, dir.c_str());
   }
   return m.status == RunStatus::Completed ? 0 : 1;
 }

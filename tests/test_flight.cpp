@@ -159,3 +159,38 @@ TEST(Flight, PaperPresetEndsCleanly) {
     EXPECT_TRUE(std::isfinite(f.metrics.overall.pos_rms_m)) << sc;
   }
 }
+
+// The built-in cut with the vehicle's own sensors and the physical kerf (docs/control.md): cuts
+// through within 1 deg of roll/pitch. Its two cut metrics are checked against the 1 kHz log (one
+// row per control step): the peak rotor speed over its limit in the cutting phase, and the
+// recovery time, the last step beyond the band after the true release and before the mission's
+// next action (here the saw switched off 2.5 s after the release).
+TEST(Flight, RealWorldCutRecoveryWindowAndRotorPeakMatchTheLog) {
+  const Flight f = fly("cut", "ndo_nftsm", "default", 1000.0);
+  const RunMetrics& m = f.metrics;
+  ASSERT_EQ(m.status, RunStatus::Completed) << m.reason;
+  ASSERT_TRUE(m.cut.completed);
+  EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 1.0);
+  const PlantParams p;
+  const double w_main = p.rotors.speed_max, w_duct = p.ducts.speed_max;
+  double ratio = 0.0, t_saw_off = -1.0, last_out = -1.0;
+  for (std::size_t i = 0; i < f.log.rows().size(); ++i) {
+    const double t = f.at(i, "t");
+    if (static_cast<MissionPhase>(static_cast<int>(f.at(i, "phase"))) == MissionPhase::Cutting) {
+      for (int k = 1; k <= 6; ++k) {
+        const std::string w = "w" + std::to_string(k);
+        ratio = std::max(ratio, f.at(i, w.c_str()) / (k <= 4 ? w_main : w_duct));
+      }
+    }
+    if (t <= m.cut.t_release_s) continue;
+    if (t_saw_off < 0.0 && f.at(i, "saw_on") < 0.5) t_saw_off = t;
+    if (t_saw_off >= 0.0) continue;
+    const double e = std::hypot(f.at(i, "x") - f.at(i, "x_ref"), f.at(i, "y") - f.at(i, "y_ref"),
+                                f.at(i, "z") - f.at(i, "z_ref"));
+    if (e > m.recovery_band_m) last_out = t;
+  }
+  EXPECT_NEAR(m.cut.max_rotor_speed_ratio, ratio, 1e-12);
+  EXPECT_GT(m.cut.max_rotor_speed_ratio, 0.7);
+  ASSERT_GT(t_saw_off, m.cut.t_release_s + 2.0);
+  EXPECT_NEAR(m.recovery_time_s, last_out < 0.0 ? 0.0 : last_out - m.cut.t_release_s, 1.5e-3);
+}

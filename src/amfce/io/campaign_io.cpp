@@ -51,7 +51,7 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
       "cut_pos_rms_m,cut_pos_max_m,cut_att_rms_deg,cut_att_max_deg,"
       "rec_pos_rms_m,rec_pos_max_m,rec_att_rms_deg,rec_att_max_deg,"
       "all_pos_rms_m,all_pos_max_m,all_att_rms_deg,all_att_max_deg,"
-      "cut_through,t_contact_s,t_release_s,cut_duration_s,cut_roll_pitch_dev_deg,cut_yaw_dev_deg,cut_pos_dev_m,"
+      "cut_through,t_contact_s,t_release_s,cut_duration_s,cut_roll_pitch_dev_deg,cut_yaw_dev_deg,cut_pos_dev_m,cut_rotor_speed_ratio,"
       "recovery_time_s,recovery_band_m,saturation_fraction,effort_rms,max_rotor_speed,control_steps,"
       "contact_delay_s,release_delay_s,false_contacts,false_releases,reason\n";
   std::string s = header;
@@ -101,6 +101,7 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
     put(m.cut.max_roll_pitch_dev_deg);
     put(m.cut.max_yaw_dev_deg);
     put(m.cut.max_pos_dev_m);
+    put(m.cut.max_rotor_speed_ratio);
     put(m.recovery_time_s);
     put(m.recovery_band_m);
     put(m.saturation_fraction);
@@ -148,6 +149,7 @@ std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& range
   s += "    \"cutting_roll_pitch_dev_deg\": " + percentilesJson(S.cutting_roll_pitch_dev_deg) + ",\n";
   s += "    \"recovery_time_s\": " + percentilesJson(S.recovery_time_s) + ",\n";
   s += "    \"cut_duration_s\": " + percentilesJson(S.cut_duration_s) + ",\n";
+  s += "    \"cut_rotor_speed_ratio\": " + percentilesJson(S.cut_rotor_speed_ratio) + ",\n";
   s += "    \"contact_delay_s\": " + percentilesJson(S.contact_delay_s) + ",\n";
   s += "    \"release_delay_s\": " + percentilesJson(S.release_delay_s) + "\n";
   s += "  },\n";

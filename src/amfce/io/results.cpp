@@ -80,7 +80,8 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"duration_s\": " + jnum(m.cut.duration_s) + ",\n";
   s += "    \"max_roll_pitch_dev_deg\": " + jnum(m.cut.max_roll_pitch_dev_deg) + ",\n";
   s += "    \"max_yaw_dev_deg\": " + jnum(m.cut.max_yaw_dev_deg) + ",\n";
-  s += "    \"max_pos_dev_m\": " + jnum(m.cut.max_pos_dev_m) + "\n";
+  s += "    \"max_pos_dev_m\": " + jnum(m.cut.max_pos_dev_m) + ",\n";
+  s += "    \"max_rotor_speed_ratio\": " + jnum(m.cut.max_rotor_speed_ratio) + "\n";
   s += "  },\n";
   // The estimate the controller read against the truth (all zero with ideal sensing).
   s += "  \"estimation\": {\n";

@@ -30,6 +30,7 @@ void MetricsObserver::fill(RunMetrics& m, const CutState& cs) const {
   m.cut.t_release_s = cs.t_release;
   m.cut.duration_s = cs.branch_cut ? cs.t_release - cs.t_contact : 0.0;
   cut_.fill(m.cut);
+  m.cut.max_rotor_speed_ratio = cut_speed_ratio_;
   m.recovery_time_s = 0.0;
   if (cs.branch_cut) m.recovery_time_s = last_out_of_band_ < 0.0 ? 0.0 : last_out_of_band_ - cs.t_release;
   m.recovery_band_m = recovery_band_ < 0.0 ? 0.0 : recovery_band_;

@@ -86,10 +86,13 @@ class MetricsObserver final : public StepObserver {
   long saturated_ = 0, airborne_ = 0;      // airborne control steps, and those saturated
   double effort2_ = 0.0;
   double max_rotor_speed_ = 0.0;           // rad/s
+  double cut_speed_ratio_ = 0.0;           // -, max of w_k / w_max,k during the cutting phase
   double last_out_of_band_ = -1.0;         // s, last recovery step beyond the band; -1: none
   ErrorHistogram free_flight_err_;          // m, the free-flight position error before the recovery
   double recovery_band_ = -1.0;             // m, set when the recovery starts; -1: not yet
   bool recovery_closed_ = false;            // the reference moved on: the recovery window is over
+  bool recovery_rested_ = false;            // the reference came to rest after the release
+  bool recovery_saw_on_ = false;            // the saw command when the recovery started
 };
 
 namespace metrics_detail {
@@ -100,10 +103,15 @@ namespace metrics_detail {
 // 2 cm band measures the noise floor, not the recovery (docs/results.md, "Metrics").
 inline constexpr double kRecoveryBand = 0.02;        // m, the least band: "back within 2 cm"
 inline constexpr double kRecoveryBandQuantile = 0.99;  // -, of the free-flight error
-// The recovery is judged while the reference rests after the cut (its stop runs at the feed speed,
-// about 1 cm/s); the window closes when the reference next moves faster than this (the back-off
-// of the cut scenario), whose tracking error belongs to free flight, not to the recovery.
-inline constexpr double kRecoveryRefSpeed = 0.05;  // m/s
+// The recovery is judged while the reference rests after the cut: its stop (at the feed speed,
+// about 1 cm/s) comes to rest, and the window closes at the mission's next action, the first step
+// at which the reference moves again or the saw is switched (the cut scenario's saw-off and
+// back-off 2.5 s after the release): their tracking error and the saw's spin-down torque belong
+// to the next manoeuvre, not to the recovery. A reference that never rests closes the window when
+// it moves faster than kRecoveryRefSpeed.
+inline constexpr double kRecoveryRestSpeed = 1e-4;  // m/s, the reference is at rest below this
+inline constexpr double kRecoveryMoveSpeed = 1e-3;  // m/s, ... and moves again above this
+inline constexpr double kRecoveryRefSpeed = 0.05;   // m/s
 
 }  // namespace metrics_detail
 
@@ -160,17 +168,28 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
       free_flight_.add(pos_err, att_deg);
       if (recovery_band_ < 0.0) free_flight_err_.add(pos_err);
       break;
-    case MissionPhase::Cutting: cutting_.add(pos_err, att_deg); break;
+    case MissionPhase::Cutting: {
+      cutting_.add(pos_err, att_deg);
+      double r_max = cut_speed_ratio_;
+      for (int k = 0; k < kRotors; ++k) r_max = std::max(r_max, s.truth.w[k] / speed_max_[k]);
+      cut_speed_ratio_ = r_max;
+      break;
+    }
     case MissionPhase::Recovery: recovery_.add(pos_err, att_deg); break;
     default: break;
   }
   cut_.add(mo.phase, e1, att_err.z(), pos_err);
   if (mo.phase == MissionPhase::Recovery && !recovery_closed_) {
-    if (recovery_band_ < 0.0)
+    if (recovery_band_ < 0.0) {
       recovery_band_ = std::max(metrics_detail::kRecoveryBand,
                                 free_flight_err_.quantile(metrics_detail::kRecoveryBandQuantile));
-    if (mo.ref.v_E.norm() > metrics_detail::kRecoveryRefSpeed)
-      recovery_closed_ = true;  // the mission's next motion: its tracking error is not the cut's
+      recovery_saw_on_ = mo.saw_on;
+    }
+    const double v_ref = mo.ref.v_E.norm();
+    if (v_ref < metrics_detail::kRecoveryRestSpeed) recovery_rested_ = true;
+    if (v_ref > metrics_detail::kRecoveryRefSpeed || mo.saw_on != recovery_saw_on_ ||
+        (recovery_rested_ && v_ref > metrics_detail::kRecoveryMoveSpeed))
+      recovery_closed_ = true;  // the mission's next action: its tracking error is not the cut's
     else if (pos_err > recovery_band_)
       last_out_of_band_ = s.engine.time();
   }

@@ -215,7 +215,7 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
   S.finished = static_cast<long>(rows.size());
   S.interrupted = interrupted;
   S.cuts = cuts;
-  std::vector<double> ff, rp, rec, dur, cd, rd;
+  std::vector<double> ff, rp, rr, rec, dur, cd, rd;
   for (const RunRow& r : rows) {
     const RunMetrics& m = r.metrics;
     const DetectionMetrics& d = m.detection;
@@ -237,7 +237,10 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
     if (r.success) ++S.succeeded;
     if (m.cut.completed) ++S.cut_through;
     if (m.free_flight.samples > 0) ff.push_back(m.free_flight.pos_rms_m);
-    if (m.cut.t_contact_s >= 0.0) rp.push_back(m.cut.max_roll_pitch_dev_deg);
+    if (m.cut.t_contact_s >= 0.0) {
+      rp.push_back(m.cut.max_roll_pitch_dev_deg);
+      rr.push_back(m.cut.max_rotor_speed_ratio);
+    }
     if (m.cut.completed) ++S.runs_released;
     if (m.cut.completed) {
       rec.push_back(m.recovery_time_s);
@@ -249,6 +252,7 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
   S.cutting_roll_pitch_dev_deg = percentilesOf(std::move(rp));
   S.recovery_time_s = percentilesOf(std::move(rec));
   S.cut_duration_s = percentilesOf(std::move(dur));
+  S.cut_rotor_speed_ratio = percentilesOf(std::move(rr));
   S.contact_delay_s = percentilesOf(std::move(cd));
   S.release_delay_s = percentilesOf(std::move(rd));
   return S;

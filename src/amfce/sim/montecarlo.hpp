@@ -189,6 +189,7 @@ struct MonteCarloSummary {
   Percentiles cutting_roll_pitch_dev_deg;  // runs that reached contact
   Percentiles recovery_time_s;          // runs that cut through
   Percentiles cut_duration_s;           // runs that cut through
+  Percentiles cut_rotor_speed_ratio;    // runs that reached contact: CutMetrics::max_rotor_speed_ratio
   // The contact detector against the truth (RunMetrics::detection).
   long runs_with_contact = 0;           // runs in which the saw entered a kerf
   long contact_within_50ms = 0;         // ... and the first contact was detected within 50 ms

@@ -19,6 +19,7 @@ struct CutMetrics {
   double max_roll_pitch_dev_deg = 0.0;  // from the attitude held just before contact
   double max_yaw_dev_deg = 0.0;         // from the yaw reference
   double max_pos_dev_m = 0.0;           // from the position reference
+  double max_rotor_speed_ratio = 0.0;   // -, largest rotor speed over its own limit while cutting
 };
 
 /// Rms error of the estimate the controller read against the truth, over one phase.

@@ -4,7 +4,8 @@
 # - the mission and the controller switch modes on the contact detector (detection.method signals);
 # - the approach creeps along the heading until the detector fires (approach: creep);
 # - the cutting mode pushes with the force feed, keeps its altitude and roll loops live and holds
-#   the pitch reference of the contact instant (controller.cut_pitch hold);
+#   the pitch reference of the contact instant (controller.cut_pitch hold), and gives the ducts,
+#   which push the feed force, all of the yaw torque they can (controller.gamma_cut 0);
 # - the kerf holds the blade only out of its plane (contact.kerf_model physical), the blade meets
 #   the branch anywhere on its front rim (contact.contact_point rim) and a blade that meets the bark
 #   beside its kerf starts a new one (contact.recut).
@@ -33,6 +34,7 @@ params:
     feed_control: force
     cut_hold: false
     cut_pitch: hold
+    gamma_cut: 0.0
   contact:
     kerf_model: physical
     contact_point: rim

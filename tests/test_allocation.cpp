@@ -380,3 +380,51 @@ TEST(Allocation, CuttingMapAboutContactPointEq31) {
   EXPECT_LE(relErr(r.w_sq.head<4>(), expected), 1e-12);
   EXPECT_LE((toVector(r.achieved) - toVector(x)).cwiseAbs().maxCoeff(), 1e-9);
 }
+
+// The physical kerf: the vehicle pivots about O_C in pitch only, so the cutting map's roll and
+// yaw rows stay the torques about the CoM, its pitch row is eq 31's, and the unsaturated inverse
+// still inverts the map; a demand round-trips through allocate() in cutting mode.
+TEST(Allocation, CuttingMapPivotsOnlyAboutTheGivenAxes) {
+  const Airframe a = airframeWith(kComOffset_B);
+  const Vec3 r_C_B(2.0, 0.05, 0.10);  // m
+  Allocator pitch_only(a, kGamma, r_C_B);
+  pitch_only.setContactPoint(r_C_B, Vec3(0.0, 1.0, 0.0));
+  const Allocator all_axes(a, kGamma, r_C_B);
+  const Mat<5, kRotors>& M = pitch_only.cuttingMap();
+  EXPECT_LE(relErr(Mat<1, kRotors>(M.row(2)), Mat<1, kRotors>(pitch_only.physicalMap().row(2))), 1e-15);  // U_x
+  EXPECT_LE(relErr(Mat<1, kRotors>(M.row(4)), Mat<1, kRotors>(pitch_only.physicalMap().row(4))), 1e-15);  // U_z
+  EXPECT_LE(relErr(Mat<1, kRotors>(M.row(3)), Mat<1, kRotors>(all_axes.cuttingMap().row(3))), 1e-15);     // U_y about O_C
+  const Mat<5, 5> I = M * pitch_only.inverseMap(AllocationMode::Cutting);
+  EXPECT_LE((I - Mat<5, 5>::Identity()).norm(), 1e-10);
+  AllocationInput demand{190.0, 8.0, Vec3(0.4, -380.0, -1.5)};  // N, N, N m (pitch about O_C)
+  const AllocationResult r = pitch_only.allocate(demand, AllocationMode::Cutting);
+  ASSERT_FALSE(r.saturated);
+  const AllocationInput back = pitch_only.wrenchOf(r.w_sq, AllocationMode::Cutting);
+  EXPECT_NEAR(back.F_t, demand.F_t, 1e-9);
+  EXPECT_NEAR(back.F_h, demand.F_h, 1e-9);
+  EXPECT_LE((back.U_B - demand.U_B).norm(), 1e-8);
+  EXPECT_THROW(pitch_only.setContactPoint(r_C_B, Vec3(0.0, 0.5, 0.0)), std::invalid_argument);
+}
+
+// gamma_cut: while cutting the ducts push the feed force and can take the yaw with their lever
+// y_l; with gamma_cut = 0 they take all of it (the main rotors' yaw pattern stays zero), while
+// free flight keeps gamma's split.
+TEST(Allocation, CuttingYawShareFollowsGammaCut) {
+  const Airframe a = airframeWith();
+  const Allocator alloc(a, 0.3, a.saw_tip_B, 0.0);
+  EXPECT_EQ(alloc.gamma(), 0.3);
+  EXPECT_EQ(alloc.gammaCut(), 0.0);
+  const AllocationInput demand{192.0, 8.0, Vec3(0.0, -390.0, 3.0)};  // N, N, N m
+  const AllocationResult cut = alloc.allocate(demand, AllocationMode::Cutting);
+  ASSERT_FALSE(cut.saturated);
+  const RotorVec& W = cut.w_sq;
+  // The main rotors' yaw pattern w1^2 - w2^2 + w3^2 - w4^2 (eq 14) carries none of U_z.
+  EXPECT_NEAR(W[0] - W[1] + W[2] - W[3], 0.0, 1e-6 * W.head<4>().sum());
+  const AllocationInput back = alloc.wrenchOf(W, AllocationMode::Cutting);
+  EXPECT_NEAR(back.U_B.z(), 3.0, 1e-9);
+  // Free flight: the ducts' preferred share is (1 - gamma) U_z, the rest on the main rotors.
+  const AllocationResult ff = alloc.allocate(AllocationInput{192.0, 8.0, Vec3(0.0, 0.0, 3.0)}, AllocationMode::FreeFlight);
+  ASSERT_FALSE(ff.saturated);
+  EXPECT_GT(std::fabs(ff.w_sq[0] - ff.w_sq[1] + ff.w_sq[2] - ff.w_sq[3]), 1e3);
+  EXPECT_THROW(Allocator(a, 0.3, a.saw_tip_B, 1.5), std::invalid_argument);
+}

@@ -41,7 +41,8 @@ HorizontalCommand cuttingMap(double u1, double u2, double F_t, double m, double 
 }
 
 CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& nominal)
-    : airframe(makeAirframe(nominal)), allocator(airframe, params.gamma, airframe.saw_tip_B) {
+    : airframe(makeAirframe(nominal)),
+      allocator(airframe, params.gamma, airframe.saw_tip_B, params.gamma_cut < 0.0 ? params.gamma : params.gamma_cut) {
   dt = 1.0 / params.rate_inner;
   outer_every = std::max(1, static_cast<int>(std::lround(params.rate_inner / params.rate_outer)));
   mass = airframe.mass;
@@ -53,22 +54,30 @@ CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& no
   cut_hold = params.cut_hold;
   cut_pitch_hold = params.cut_pitch == "hold";
   // eq 30 (M11): parallel-axis inertia about the contact point O_C.
-  J_cut = parallelAxis(airframe.inertia_B, mass, r_C_B).diagonal();
+  J_pivot = parallelAxis(airframe.inertia_B, mass, r_C_B).diagonal();
+  // The physical kerf holds the blade only out of its (horizontal) plane: the tip cannot move
+  // vertically, so the vehicle pitches about it, but it slides sideways against friction alone,
+  // so roll (the tip 0.1 m below the CoM moves across the slot) and yaw (along the slot) turn
+  // about the CoM with its own inertia and no gravity moment (docs/control.md).
+  bool physical = false;
+  if (nominal.contact.kerfModelKind(physical) && physical) pivot_axes = Vec3(0.0, 1.0, 0.0);
+  J_cut = pivot_axes.cwiseProduct(J_pivot) + (Vec3::Ones() - pivot_axes).cwiseProduct(J_free);
+  allocator.setContactPoint(r_C_B, pivot_axes);
 }
 
 Vec3 CascadeModel::gravityMomentAboutContact(const Mat3& R_EB) const {
   const Vec3 F_g_B = R_EB.transpose() * Vec3(0.0, 0.0, mass * gravity);
-  return -r_C_B.cross(F_g_B);
+  return -pivot_axes.cwiseProduct(r_C_B.cross(F_g_B));
 }
 
 Vec3 CascadeModel::torqueAboutContact(const AllocationInput& demand) const {
   const Vec3 F_thr_B(demand.F_h, 0.0, -demand.F_t);
-  return demand.U_B - r_C_B.cross(F_thr_B);
+  return demand.U_B - pivot_axes.cwiseProduct(r_C_B.cross(F_thr_B));
 }
 
 Vec3 CascadeModel::torqueAboutCoM(const AllocationInput& demand) const {
   const Vec3 F_thr_B(demand.F_h, 0.0, -demand.F_t);
-  return demand.U_B + r_C_B.cross(F_thr_B);
+  return demand.U_B + pivot_axes.cwiseProduct(r_C_B.cross(F_thr_B));
 }
 
 Vec3 TorqueBlend::apply(const Vec3& U, double T_b, double dt) {
@@ -178,7 +187,7 @@ void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, cons
         cuttingMap(u1, u2, F, m, e.phi, e.theta, p.feed_force, p.feed_force_max, p.cut_pitch_max, p.tilt_max);
     phi_des = model.cut_hold ? hold_phi_ : c.phi_des;
     if (model.cut_pitch_hold && !pitch_hold_valid_) {
-      hold_theta_ = theta_des;  // still the free-flight reference of the last outer step
+      hold_theta_ = e.theta;  // the estimated pitch the blade entered the kerf with
       pitch_hold_valid_ = true;
     }
     theta_des = (model.cut_pitch_hold ? hold_theta_ : 0.0) + c.theta_des;

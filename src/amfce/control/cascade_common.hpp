@@ -58,15 +58,20 @@ struct CascadeModel {
   double gravity = 0.0;   // m/s^2
   double F_t_max = 0.0;   // N, the four main rotors at full speed
   Vec3 J_free = Vec3::Zero();  // kg m^2, diagonal about the CoM
-  Vec3 J_cut = Vec3::Zero();   // kg m^2, diagonal about O_C (eq 30)
+  Vec3 J_pivot = Vec3::Zero(); // kg m^2, diagonal about O_C (eq 30, parallel axis)
+  Vec3 J_cut = Vec3::Zero();   // kg m^2, the cutting mode's inertia per axis: J_pivot, or J_free
+                               // about the axes a physical kerf leaves free (roll, yaw)
   Vec3 r_C_B = Vec3::Zero();   // m, contact point (saw tip) from the CoM
+  Vec3 pivot_axes = Vec3::Ones();  // per B axis: 1 turns about O_C while cutting, 0 about the CoM
   bool force_feed = false;     // controller.feed_control == "force"
   bool cut_hold = true;        // controller.cut_hold
   bool cut_pitch_hold = false; // controller.cut_pitch == "hold"
 
-  /// Gravity acts at the CoM, r = -r_C from O_C: moment (-r_C) x F_g (B frame), N m.
+  /// Gravity acts at the CoM, r = -r_C from O_C: moment (-r_C) x F_g (B frame), N m, on the
+  /// pivot axes (0 on the others).
   Vec3 gravityMomentAboutContact(const Mat3& R_EB) const;
-  /// A demand's torque expressed about O_C: tau_C = tau_CoM - r_C x F (M11), N m.
+  /// A demand's torque expressed about O_C: tau_C = tau_CoM - r_C x F (M11), N m, on the pivot
+  /// axes; the other axes stay about the CoM (the cutting mode's torque on them).
   Vec3 torqueAboutContact(const AllocationInput& demand) const;
   /// The inverse: a cutting-mode demand's torque about the CoM, tau_CoM = tau_C + r_C x F, N m.
   Vec3 torqueAboutCoM(const AllocationInput& demand) const;

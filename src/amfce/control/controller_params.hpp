@@ -149,6 +149,10 @@ struct ControllerParams {
   // 0.3 because the main rotors' yaw authority is only ~2.5 N m (C_M of Table 1) against
   // +-10 N m of the ducts at the cutting feed force (docs/control.md).
   double gamma = 0.3;
+  // -, the same share while cutting; -1: gamma. The ducts then push the feed force and have a yaw
+  // range of +-F_h y_l (+-13 N m at 8.6 N) against the main rotors' ~2.8 N m, each N m of which
+  // swings the main rotors by ~+-330 rad/s: 0 keeps them off their limits (docs/control.md).
+  double gamma_cut = -1.0;
   double rate_inner = 1000.0;         // Hz, attitude loop (must divide into the plant rate)
   double rate_outer = 500.0;          // Hz, position loop
   bool observer = true;               // NDO on (false: the `nftsm` controller)
@@ -177,6 +181,7 @@ struct ControllerParams {
   template <class V>
   void visit(V& v) {
     v.field("gamma", gamma, {closed(0.0, 1.0), "-", "Table 1: 0.72 (paper preset); default 0.3"});
+    v.field("gamma_cut", gamma_cut, {closed(-1.0, 1.0), "-", "assumption; -1: gamma (the paper's one share, eq 17)"});
     v.field("rate_inner", rate_inner, {closed(10.0, 100000.0), "Hz", "assumption"});
     v.field("rate_outer", rate_outer, {closed(1.0, 100000.0), "Hz", "assumption"});
     v.field("observer", observer, {});
@@ -202,6 +207,7 @@ struct ControllerParams {
   void check(ProblemList& p, const std::string& prefix) const {
     p.require(feed_force <= feed_force_max, prefix + "feed_force", feed_force, "must be <= " + prefix + "feed_force_max");
     p.require(rate_outer <= rate_inner, prefix + "rate_outer", rate_outer, "must be <= " + prefix + "rate_inner");
+    p.require(gamma_cut == -1.0 || gamma_cut >= 0.0, prefix + "gamma_cut", gamma_cut, "must be -1 (gamma) or in [0, 1]");
     if (cut_pitch != "zero" && cut_pitch != "hold")
       p.add({prefix + "cut_pitch", quoted(cut_pitch), "must be one of: zero, hold"});
     if (feed_control != "position" && feed_control != "force")

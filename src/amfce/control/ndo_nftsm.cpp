@@ -57,7 +57,7 @@ double NdoNftsmController::cuttingBandwidth(int i) const {
   // L J / J' keeps the free-flight velocity gain; kCutObserverGain times it is the largest
   // multiple that kept the cut scenario's attitude within 1 deg (docs/control.md).
   constexpr double kCutObserverGain = 4.0;
-  return std::min(cut_L_[i], kCutObserverGain * cut_L_[i] * model_.J_free[i] / model_.J_cut[i]);
+  return std::min(cut_L_[i], kCutObserverGain * cut_L_[i] * model_.J_free[i] / model_.J_pivot[i]);
 }
 
 double NdoNftsmController::translationalEstimate(int axis) const {

@@ -48,9 +48,15 @@ void sanitise(double& v, std::uint8_t bit, std::uint8_t& flags) {
 
 }  // namespace
 
-Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_B) : gamma_(gamma) {
+Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_B)
+    : Allocator(a, gamma, contact_point_B, gamma) {}
+
+Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_B, double gamma_cut)
+    : gamma_(gamma), gamma_cut_(gamma_cut) {
   if (!std::isfinite(gamma) || gamma < 0.0 || gamma > 1.0)
     throw std::invalid_argument("Allocator: gamma must be in [0, 1] (eq 17)");
+  if (!std::isfinite(gamma_cut) || gamma_cut < 0.0 || gamma_cut > 1.0)
+    throw std::invalid_argument("Allocator: gamma_cut must be in [0, 1] (eq 17)");
   effectiveness_ = effectivenessMatrix(a);
   const Mat<6, kRotors>& E = effectiveness_;
   // Layout the block structure below relies on: no lateral force, main rotors give no F_h,
@@ -96,35 +102,45 @@ Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_
   w_sq_min_ = a.speed_min.cwiseProduct(a.speed_min);
   w_sq_max_ = a.speed_max.cwiseProduct(a.speed_max);
 
-  // Unsaturated free-flight allocation: ducts by M6 with U_hz = (1 - gamma) U_z (eq 17),
-  // main rotors by eq 32 with the torque the ducts produce taken off the demand.
-  inv_free_.setZero();
-  inv_free_.block<kDucts, 1>(kMainRotors, 1) = duct_inv_.col(0);
-  inv_free_.block<kDucts, 1>(kMainRotors, 4) = (1.0 - gamma_) * duct_inv_.col(1);
-  Mat<4, 5> main_demand = Mat<4, 5>::Zero();  // [F_t; tau_B] for the main rotors, per unit of x
-  main_demand(0, 0) = 1.0;
-  main_demand.block<3, 3>(1, 2).setIdentity();
-  main_demand.bottomRows<3>() -= duct_torque_B_ * inv_free_.bottomRows<kDucts>();
-  inv_free_.topRows<kMainRotors>() = main_inv_ * main_demand;
-
+  inv_free_ = unsaturatedInverse(gamma_);
+  inv_cut_com_ = unsaturatedInverse(gamma_cut_);
   setContactPoint(contact_point_B);
 }
 
-void Allocator::setContactPoint(const Vec3& contact_point_B) {
+Mat<kRotors, 5> Allocator::unsaturatedInverse(double gamma) const {
+  // Unsaturated allocation, torques about the CoM: ducts by M6 with U_hz = (1 - gamma) U_z
+  // (eq 17), main rotors by eq 32 with the torque the ducts produce taken off the demand.
+  Mat<kRotors, 5> inv = Mat<kRotors, 5>::Zero();
+  inv.block<kDucts, 1>(kMainRotors, 1) = duct_inv_.col(0);
+  inv.block<kDucts, 1>(kMainRotors, 4) = (1.0 - gamma) * duct_inv_.col(1);
+  Mat<4, 5> main_demand = Mat<4, 5>::Zero();  // [F_t; tau_B] for the main rotors, per unit of x
+  main_demand(0, 0) = 1.0;
+  main_demand.block<3, 3>(1, 2).setIdentity();
+  main_demand.bottomRows<3>() -= duct_torque_B_ * inv.bottomRows<kDucts>();
+  inv.topRows<kMainRotors>() = main_inv_ * main_demand;
+  return inv;
+}
+
+void Allocator::setContactPoint(const Vec3& contact_point_B, const Vec3& pivot_axes) {
   if (!contact_point_B.allFinite()) throw std::invalid_argument("Allocator: contact point must be finite");
+  for (int i = 0; i < 3; ++i)
+    if (pivot_axes[i] != 0.0 && pivot_axes[i] != 1.0)
+      throw std::invalid_argument("Allocator: pivot axes must be 0 (about the CoM) or 1 (about O_C)");
   contact_point_B_ = contact_point_B;
-  // eq 31 (M11): torque about O_C per w^2 is tau_CoM - r_C x F.
+  pivot_axes_ = pivot_axes;
+  // eq 31 (M11): torque about O_C per w^2 is tau_CoM - r_C x F, on the axes that pivot about O_C.
   map_cut_ = map_free_;
-  map_cut_.bottomRows<3>() = effectiveness_.bottomRows<3>() - skew(contact_point_B_) * effectiveness_.topRows<3>();
-  // x_CoM = T x_C, with U_CoM = U_C + r_C x (F_h, 0, -F_t):
+  map_cut_.bottomRows<3>() =
+      effectiveness_.bottomRows<3>() - pivot_axes_.asDiagonal() * skew(contact_point_B_) * effectiveness_.topRows<3>();
+  // x_CoM = T x_C, with U_CoM = U_C + r_C x (F_h, 0, -F_t) on those axes:
   // U_x += -y_c F_t, U_y += x_c F_t + z_c F_h (M11: U_y + x_c F_t), U_z += -y_c F_h.
   const Vec3& r = contact_point_B_;
   Mat<5, 5> T = Mat<5, 5>::Identity();
-  T(2, 0) = -r.y();
-  T(3, 0) = r.x();
-  T(3, 1) = r.z();
-  T(4, 1) = -r.y();
-  inv_cut_ = inv_free_ * T;
+  T(2, 0) = -r.y() * pivot_axes_.x();
+  T(3, 0) = r.x() * pivot_axes_.y();
+  T(3, 1) = r.z() * pivot_axes_.y();
+  T(4, 1) = -r.y() * pivot_axes_.z();
+  inv_cut_ = inv_cut_com_ * T;
 }
 
 AllocationInput Allocator::wrenchOf(const RotorVec& w_sq, AllocationMode mode) const {
@@ -192,7 +208,8 @@ AllocationResult Allocator::allocate(const AllocationInput& demand_in, Allocatio
 
   // 2. Torque demand about the CoM, N m in B (cutting: tau_CoM = tau_C + r_C x F, M11).
   Vec3 U_com_B = demand.U_B;
-  if (mode == AllocationMode::Cutting) U_com_B += contact_point_B_.cross(Vec3(F_h, 0.0, -demand.F_t));
+  if (mode == AllocationMode::Cutting)
+    U_com_B += pivot_axes_.cwiseProduct(contact_point_B_.cross(Vec3(F_h, 0.0, -demand.F_t)));
 
   // 3. Every exact solution lies on one line, parametrised by the duct yaw share u = U_hz (N m):
   // ducts w^2 = duct_w_sq0 + u duct_inv_.col(1) (M6), main w^2 = main_w_sq0 + u main_per_duct_yaw_.
@@ -205,7 +222,8 @@ AllocationResult Allocator::allocate(const AllocationInput& demand_in, Allocatio
   const Interval main_yaw = lineInBox<4>(main_w_sq0, main_per_duct_yaw_, main_lo, main_hi);
   const Interval exact = intersect(duct_yaw, main_yaw);
 
-  const double u_pref = (1.0 - gamma_) * U_com_B.z();  // eq 17: U_hz = (1 - gamma) U_z
+  const double g = mode == AllocationMode::Cutting ? gamma_cut_ : gamma_;
+  const double u_pref = (1.0 - g) * U_com_B.z();  // eq 17: U_hz = (1 - gamma) U_z
   double u = 0.0;
   Vec<4> main_w_sq;
   if (!exact.empty()) {

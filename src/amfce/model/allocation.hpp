@@ -86,9 +86,14 @@ class Allocator {
   /// Throws std::invalid_argument if the airframe does not have the layout the allocator assumes
   /// (main rotors thrust along Z_B only, ducts along X_B only) or the maps are singular.
   Allocator(const Airframe& airframe, double gamma, const Vec3& contact_point_B);
+  /// The same with a share of its own while cutting (gamma_cut, in [0, 1]): the ducts push the
+  /// feed force then, which gives them a yaw range of +-F_h y_l (docs/control.md).
+  Allocator(const Airframe& airframe, double gamma, const Vec3& contact_point_B, double gamma_cut);
 
   /// Moves the contact point (m, from the CoM, in B) and recomputes the cutting matrices.
-  void setContactPoint(const Vec3& contact_point_B);
+  /// pivot_axes: per B axis, 1 if the cutting torque about it is taken about O_C (the vehicle
+  /// pivots there, eq 30-31), 0 if about the CoM (a kerf that leaves the rotation free).
+  void setContactPoint(const Vec3& contact_point_B, const Vec3& pivot_axes = Vec3::Ones());
 
   /// Squared speeds for a demand (see the file comment for the priorities). No heap, no throw.
   AllocationResult allocate(const AllocationInput& demand, AllocationMode mode) const;
@@ -113,18 +118,26 @@ class Allocator {
   const Mat<2, 2>& ductInverse() const { return duct_inv_; }
 
   double gamma() const { return gamma_; }
+  double gammaCut() const { return gamma_cut_; }
   const Vec3& contactPoint_B() const { return contact_point_B_; }
+  const Vec3& pivotAxes() const { return pivot_axes_; }
 
  private:
   /// Main-rotor priorities roll/pitch > thrust > yaw for the demand [F_t; tau_B] (N, N m, CoM).
   Vec<4> prioritiseMainRotors(const Vec<4>& demand, std::uint8_t& flags) const;
 
+  /// 6 x 5 unsaturated allocation with torques about the CoM for the main-rotor share gamma.
+  Mat<kRotors, 5> unsaturatedInverse(double gamma) const;
+
   double gamma_;
+  double gamma_cut_;                     // -, the main-rotor share of U_z while cutting
   Vec3 contact_point_B_ = Vec3::Zero();  // m, O_C from the CoM, in B
+  Vec3 pivot_axes_ = Vec3::Ones();        // 1: cutting torque about O_C on that B axis, 0: about the CoM
   Mat<6, kRotors> effectiveness_;        // [F_B; tau_B about the CoM] per w_k^2
   Mat<5, kRotors> map_free_;             // eq 18 / M4
   Mat<5, kRotors> map_cut_;              // eq 31
   Mat<kRotors, 5> inv_free_;
+  Mat<kRotors, 5> inv_cut_com_;   // the cutting share gamma_cut, torques about the CoM
   Mat<kRotors, 5> inv_cut_;
   Mat<4, 4> main_inv_;                   // eq 32: [F_t; tau_B] -> main w^2
   Mat<2, 2> duct_inv_;                   // eq 33 / M6: [F_h; tau_z] -> duct w^2

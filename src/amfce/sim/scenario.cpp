@@ -36,6 +36,7 @@ void configureCut(Config& c) {
   c.controller.feed_control = "force";
   c.controller.cut_hold = false;
   c.controller.cut_pitch = "hold";
+  c.controller.gamma_cut = 0.0;
   c.plant.contact.kerf_model = "physical";
   c.plant.contact.contact_point = "rim";
   c.plant.contact.recut = true;

@@ -298,3 +298,34 @@ TEST(CutModel, KerfModelSelectsTheLaw) {
     for (int j = 0; j < 3; ++j) EXPECT_EQ(c[j], d[j]);
   }
 }
+
+// contact_loss: the branch swings away (loseContact) and back. It meets the spinning blade where
+// the tip is now: a tip that moved on past the old kerf bottom re-enters with the bottom at the
+// tip and the wood in between counted as cut (no spring pressed into the wood at once), a tip
+// behind the bottom keeps the old kerf; the flag clears at the re-entry.
+TEST(CutModel, BranchSwingingBackMeetsTheBladeWhereTheTipIs) {
+  const Unit u;
+  const PlantParams& p = u.p;
+  const double ref = p.saw.speed_ref, rho_b = 0.5 * p.branch.diameter;
+  CutState cs = kerfAt(p, -1.5);
+  cs.depth = 0.006;
+  cs.cut_area = segment(rho_b, cs.depth);
+  CutModel::loseContact(cs);
+  EXPECT_TRUE(cs.branch_away);
+  EXPECT_EQ(cs.phase, ContactPhase::None);
+  const Vec3 tip = cs.entry_point_E + 0.009 * cs.feed_dir_E;  // 3 mm past the old bottom
+  EXPECT_EQ(u.cut.updatePhase(cs, tip, u.cut.radial(tip), ref, true, 2.0), CutEvent::EnteredKerf);
+  EXPECT_NEAR(cs.depth, 0.009, 1e-12);
+  EXPECT_NEAR(cs.cut_area, segment(rho_b, 0.009), 1e-15);
+  EXPECT_FALSE(cs.branch_away);
+  EXPECT_LT(u.cut.kerfForceE(cs, tip, Vec3::Zero()).norm(), 1e-9);  // the bottom at the tip: no push
+
+  CutState back = kerfAt(p, -1.5);
+  back.depth = 0.006;
+  back.cut_area = segment(rho_b, back.depth);
+  CutModel::loseContact(back);
+  const Vec3 behind = back.entry_point_E + 0.004 * back.feed_dir_E;
+  EXPECT_EQ(u.cut.updatePhase(back, behind, u.cut.radial(behind), ref, true, 2.0), CutEvent::EnteredKerf);
+  EXPECT_EQ(back.depth, 0.006);  // the old kerf, kept
+  EXPECT_FALSE(back.branch_away);
+}

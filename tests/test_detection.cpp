@@ -174,3 +174,64 @@ TEST(Detection, BladeRimStraightAheadIsTheTip) {
   EXPECT_NEAR(mr.cut.duration_s, mt.cut.duration_s, 0.01);
   EXPECT_NEAR(mr.cut.max_roll_pitch_dev_deg, mt.cut.max_roll_pitch_dev_deg, 0.05);
 }
+
+namespace {
+
+/// The built-in cut mission flown on scripted detector decisions with perfect tracking (the
+/// estimate is the reference): contact from t_on, lost at t_on + 1 s for `gap` s, then back.
+struct ScriptedCut {
+  MissionPhase phase_in_gap = MissionPhase::Takeoff;
+  FlightMode mode_in_gap = FlightMode::Cutting;
+  MissionPhase phase_after = MissionPhase::Takeoff;
+  FlightMode mode_after = FlightMode::FreeFlight;
+  int retries = -1;
+};
+
+ScriptedCut flyScripted(double gap) {
+  const PlantParams nominal;
+  Mission m(cutMission(), nominal);
+  m.start(0.0);
+  MissionSensors sn;
+  double t_creep = -1.0, t_on = -1.0;
+  ScriptedCut out;
+  bool in_gap_seen = false;
+  for (int k = 0; k < 60000; ++k) {
+    const double t = 1e-3 * k;
+    const MissionOutput& o = m.output();
+    sn.p_E = o.ref.p_E;
+    if (t_creep < 0.0 && o.phase == MissionPhase::Approach && o.ref.v_E.norm() > 0.03) t_creep = t;
+    if (t_on < 0.0 && t_creep > 0.0 && t > t_creep + 0.5) t_on = t;
+    const double since = t_on < 0.0 ? -1.0 : t - t_on;
+    sn.contact = since >= 0.0 && !(since >= 1.0 && since < 1.0 + gap);
+    const MissionOutput& now = m.update(t, sn);
+    if (!in_gap_seen && since >= 1.0 + 0.5 * gap) {
+      in_gap_seen = true;
+      out.phase_in_gap = now.phase;
+      out.mode_in_gap = now.mode;
+    }
+    if (since >= 1.0 + gap + 0.1) {
+      out.phase_after = now.phase;
+      out.mode_after = now.mode;
+      out.retries = m.retriesUsed();
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+// A release too early for a cut through, with the blade still at the kerf's height: the mission
+// stops, waits in free flight for the contact to come back, and a contact within the wait goes
+// on cutting without a back-off; a longer gap backs off and creeps again (one retry used).
+TEST(Detection, LostKerfWaitsForTheBladeToFallBackBeforeBackingOff) {
+  const ScriptedCut bounce = flyScripted(0.1);
+  EXPECT_EQ(bounce.phase_in_gap, MissionPhase::Approach);
+  EXPECT_EQ(bounce.mode_in_gap, FlightMode::FreeFlight);
+  EXPECT_EQ(bounce.phase_after, MissionPhase::Cutting);
+  EXPECT_EQ(bounce.mode_after, FlightMode::Cutting);
+  EXPECT_EQ(bounce.retries, 0);
+  const ScriptedCut lost = flyScripted(0.6);
+  EXPECT_EQ(lost.phase_in_gap, MissionPhase::Approach);
+  EXPECT_EQ(lost.retries, 1);
+}

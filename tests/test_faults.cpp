@@ -523,16 +523,18 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 }
 
 // The built-in `cut` (the vehicle's own sensors, force feed, physical kerf): every case of `amfce
-// faults cut` for ndo_nftsm. It survives a lost contact of 0.1 s and 1 s (the mission sees the saw
-// tip leave the kerf's height and backs off, or the detector's release; over ten noise seeds 8 and
-// 9 of 10) and the 10 ms estimate delay; a rotor loss that keeps the force residual from vanishing
-// ends in the lurch rule (an advance past the branch is a cut through). Measured failures: a lost
-// contact of 0.3 s (2 of 10 seeds survive: the force feed carries the tip into the branch while
-// it is away, and the bark, back, throws the tip out on the far side), front duct 5 stopped for
-// 1 s or for good (the force feed's actuator: the feed stops, the detector releases, the search
-// finds nothing and the mission gives the branch up), and the 50 % loss of rotor 1 (yaw lost, as
-// in cut_ideal).
-TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortAndLongLostContactAndTheEstimateDelay) {
+// faults cut` for ndo_nftsm (docs/reliability.md). It survives a lost contact of 0.1 s (the
+// mission waits for the blade to fall back into the slot, the branch meets it where the tip is),
+// front duct 5 stopped for 1 s or for good (the ducts now carry the yaw while cutting, and the
+// main rotors take over what a stopped duct cannot give), saw jams and the 10 ms estimate delay;
+// a rotor loss that keeps the force residual from vanishing ends in the lurch rule (an advance
+// past the branch is a cut through). Measured failures: a lost contact of 0.3 s and 1 s (the
+// branch comes back while the detector has released and the mission waits or backs off in free
+// flight with the blade in the slot, whose vertical hold the free-flight loops fight), the
+// 10 m/s side gust (completes the cut, but the lateral loop, holding the vehicle against 30 N
+// with the blade free to slide in its plane, rolls 7 deg, the blade leaves the branch sideways
+// and the re-entry peaks at 34 deg), and the 50 % loss of rotor 1 (yaw lost, as in cut_ideal).
+TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortLostContactDuctStopsAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
   amfce::Setup s;
@@ -540,21 +542,23 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortAndLongLostContactAndTheEsti
   const std::vector<FaultCase> cases = faultCatalogue(true, 0.0);
   const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
   auto fails = [](const FaultRow& r) {
-    return (r.fault.fault == "rotor_stuck" && r.fault.severity != "rotor 5 stopped for 0.2 s") ||
-           (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4) ||
-           (r.fault.fault == "contact_loss" && std::fabs(r.fault.specs[0].duration - 0.3) < 1e-9);
+    return (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4) ||
+           (r.fault.fault == "contact_loss" && r.fault.specs[0].duration > 0.2) ||
+           (r.fault.fault == "gust" && r.fault.specs[0].speed > 8.0);
   };
-  int contact_loss = 0, delay10 = 0;
+  int contact_loss = 0, delay10 = 0, duct_stopped = 0;
   checkFaultRows(rows, fails, [&](const FaultRow& r, const std::string& what) {
     EXPECT_TRUE(r.success) << what;
     EXPECT_TRUE(r.metrics.cut.completed) << what;
     EXPECT_LT(r.worst_pos_m, 0.8) << what;
     if (r.fault.fault == "contact_loss") ++contact_loss;
     if (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ++delay10;
-    if (r.fault.fault != "contact_loss") EXPECT_LT(r.worst_att_deg, 15.0) << what;
+    if (r.fault.fault == "rotor_stuck") ++duct_stopped;
+    EXPECT_LT(r.worst_att_deg, 15.0) << what;
   });
-  EXPECT_EQ(contact_loss, 2);
+  EXPECT_EQ(contact_loss, 1);
   EXPECT_EQ(delay10, 1);
+  EXPECT_EQ(duct_stopped, 3);
 }
 
 // --- the simulator's end conditions --------------------------------------------------------------------

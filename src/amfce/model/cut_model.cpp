@@ -83,6 +83,18 @@ CutEvent CutModel::updatePhase(CutState& cs, const Vec3& p_T, const Vec3& d, dou
         cs.depth = 0.0;
         cs.cut_area = 0.0;
       }
+      if (cs.branch_away) {
+        // The branch swings back after a contact_loss fault and meets the spinning blade wherever
+        // the tip is now, possibly on past the kerf bottom (the tip moved on along the feed): the
+        // kerf bottom is taken at the tip (the wood in its path counts as cut) instead of a spring
+        // pressed that far into the wood at once.
+        const double advance = (p_T - cs.entry_point_E).dot(cs.feed_dir_E);  // m
+        if (advance > cs.depth) {
+          cs.depth = std::min(advance, 0.999 * br_.diameter);
+          cs.cut_area = std::max(cs.cut_area, segmentArea(rho_b_, cs.depth));
+        }
+        cs.branch_away = false;
+      }
       if (cs.t_contact < 0.0) cs.t_contact = t;
       return CutEvent::EnteredKerf;
     }

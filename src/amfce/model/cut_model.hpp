@@ -168,6 +168,7 @@ class CutModel {
   /// The branch is away from the blade (a fault): no kerf, no bark, no cut.
   static void loseContact(CutState& cs) {
     cs.phase = ContactPhase::None;
+    cs.branch_away = true;
     clearEngagement(cs);
   }
   static void clearEngagement(CutState& cs) {

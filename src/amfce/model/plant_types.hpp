@@ -37,6 +37,7 @@ struct CutState {
   double t_contact = -1.0;       // s, first touch with the saw running
   double t_release = -1.0;       // s, cut through
   bool broken = false;           // the branch broke off before the cut was through (a fault)
+  bool branch_away = false;      // a contact_loss fault took the branch away; cleared when it meets the blade again
   // contact.contact_point rim: the blade's point nearest the branch and the teeth's cutting
   // direction there (B); zero until the first hybrid update (then the tip's).
   Vec3 contact_B = Vec3::Zero();  // m, from the CoM

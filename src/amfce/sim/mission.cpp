@@ -285,6 +285,11 @@ constexpr double kSearchDwell = 0.5;    // s at the end of a search before backi
 constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the creep's start)
 constexpr double kShiftTime = 1.0;      // s, the sideways move to the next creep line
 constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
+// After a lost kerf (a release too early for a cut through, the blade still at the kerf's height)
+// the reference stops and the mission waits this long for the blade to fall back into the slot
+// (a bounce: the contact returns) before it backs off; backing off with the blade still in the
+// slot drags it out along the kerf in free flight, against the slot's vertical hold.
+constexpr double kLostDwell = 0.3;       // s
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
 // The vehicle's lurch: an estimated advance along the heading of more than the nominal diameter
 // plus this since the first contact can only be a cut through, whatever the detector says (a
@@ -330,6 +335,21 @@ void Mission::stopReference(double t, double T) {
   evalQuintic(t);
 }
 
+void Mission::lostKerf(double t, const Segment& s) {
+  if (attempts_ >= s.retries) {
+    fail("the blade lost the kerf");
+    return;
+  }
+  // The blade lost the kerf: back off and creep again.
+  ++attempts_;
+  const Reference r = out_.ref;
+  q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, r.p_E - s.backoff_distance * heading_E_, r.psi,
+                   kLostBackOffTime);
+  cut_stage_ = CutStage::BackOff;
+  evalQuintic(t);
+  out_.phase = MissionPhase::Approach;
+}
+
 void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s) {
   out_.phase = MissionPhase::Approach;
   // After the mission itself decided the blade is out of the kerf (it fell out of it, below), the
@@ -366,7 +386,14 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
     }
     startCreep(t);
   }
-  if (cut_stage_ == CutStage::Creep || cut_stage_ == CutStage::Approach) {
+  if (cut_stage_ == CutStage::Creep || cut_stage_ == CutStage::Approach || cut_stage_ == CutStage::Dwell) {
+    if (cut_stage_ == CutStage::Dwell) {
+      evalQuintic(t);
+      if (!sensors.contact && t - t_dwell_ > kLostDwell) {
+        lostKerf(t, s);
+        return;
+      }
+    }
     if (cut_stage_ == CutStage::Creep) {
       double f, fd, fdd;
       creepProfile(t - t_creep_, s.creep_speed, kCreepRamp, f, fd, fdd);
@@ -394,12 +421,15 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       // position, which a controller with a tracking error reaches ahead of or behind its
       // reference; the feed adds to it.
       const Reference r = out_.ref;
-      const Vec3 at_bark = s.approach == ApproachKind::Creep ? Vec3(((sensors.p_E - r.p_E).dot(heading_E_)) * heading_E_)
-                                                             : Vec3(Vec3::Zero());  // aim: from the reference
+      Vec3 at_bark = Vec3::Zero();  // aim: from the reference
+      if (s.approach == ApproachKind::Creep) {
+        const Vec3 e_E = sensors.p_E - r.p_E;
+        at_bark = e_E.dot(heading_E_) * heading_E_ + Vec3(0.0, 0.0, e_E.z());
+      }
       const Vec3 p1 = r.p_E + at_bark + 0.5 * s.stop_duration * r.v_E;
       q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1, r.psi, s.stop_duration);
       evalQuintic(t);
-    } else if (t_searched_ >= 0.0 && t - t_searched_ > kSearchDwell) {
+    } else if (cut_stage_ != CutStage::Dwell && t_searched_ >= 0.0 && t - t_searched_ > kSearchDwell) {
       if (had_contact_) {
         // A lost kerf, searched again and not found: the branch is gone (it broke off).
         t_release_ = t;
@@ -452,17 +482,15 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       cut_stage_ = CutStage::Stop;
       stopReference(t, s.stop_duration);
       out_.phase = MissionPhase::Recovery;
-    } else if (attempts_ >= s.retries) {
-      fail("the blade lost the kerf");
-    } else {
-      // Too early for the cut to be through: the blade lost the kerf. Back off and creep again.
-      ++attempts_;
-      const Reference r = out_.ref;
-      q_ = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, r.p_E - s.backoff_distance * heading_E_, r.psi,
-                       kLostBackOffTime);
-      cut_stage_ = CutStage::BackOff;
-      evalQuintic(t);
+    } else if (!fell_out) {
+      // Too early for the cut to be through, the blade still at the kerf's height: stop and wait
+      // for the contact to come back (above) before backing off.
+      cut_stage_ = CutStage::Dwell;
+      t_dwell_ = t;
+      stopReference(t, s.stop_duration);
       out_.phase = MissionPhase::Approach;
+    } else {
+      lostKerf(t, s);
     }
   } else if (t - t_feed_ > s.timeout) {
     fail("the cut did not finish");

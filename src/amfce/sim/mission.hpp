@@ -109,6 +109,9 @@ class Mission {
   void startCreep(double t);
   void backOff(double t, const Vec3& p1, double T);
   void stopReference(double t, double T);
+  /// A lost kerf: back off `backoff_distance` along the heading and creep again (or fail after
+  /// `retries` attempts).
+  void lostKerf(double t, const Segment& s);
 
   MissionSpec spec_;
   PlantParams nominal_;
@@ -119,11 +122,12 @@ class Mission {
   // Circle state.
   double circle_angle0_ = 0.0, circle_z_ = 0.0, circle_T_ = 0.0, circle_omega_ = 0.0;
   // Cut state.
-  enum class CutStage : std::uint8_t { Approach, Creep, BackOff, Feed, Stop } cut_stage_ = CutStage::Approach;
+  enum class CutStage : std::uint8_t { Approach, Creep, BackOff, Feed, Dwell, Stop } cut_stage_ = CutStage::Approach;
   Vec3 heading_E_ = Vec3::UnitX();
   double feed_speed_ = 0.0, feed_max_ = 0.0, t_cut_ = 0.0;
   double t_contact_ = -1.0, t_release_ = -1.0;
   double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
+  double t_dwell_ = 0.0;  // s, start of the wait after a lost kerf (CutStage::Dwell)
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
   bool await_release_ = false;         // the mission left the kerf on its own: ignore the detector's contact until it releases

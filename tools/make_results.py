@@ -13,6 +13,7 @@ then draws the figures with tools/plot_results.py and writes the tables.
 Usage: /usr/bin/python3 tools/make_results.py [--runs N] [--threads T]
 """
 import argparse
+import csv
 import json
 import os
 import shutil
@@ -153,13 +154,33 @@ def main():
     L.append("| crashed | %d | 0 |" % S["status"]["crashed"])
     L.append("| cutting roll/pitch deviation p95 | %s deg | <= 2 deg |" % fmt(S["percentiles"]["cutting_roll_pitch_dev_deg"]["p95"]))
     L.append("| recovery time p95 | %s s | <= 2 s |" % fmt(S["percentiles"]["recovery_time_s"]["p95"], 2))
+    L.append("| peak rotor speed while cutting / limit, p95 | %s | <= 0.9 |" % fmt(S["percentiles"]["cut_rotor_speed_ratio"]["p95"], 3))
     L.append("| contact detected within 50 ms | %s of %s runs | >= 99 %% |" % (det.get("contact_within_50ms"), det.get("runs_with_contact")))
     L.append("| release detected within 100 ms | %s of %s runs | >= 99 %% |" % (det.get("release_within_100ms"), det.get("runs_cut_through")))
     L.append("| false contacts: cut / %d laps with the saw on (`scenarios/circle_saw.yaml`) | %s / %s | 0 |" % (
         n_circ, det.get("false_contacts"), C.get("detection", {}).get("false_contacts")))
     L.append("")
     L.append("The recovery time runs from the true release until the position error stays within the band")
-    L.append("max(2 cm, p99 of the same run's free-flight error), while the reference rests after the cut.\n")
+    L.append("max(2 cm, p99 of the same run's free-flight error), while the reference rests after the cut")
+    L.append("(until the mission's next action: the reference moving again, or the saw switched).\n")
+    # The single runs and the comparison against their goals (seed 0).
+    mp = runs[("cut", "default", "ndo_nftsm")][1]["cut"]
+    mn = runs[("cut nominal vehicle", "default", "ndo_nftsm")][1]["cut"]
+    with open(os.path.join(cmp["cut"], "compare.csv")) as f:
+        crow = {r["controller"]: r for r in csv.DictReader(f)}
+    nd, pd = crow["ndo_nftsm"], crow["pid"]
+    L.append("## The real-world cut's single runs, against their goals (seed 0)\n")
+    L.append("| measure | ndo_nftsm | goal |")
+    L.append("|---|---|---|")
+    L.append("| `amfce run cut` (saw payload): cut roll/pitch deviation | %s deg | <= 1 deg |" % fmt(mp["max_roll_pitch_dev_deg"]))
+    L.append("| the same, nominal vehicle | %s deg | <= 1 deg |" % fmt(mn["max_roll_pitch_dev_deg"]))
+    L.append("| `amfce run cut`: peak rotor speed while cutting / limit | %s | < 0.9 |" % fmt(mp["max_rotor_speed_ratio"], 3))
+    L.append("| `amfce compare cut`: free-flight position rms, ndo_nftsm / pid | %.1f / %.1f mm | ndo_nftsm <= pid |" % (
+        1e3 * float(nd["ff_pos_rms_m"]), 1e3 * float(pd["ff_pos_rms_m"])))
+    L.append("| `amfce compare cut`: cut roll/pitch deviation, ndo_nftsm / pid | %s / %s deg | ndo_nftsm <= pid |" % (
+        fmt(float(nd["cut_roll_pitch_dev_deg"])), fmt(float(pd["cut_roll_pitch_dev_deg"]))))
+    L.append("| `amfce compare cut`: ndo_nftsm saturation | %.2f %% | < 5 %% |" % (100.0 * float(nd["saturation_fraction"])))
+    L.append("")
     for key, title in [("cut", "amfce montecarlo cut --runs %d"), ("circle_saw", "amfce montecarlo scenarios/circle_saw.yaml --runs %d"),
                        ("cut_ideal", "amfce montecarlo cut_ideal --runs %d")]:
         n, summ = mc[key]

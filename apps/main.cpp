@@ -97,6 +97,7 @@ struct RunOptions {
   std::string seed_text = "0";
   std::uint64_t seed = 0;
   double log_rate = 0.0;
+  bool log_rate_given = false;  // --log-rate was on the command line
   bool force = false;
   bool quiet = false;
 };
@@ -108,8 +109,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   if (const std::string e = cmd_detail::parseSeed(opt.seed_text, opt.seed); !e.empty()) errors.push_back(e);
   if (opt.out_given && opt.out.empty())
     errors.push_back("error: --out: key 'out' = \"\": must name a directory (omit --out for results/SCENARIO)");
-  // formatNumber: the exact value (std::to_string would print 1e-7 as 0.000000).
-  if (opt.log_rate != 0.0) req.sets.insert(req.sets.begin(), "simulation.log_rate=" + formatNumber(opt.log_rate));
+  // --log-rate (applied after the parameter tree, checked below under its own name).
+  if (opt.log_rate_given && !(opt.log_rate >= 1.0 && opt.log_rate <= 10000.0))
+    errors.push_back("error: --log-rate: key 'log_rate' = " + formatNumber(opt.log_rate) + ": must be in [1, 10000] Hz");
   std::string controller_names;
   bool controller_known = false;
   for (const auto& n : controllerNames()) {
@@ -123,6 +125,13 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   Setup s;
   const auto setup_errors = resolveSetup(req, s);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
+  if (errors.empty() && opt.log_rate_given) {
+    // The same rule as simulation.log_rate's (Config::check): at most one row per control step.
+    if (opt.log_rate > s.config.controller.rate_inner)
+      errors.push_back("error: --log-rate: key 'log_rate' = " + formatNumber(opt.log_rate) + ": must be <= controller.rate_inner (" +
+                       formatNumber(s.config.controller.rate_inner) + " Hz): the log writes at most one row per control step");
+    s.config.simulation.log_rate = opt.log_rate;
+  }
   if (!errors.empty()) return printErrors(errors);
   auto controller = makeController(opt.controller, s.config);
   if (!controller) return printErrors({controller_error});
@@ -223,7 +232,8 @@ int main(int argc, char** argv) {
   run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)");
   run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
   CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
-  run->add_option("--log-rate", run_opt.log_rate, "log rows per second (default 100)");
+  run->add_option("--log-rate", run_opt.log_rate, "log rows per second, 1 .. the control rate (default 100)")
+      ->each([&run_opt](const std::string&) { run_opt.log_rate_given = true; });
   run->add_flag("--force", run_opt.force, "overwrite a non-empty output directory");
   run->add_flag("--quiet", run_opt.quiet, "no summary table");
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "amfce/core/text.hpp"
+
 namespace amfce {
 
 void Config::check(ProblemList& p) const {
@@ -13,6 +15,10 @@ void Config::check(ProblemList& p) const {
   const double n = 1.0 / (controller.rate_inner * plant.integrator.dt);
   p.require(n >= 1.0 - 1e-9 && std::fabs(n - std::round(n)) < 1e-6, "controller.rate_inner", controller.rate_inner,
             "1 / (rate_inner * integrator.dt) must be a whole number >= 1");
+  // The log writes at most one row per control step.
+  p.require(simulation.log_rate <= controller.rate_inner, "simulation.log_rate", simulation.log_rate,
+            "must be <= controller.rate_inner (" + formatNumber(controller.rate_inner) +
+                " Hz): the log writes at most one row per control step");
 }
 
 PlantParams Config::truth() const {

@@ -163,7 +163,7 @@ void printTable(const std::string& scenario, std::uint64_t seed, const std::vect
 
 int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   namespace fs = std::filesystem;
-  if (req.scenario.empty()) req.scenario = "cut";
+  req.default_scenario = "cut";
   std::uint64_t seed = 0;
   if (const std::string e = cmd_detail::parseSeed(opt.seed_text, seed); !e.empty()) return printErrors({e});
   if (opt.out_given && opt.out.empty())

@@ -119,7 +119,7 @@ void printTable(const std::string& scenario, const std::vector<FaultRow>& rows, 
 
 int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   namespace fs = std::filesystem;
-  if (req.scenario.empty()) req.scenario = "cut";
+  req.default_scenario = "cut";
   if (opt.out_given && opt.out.empty())
     return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for results/faults_SCENARIO)"});
   if (opt.threads_given && (opt.threads < 1 || opt.threads > 256))

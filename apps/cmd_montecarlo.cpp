@@ -134,7 +134,7 @@ void printPercentiles(const char* name, const Percentiles& p) {
 
 int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   namespace fs = std::filesystem;
-  if (req.scenario.empty()) req.scenario = "cut";
+  req.default_scenario = "cut";
   if (opt.runs < 1 || opt.runs > 1000000)
     return printErrors({"error: --runs: key 'runs' = " + std::to_string(opt.runs) +
                         ": must be a whole number in [1, 1000000]"});

@@ -190,7 +190,7 @@ class RenderSink final : public LogSink {
 }  // namespace
 
 int cmdRender(SetupRequest& req, RenderOptions& opt) {
-  if (req.scenario.empty()) req.scenario = "cut";
+  req.default_scenario = "cut";
   std::vector<std::string> errors = checkOptions(opt);
   if (const std::string e = controllerError(opt.controller); !e.empty()) errors.push_back(e);
   Setup s;

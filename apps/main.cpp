@@ -30,7 +30,9 @@ int printErrors(const std::vector<std::string>& errors) {
 }
 
 void addSetupOptions(CLI::App* cmd, SetupRequest& req) {
-  cmd->add_option("--preset", req.preset, "gain preset: default | paper");
+  cmd->add_option("--preset", req.preset, "gain preset: default | paper")->each([&req](const std::string&) {
+    req.preset_given = true;
+  });
   cmd->add_option("--config", req.config_files, "YAML file overriding parameters (repeatable)");
   cmd->add_option("--set", req.sets, "override one parameter: key.path=value (repeatable)");
   cmd->add_option("--sensing", req.sensing,
@@ -44,7 +46,12 @@ int cmdParams(SetupRequest& req) {
   const auto errors = resolveSetup(req, s);
   if (!errors.empty()) return printErrors(errors);
   for (const auto& w : s.warnings) std::cerr << w << "\n";
-  std::cout << "# amfce parameter tree, preset '" << req.preset << "' (units and sources in comments)\n";
+  std::cout << "# amfce parameter tree, preset '" << s.preset << "' (units and sources in comments)\n";
+  // Which scenario's parameter changes the tree holds ("": none); `amfce run --config` checks it.
+  RunRecord rec;
+  rec.scenario = s.scenario_source;
+  rec.preset = s.preset;
+  std::cout << runRecordYaml(rec);
   std::cout << dumpYaml(s.config);
   return 0;
 }
@@ -92,6 +99,7 @@ int cmdList() {
 struct RunOptions {
   std::string controller = "ndo_nftsm";
   std::string engine = "native";
+  bool controller_given = false, engine_given = false, seed_given = false;  // on the command line
   std::string out;
   bool out_given = false;  // --out was on the command line (an empty value is then an error)
   std::string seed_text = "0";
@@ -103,28 +111,45 @@ struct RunOptions {
 };
 
 int cmdRun(SetupRequest& req, RunOptions& opt) {
-  if (req.scenario.empty()) req.scenario = "cut";
+  req.default_scenario = "cut";
   std::vector<std::string> errors;
-  // --seed: a whole number in [0, 2^64 - 1]; CLI11 would wrap "-1" and saturate large values.
-  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, opt.seed); !e.empty()) errors.push_back(e);
   if (opt.out_given && opt.out.empty())
     errors.push_back("error: --out: key 'out' = \"\": must name a directory (omit --out for results/SCENARIO)");
   // --log-rate (applied after the parameter tree, checked below under its own name).
   if (opt.log_rate_given && !(opt.log_rate >= 1.0 && opt.log_rate <= 10000.0))
     errors.push_back("error: --log-rate: key 'log_rate' = " + formatNumber(opt.log_rate) + ": must be in [1, 10000] Hz");
+  Setup s;
+  const auto setup_errors = resolveSetup(req, s);
+  // A --config with a run section (a result set's config.yaml) gives the controller, engine and
+  // seed the command line does not; its errors name the file and the run key.
+  const RunRecord& rec = s.run;
+  // "error: --seed: key 'seed' = ..." becomes "error: FILE: key 'run.seed' = ..." for a value from the file.
+  auto fromFile = [&rec](std::string e, const std::string& key) {
+    const std::size_t at = e.find("key '" + key + "'");
+    return at == std::string::npos ? e : "error: " + rec.source + ": key 'run." + key + "'" + e.substr(at + 6 + key.size());
+  };
+  bool controller_from_file = false, engine_from_file = false, seed_from_file = false;
+  if (rec.present) {
+    if ((controller_from_file = !opt.controller_given && !rec.controller.empty())) opt.controller = rec.controller;
+    if ((engine_from_file = !opt.engine_given && !rec.engine.empty())) opt.engine = rec.engine;
+    if ((seed_from_file = !opt.seed_given && !rec.seed.empty())) opt.seed_text = rec.seed;
+  }
+  // --seed: a whole number in [0, 2^64 - 1]; CLI11 would wrap "-1" and saturate large values.
+  if (std::string e = cmd_detail::parseSeed(opt.seed_text, opt.seed); !e.empty())
+    errors.push_back(seed_from_file ? fromFile(e, "seed") : e);
   std::string controller_names;
   bool controller_known = false;
   for (const auto& n : controllerNames()) {
     controller_names += (controller_names.empty() ? "" : ", ") + n;
     controller_known = controller_known || n == opt.controller;
   }
-  const std::string controller_error =
+  std::string controller_error =
       "error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + controller_names;
+  if (controller_from_file) controller_error = fromFile(controller_error, "controller");
   if (!controller_known) errors.push_back(controller_error);
-  if (const std::string e = checkEngineName(opt.engine); !e.empty()) errors.push_back(e);
-  Setup s;
-  const auto setup_errors = resolveSetup(req, s);
-  errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());
+  if (const std::string e = checkEngineName(opt.engine); !e.empty())
+    errors.push_back(engine_from_file ? fromFile(e, "engine") : e);
+  errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());  // after the flags' own
   if (errors.empty() && opt.log_rate_given) {
     // The same rule as simulation.log_rate's (Config::check): at most one row per control step.
     if (opt.log_rate > s.config.controller.rate_inner)
@@ -161,10 +186,21 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
 
-    RunInfo info{s.scenario.name, opt.controller, req.preset, opt.engine, opt.seed, s.config.plant.sensing.profile};
+    RunInfo info{s.scenario.name, opt.controller, s.preset, opt.engine, opt.seed, s.config.plant.sensing.profile};
+    // config.yaml: how the run was made, then the whole tree; `amfce run --config` of it repeats it.
+    RunRecord made;
+    made.scenario = s.scenario_source;
+    made.preset = s.preset;
+    made.controller = opt.controller;
+    made.engine = opt.engine;
+    made.seed = std::to_string(opt.seed);
     // No partial result set: all three files or none.
     if (const std::string e = writeResultSet(
-            dir, {{"config.yaml", dumpYaml(s.config)}, {"log.csv", log.text()}, {"metrics.json", metricsJson(info, m)}},
+            dir,
+            {{"config.yaml", "# how this run was made: `amfce run --config THIS_FILE` repeats it\n" + runRecordYaml(made) +
+                                 dumpYaml(s.config)},
+             {"log.csv", log.text()},
+             {"metrics.json", metricsJson(info, m)}},
             created);
         !e.empty())
       return printErrors({"error: --out: " + e});
@@ -174,7 +210,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   }
   if (!opt.quiet) {
     std::printf("%-10s %-10s %-8s %-7s %-10s sim %.1f s, wall %.3f s\n", s.scenario.name.c_str(),
-                opt.controller.c_str(), req.preset.c_str(), opt.engine.c_str(), runStatusName(m.status), m.sim_time_s,
+                opt.controller.c_str(), s.preset.c_str(), opt.engine.c_str(), runStatusName(m.status), m.sim_time_s,
                 m.wall_time_s);
     if (!m.reason.empty()) std::printf("  reason: %s\n", m.reason.c_str());
     std::printf("  %-12s %10s %10s %11s %11s\n", "phase", "pos rms m", "pos max m", "att rms deg", "att max deg");
@@ -228,9 +264,13 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "fly a mission and write log.csv, metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
-  run->add_option("--controller", run_opt.controller, "controller (amfce list)");
-  run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)");
-  run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)");
+  run->add_option("--controller", run_opt.controller, "controller (amfce list)")->each([&run_opt](const std::string&) {
+    run_opt.controller_given = true;
+  });
+  run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)")
+      ->each([&run_opt](const std::string&) { run_opt.engine_given = true; });
+  run->add_option("--seed", run_opt.seed_text, "random seed, a whole number >= 0 (recorded; noise sources use it)")
+      ->each([&run_opt](const std::string&) { run_opt.seed_given = true; });
   CLI::Option* out_opt = run->add_option("--out", run_opt.out, "output directory (default results/SCENARIO)");
   run->add_option("--log-rate", run_opt.log_rate, "log rows per second, 1 .. the control rate (default 100)")
       ->each([&run_opt](const std::string&) { run_opt.log_rate_given = true; });
@@ -330,13 +370,13 @@ int main(int argc, char** argv) {
       return cmdRun(run_req, run_opt);
     }
     if (mc->parsed()) {
-      if (mc_req.scenario.empty()) mc_req.scenario = "cut";
+      mc_req.default_scenario = "cut";
       mc_opt.threads_given = mc_threads->count() > 0;
       mc_opt.out_given = mc_out->count() > 0;
       return cmdMonteCarlo(mc_req, mc_opt);
     }
     if (cmp->parsed()) {
-      if (cmp_req.scenario.empty()) cmp_req.scenario = "cut";
+      cmp_req.default_scenario = "cut";
       cmp_opt.out_given = cmp_out->count() > 0;
       return cmdCompare(cmp_req, cmp_opt);
     }

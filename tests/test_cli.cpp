@@ -414,7 +414,7 @@ TEST_F(CliTest, ParamsPaperPresetPrintsTable2AndWarnsOnceForYk2) {
   EXPECT_NE(r.err_lines[0].find("key 'controller.gains.y.k2' = 2.1"), std::string::npos) << r.err_lines[0];
   EXPECT_NE(r.out.find("preset 'paper'"), std::string::npos);
 
-  const YAML::Node doc = YAML::Load(r.out);
+  YAML::Node doc = YAML::Load(r.out);
   const YAML::Node g = doc["controller"]["gains"];
   // Table 2 as printed (a few entries by value) and Table 1's gamma.
   EXPECT_EQ(doc["controller"]["gamma"].as<double>(), 0.72);
@@ -428,6 +428,10 @@ TEST_F(CliTest, ParamsPaperPresetPrintsTable2AndWarnsOnceForYk2) {
   // ... and every gain equal to the library's Table 2.
   amfce::Config printed;
   std::vector<amfce::Problem> problems;
+  ASSERT_TRUE(doc["run"]);  // which scenario the tree is of (none here), and the preset
+  EXPECT_EQ(doc["run"]["scenario"].as<std::string>(), "");
+  EXPECT_EQ(doc["run"]["preset"].as<std::string>(), "paper");
+  doc.remove("run");
   amfce::applyYaml(doc, printed, "params output", problems);
   ASSERT_TRUE(problems.empty()) << amfce::formatProblem(problems.front(), "params output");
   EXPECT_EQ(amfce::dumpYaml(printed.controller.gains), amfce::dumpYaml(amfce::paperGains()));
@@ -532,7 +536,51 @@ TEST_F(CliTest, ScenarioFileRunsLikeTheBuiltin) {
   ASSERT_EQ(a.code, 0) << a.err;
   ASSERT_EQ(b.code, 0) << b.err;
   EXPECT_TRUE(readAll(work_ / "a" / "log.csv") == readAll(work_ / "b" / "log.csv"));
-  EXPECT_EQ(readAll(work_ / "a" / "config.yaml"), readAll(work_ / "b" / "config.yaml"));
+  // The same tree; the run sections differ only in how the scenario was named.
+  std::string ca = readAll(work_ / "a" / "config.yaml"), cb = readAll(work_ / "b" / "config.yaml");
+  const std::string na = "scenario: \"hover\"", nb = "scenario: \"" + file + "\"";
+  ASSERT_NE(ca.find(na), std::string::npos);
+  ASSERT_NE(cb.find(nb), std::string::npos);
+  cb.replace(cb.find(nb), nb.size(), na);
+  EXPECT_EQ(ca, cb);
+}
+
+// A result set's config.yaml records how the run was made (scenario, preset, controller, engine,
+// seed): `run --config DIR/config.yaml` alone flies the same run, log byte for byte; a flag on the
+// command line still wins. A parameter dump of another scenario, or of none, is refused rather
+// than silently replacing the scenario's own parameter changes.
+TEST_F(CliTest, ConfigOfAResultSetRepeatsTheRun) {
+  const RunResult a = amfce({"run", "hover", "--controller", "pid", "--seed", "7", "--out", "a", "--quiet"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  const std::string cfg = (work_ / "a" / "config.yaml").string();
+  const RunResult b = amfce({"run", "--config", cfg, "--out", "b", "--quiet"});
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_TRUE(readAll(work_ / "a" / "log.csv") == readAll(work_ / "b" / "log.csv"));
+  EXPECT_NE(readAll(work_ / "b" / "metrics.json").find("\"controller\": \"pid\""), std::string::npos);
+  const RunResult c = amfce({"run", "--config", cfg, "--controller", "ndo_nftsm", "--out", "c", "--quiet"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_FALSE(readAll(work_ / "a" / "log.csv") == readAll(work_ / "c" / "log.csv"));
+
+  const RunResult p = amfce({"params"});
+  ASSERT_EQ(p.code, 0) << p.err;
+  write("p.yaml", p.out);
+  const RunResult d = amfce({"run", "cut", "--config", "p.yaml", "--out", "d"});
+  EXPECT_EQ(d.code, 2);
+  EXPECT_NE(d.err.find("error: p.yaml: key 'run.scenario' = \"\""), std::string::npos) << d.err;
+  EXPECT_NE(d.err.find("amfce params --scenario cut"), std::string::npos) << d.err;
+  EXPECT_FALSE(std::filesystem::exists(work_ / "d"));
+  const RunResult q = amfce({"params", "--scenario", "hover"});
+  write("q.yaml", q.out);
+  const RunResult e = amfce({"run", "cut", "--config", "q.yaml", "--out", "e"});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.err.find("key 'run.scenario' = \"hover\""), std::string::npos) << e.err;
+  const RunResult f = amfce({"run", "--config", "q.yaml", "--out", "f", "--quiet"});
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_TRUE(readAll(work_ / "f" / "log.csv") == readAll(work_ / "c" / "log.csv"));  // hover, ndo_nftsm, seed 0
+  write("r.yaml", "run:\n  scenario: hover\n  controller: lqr\n");
+  const RunResult g = amfce({"run", "--config", "r.yaml", "--out", "g"});
+  EXPECT_EQ(g.code, 2);
+  EXPECT_NE(g.err.find("error: r.yaml: key 'run.controller' = lqr: must be one of"), std::string::npos) << g.err;
 }
 
 }  // namespace

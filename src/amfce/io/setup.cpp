@@ -82,43 +82,136 @@ std::unique_ptr<Controller> makeController(const std::string& name, const Config
   return nullptr;
 }
 
+std::string runRecordYaml(const RunRecord& r) {
+  std::string s = "run:\n";
+  auto line = [&s](const char* key, const std::string& v, bool always) {
+    if (!v.empty() || always) s += std::string("  ") + key + ": " + param_io_detail::leafYaml(v) + "\n";
+  };
+  line("scenario", r.scenario, true);
+  line("preset", r.preset, false);
+  line("controller", r.controller, false);
+  line("engine", r.engine, false);
+  line("seed", r.seed, false);
+  return s;
+}
+
+namespace {
+
+/// Takes the `run:` section out of a --config file's document into `rec`; problems name `path`.
+void takeRunSection(YAML::Node& doc, const std::string& path, RunRecord& rec, std::vector<std::string>& errors) {
+  if (!doc.IsMap() || !doc["run"]) return;
+  const YAML::Node run = doc["run"];
+  doc.remove("run");
+  if (!run.IsMap()) {
+    errors.push_back("error: " + path + ": key 'run' = " + YAML::Dump(run) + ": must be a map (scenario, preset, controller, engine, seed)");
+    return;
+  }
+  RunRecord r;
+  r.present = true;
+  r.source = path;
+  bool has_scenario = false;
+  for (const auto& kv : run) {
+    const std::string key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    std::string* field = key == "scenario"     ? &r.scenario
+                         : key == "preset"     ? &r.preset
+                         : key == "controller" ? &r.controller
+                         : key == "engine"     ? &r.engine
+                         : key == "seed"       ? &r.seed
+                                               : nullptr;
+    if (!field) {
+      errors.push_back("error: " + path + ": key 'run." + key + "' = " + YAML::Dump(v) +
+                       ": unknown; the run section has scenario, preset, controller, engine, seed");
+      continue;
+    }
+    if (!v.IsScalar() && !v.IsNull()) {
+      errors.push_back("error: " + path + ": key 'run." + key + "' = " + YAML::Dump(v) + ": must be a single value");
+      continue;
+    }
+    *field = v.IsNull() ? "" : v.as<std::string>();
+    has_scenario = has_scenario || key == "scenario";
+  }
+  if (!has_scenario)
+    errors.push_back("error: " + path + ": key 'run.scenario' = (missing): required in a run section (\"\" for the tree of no scenario)");
+  rec = r;
+}
+
+}  // namespace
+
 std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   std::vector<std::string> errors;
   std::vector<Problem> problems;
   Config& cfg = out.config;
   cfg = Config{};
-  if (!applyPreset(req.preset, cfg)) {
+  // The --config files first read whole: a run section (a result set's config.yaml, `amfce params`)
+  // says which scenario's parameter changes the tree holds, and how the run was made.
+  std::vector<YAML::Node> config_docs;
+  for (const std::string& f : req.config_files) {
+    problems.clear();
+    YAML::Node doc = readYamlFile(f, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, f));
+    if (problems.empty()) takeRunSection(doc, f, out.run, errors);
+    config_docs.push_back(doc);
+  }
+  if (!errors.empty()) return errors;
+  std::string scenario_name = req.scenario;
+  if (out.run.present) {
+    const std::string& rs = out.run.scenario;
+    if (!req.scenario.empty() && rs != req.scenario) {
+      errors.push_back("error: " + out.run.source + ": key 'run.scenario' = " + param_io_detail::leafYaml(rs) + ": " +
+                       (rs.empty() ? std::string("the file is the parameter tree of no scenario")
+                                   : "the file's tree holds scenario " + rs + "'s parameter changes") +
+                       "; applied to " + req.scenario + " it would replace " + req.scenario +
+                       "'s own (dump them with `amfce params --scenario " + req.scenario +
+                       "`, or delete the file's run section to apply it as plain overrides)");
+      return errors;
+    }
+    if (req.scenario.empty()) {
+      if (rs.empty() && !req.default_scenario.empty()) {
+        errors.push_back("error: " + out.run.source + ": key 'run.scenario' = \"\": the file is the parameter tree of no " +
+                         "scenario; name the scenario to fly (its own parameter changes would be replaced: dump them " +
+                         "with `amfce params --scenario NAME`), or delete the file's run section");
+        return errors;
+      }
+      scenario_name = rs;
+    }
+  }
+  if (scenario_name.empty() && !(out.run.present && out.run.scenario.empty())) scenario_name = req.default_scenario;
+  out.scenario_source = scenario_name;
+  const std::string preset = !req.preset_given && out.run.present && !out.run.preset.empty() ? out.run.preset : req.preset;
+  out.preset = preset;
+  if (!applyPreset(preset, cfg)) {
     std::string names;
     for (const auto& n : presetNames()) names += (names.empty() ? "" : ", ") + n;
-    errors.push_back("error: --preset: key 'preset' = " + req.preset + ": must be one of: " + names);
+    errors.push_back("error: --preset: key 'preset' = " + preset + ": must be one of: " + names);
     return errors;
   }
   const ChannelSet preset_gains = cfg.controller.gains;
 
-  if (!req.scenario.empty()) {
-    if (builtinScenario(req.scenario, out.scenario)) {
+  if (!scenario_name.empty()) {
+    if (builtinScenario(scenario_name, out.scenario)) {
       out.scenario.configure(cfg);
-    } else if (std::filesystem::exists(req.scenario) || req.scenario.find('/') != std::string::npos ||
-               req.scenario.find(".yaml") != std::string::npos || req.scenario.find(".yml") != std::string::npos) {
+    } else if (std::filesystem::exists(scenario_name) || scenario_name.find('/') != std::string::npos ||
+               scenario_name.find(".yaml") != std::string::npos || scenario_name.find(".yml") != std::string::npos) {
       ScenarioFile sf;
-      loadScenarioFile(req.scenario, sf, problems);
-      if (problems.empty() && sf.params && !sf.params.IsNull()) applyYaml(sf.params, cfg, req.scenario + ": params", problems);
-      for (const Problem& p : problems) errors.push_back(formatProblem(p, req.scenario));
+      loadScenarioFile(scenario_name, sf, problems);
+      if (problems.empty() && sf.params && !sf.params.IsNull()) applyYaml(sf.params, cfg, scenario_name + ": params", problems);
+      for (const Problem& p : problems) errors.push_back(formatProblem(p, scenario_name));
       if (!errors.empty()) return errors;
       out.scenario = sf.scenario;
-      if (out.scenario.name.empty()) out.scenario.name = std::filesystem::path(req.scenario).stem().string();
+      if (out.scenario.name.empty()) out.scenario.name = std::filesystem::path(scenario_name).stem().string();
     } else {
       std::string names;
       for (const auto& n : builtinScenarioNames()) names += (names.empty() ? "" : ", ") + n;
-      errors.push_back("error: scenario: key 'scenario' = " + req.scenario + ": must be a built-in (" + names +
+      errors.push_back("error: scenario: key 'scenario' = " + scenario_name + ": must be a built-in (" + names +
                        ") or an existing YAML file");
       return errors;
     }
   }
-  for (const std::string& f : req.config_files) {
+  for (std::size_t i = 0; i < req.config_files.size(); ++i) {
     problems.clear();
-    loadYamlFile(f, cfg, problems);
-    for (const Problem& p : problems) errors.push_back(formatProblem(p, f));
+    applyYaml(config_docs[i], cfg, req.config_files[i], problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, req.config_files[i]));
   }
   if (!req.sensing.empty()) {
     SensingProfile kind{};
@@ -141,7 +234,7 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   // NFTSM conditions (errata N3): warnings for the unchanged paper preset, errors otherwise.
   const std::vector<Problem> gv =
       gainConditionViolations(cfg.controller.gains, "controller.gains.", 1.0 / cfg.controller.rate_inner);
-  const bool paper_as_printed = req.preset == "paper" && sameGains(cfg.controller.gains, preset_gains);
+  const bool paper_as_printed = preset == "paper" && sameGains(cfg.controller.gains, preset_gains);
   for (const Problem& p : gv) {
     std::string line = formatProblem(p, "gains");
     if (paper_as_printed || req.allow_unsafe_gains) {

@@ -14,17 +14,33 @@
 namespace amfce {
 
 struct SetupRequest {
-  std::string scenario;  // built-in name or a YAML file; empty: no scenario (params)
+  std::string scenario;  // built-in name or a YAML file; empty: no scenario (params), or default_scenario
+  std::string default_scenario;  // the command's scenario when neither the command line nor a --config's run.scenario names one
   std::string preset = "default";
+  bool preset_given = false;     // --preset was on the command line (else a --config's run.preset applies)
   std::vector<std::string> config_files;
   std::vector<std::string> sets;
   std::string sensing;  // --sensing: ideal | rtk | mocap (sensing.profile, before --set); empty: as configured
   bool allow_unsafe_gains = false;
 };
 
+/// The `run:` section of a result set's config.yaml (or of `amfce params`): how the run was made,
+/// so that `amfce run --config DIR/config.yaml` alone repeats it. Values are the text written.
+struct RunRecord {
+  bool present = false;
+  std::string source;  // the --config file it came from
+  std::string scenario, preset, controller, engine, seed;
+};
+
+/// The run section's YAML ("run:" and one indented line per non-empty value).
+std::string runRecordYaml(const RunRecord& r);
+
 struct Setup {
   Config config;
   Scenario scenario;
+  std::string scenario_source;  // the scenario as named (built-in name or file path); empty: none
+  std::string preset;           // the preset applied (--preset, else a --config's run.preset)
+  RunRecord run;                // the last --config file's run section, if any
   std::vector<std::string> warnings;  // one line each
 };
 

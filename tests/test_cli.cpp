@@ -143,6 +143,12 @@ std::vector<BadCase> badCases() {
       {"cfg_beyond_double", F{{"c.yaml", "vehicle:\n  mass: 1e400\n"}}, run_cfg,
        {"key 'vehicle.mass' = 1e400", "range of a double"}},
       // Scenario files.
+      {"scn_start_underground",
+       F{{"bad.yaml", "start:\n  position: [0, 0, 10]\nmission:\n  - {type: takeoff, altitude: 2, duration: 6}\n"}},
+       run_bad, {"error: bad.yaml: key 'start.position' = [0.0, 0.0, 10.0]", "on or above the ground: z <= -0.35 m"}},
+      {"scn_start_outside_the_flight_volume",
+       F{{"bad.yaml", "start:\n  position: [600, 0, -1]\nmission:\n  - {type: hold, duration: 1}\n"}}, run_bad,
+       {"key 'start.position' = [600.0, 0.0, -1.0]", "inside the flight volume, |p| < 500.0 m"}},
       {"scn_unknown_segment_type", F{{"bad.yaml", "mission:\n  - {type: hovr, duration: 1}\n"}}, run_bad,
        {"error: bad.yaml: key 'mission[0].type' = hovr", "did you mean 'hold'?"}},
       {"scn_unknown_segment_key", F{{"bad.yaml", "mission:\n  - {type: hold, duraton: 1}\n"}}, run_bad,

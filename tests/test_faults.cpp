@@ -646,6 +646,38 @@ TEST(EndConditions, EachEndsTheRunWithItsStatusAndReason) {
   EXPECT_LT(tilt.sim_time_s, 12.0);
 }
 
+// A mission is completed only where it is meant to end: a take-off to 30 m with a 0.01 s landing
+// ends with the vehicle far up, which is a failure naming the distance; the same mission with a
+// landing long enough for the height completes on the ground.
+TEST(EndConditions, MissionEndingAwayFromItsEndPointFails) {
+  auto fly = [](double land_duration) {
+    SetupRequest req;
+    req.scenario = "hover";
+    amfce::Setup s;
+    EXPECT_TRUE(resolveSetup(req, s).empty());
+    MissionSpec m = s.scenario.mission;
+    m.segments.clear();
+    Segment up;
+    up.type = SegmentType::Takeoff;
+    up.altitude = 30.0;
+    up.duration = 15.0;
+    Segment down;
+    down.type = SegmentType::Land;
+    down.duration = land_duration;
+    m.segments = {up, down};
+    auto ctl = makeController("ndo_nftsm", s.config);
+    const PlantParams truth = s.config.truth();
+    std::string error;
+    Simulation sim(s.config, truth, m, *ctl, makeEngine("native", truth, error));
+    return sim.run();
+  };
+  const RunMetrics short_landing = fly(0.01);
+  EXPECT_EQ(short_landing.status, RunStatus::Failed);
+  EXPECT_NE(short_landing.reason.find("m from its end point"), std::string::npos) << short_landing.reason;
+  const RunMetrics landed = fly(20.0);
+  EXPECT_EQ(landed.status, RunStatus::Completed) << landed.reason;
+}
+
 // --- soak -----------------------------------------------------------------------------------------------
 
 /// The Monte Carlo 1-cos gust, repeated every `period` s.

@@ -230,6 +230,21 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   validate(cfg, problems);
   for (const Problem& p : problems) errors.push_back(formatProblem(p, "config"));
   if (!errors.empty()) return errors;
+  // The start: on or above the ground (the gear's bottom at z <= 0, E down) and inside the flight
+  // volume; a start underground was thrown out by the ground spring at 100 m/s.
+  const Vec3& p0 = out.scenario.mission.start_position;
+  const std::string where = scenario_name.empty() ? "scenario" : scenario_name;
+  auto vec = [](const Vec3& v) {
+    return "[" + formatNumber(v.x()) + ", " + formatNumber(v.y()) + ", " + formatNumber(v.z()) + "]";
+  };
+  const double z_floor = -cfg.plant.vehicle.gear_half_extent.z();
+  if (cfg.plant.ground.enabled && p0.z() > z_floor + 1e-6)
+    errors.push_back("error: " + where + ": key 'start.position' = " + vec(p0) + ": must be on or above the ground: z <= " +
+                     formatNumber(z_floor) + " m (E is z down; the gear, vehicle.gear_half_extent, on the ground)");
+  if (p0.norm() >= cfg.simulation.flight_radius)
+    errors.push_back("error: " + where + ": key 'start.position' = " + vec(p0) + ": must be inside the flight volume, |p| < " +
+                     formatNumber(cfg.simulation.flight_radius) + " m (simulation.flight_radius)");
+  if (!errors.empty()) return errors;
 
   // NFTSM conditions (errata N3): warnings for the unchanged paper preset, errors otherwise.
   const std::vector<Problem> gv =

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "amfce/model/airframe.hpp"
@@ -23,6 +24,19 @@ double timeLimit(const Config& cfg, const Mission& mission) {
 [[gnu::cold, gnu::noinline]] void endMissionFailed(RunEnd& end, const char* reason) {
   end.status = RunStatus::Failed;
   end.reason = reason;
+}
+
+// A mission is completed only where it is meant to end: at its last reference point (on the
+// ground after a landing, at the last waypoint otherwise), within this distance (m). A landing too
+// short for its height, or a last waypoint the vehicle never reached, ends as failed.
+constexpr double kEndTolerance = 0.25;  // m
+
+[[gnu::cold, gnu::noinline]] void endAwayFromTheEnd(RunEnd& end, double off_m, double t) {
+  end.status = RunStatus::Failed;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "the mission ended at t = %.3f s with the vehicle %.3f m from its end point (the last "
+                "reference; more than %.2f m)", t, off_m, kEndTolerance);
+  end.reason = buf;
 }
 
 [[gnu::cold, gnu::noinline]] void endStopped(RunEnd& end, double t) {
@@ -191,7 +205,11 @@ bool Simulation::advance() {
   const MissionOutput& mo = mission_.update(t, sensors);
   if (mo.rebase_detector) detector_.rebase(t);
   if (mo.done) {
-    if (mo.failed) endMissionFailed(end_state_, mo.reason);
+    if (mo.failed) {
+      endMissionFailed(end_state_, mo.reason);
+    } else if (const double off = (truth.p_EB_E - mo.ref.p_E).norm(); off > kEndTolerance) {
+      endAwayFromTheEnd(end_state_, off, t);
+    }
     return stop();
   }
   controller_.setMode(mo.mode);

@@ -1,5 +1,7 @@
 #include "amfce/model/params.hpp"
 
+#include <cstdio>
+
 #include <Eigen/Eigenvalues>
 
 namespace amfce {
@@ -36,10 +38,17 @@ void PlantParams::check(ProblemList& p) const {
   saw.check(p, "saw.");
   contact.check(p, "contact.");
   sensing.check(p, "sensing.");
-  // Hover must be possible: 4 C_T w_max^2 > m g.
-  const double max_lift = 4.0 * rotors.thrust_coefficient * rotors.speed_max * rotors.speed_max;
-  p.require(max_lift > vehicle.mass * environment.gravity, "rotors.speed_max", rotors.speed_max,
-            "4 C_T speed_max^2 must exceed m g (the vehicle must be able to hover)");
+  // Hover must be possible: 4 C_T w_max^2 > m g. Named as the mass (the key a user changes), with
+  // the limit the rotors give.
+  const double max_lift = 4.0 * rotors.thrust_coefficient * rotors.speed_max * rotors.speed_max;  // N
+  if (!(max_lift > vehicle.mass * environment.gravity)) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "must be below what the main rotors lift at full speed, 4 rotors.thrust_coefficient "
+                  "rotors.speed_max^2 / environment.gravity = %.4g kg (the vehicle must be able to hover)",
+                  max_lift / environment.gravity);
+    p.require(false, "vehicle.mass", vehicle.mass, buf);
+  }
 }
 
 }  // namespace amfce

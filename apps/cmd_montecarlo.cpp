@@ -91,30 +91,40 @@ std::string parseControllerList(const std::vector<std::string>& given_opts, cons
 namespace {
 
 std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT handler needs a lock-free flag");
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free number");
 
-extern "C" void onSigint(int) { g_stop.store(true); }
+extern "C" void onStopSignal(int sig) {
+  g_signal.store(sig);
+  g_stop.store(true);
+}
 
-/// SIGINT sets g_stop while alive; a second Ctrl-C ends the process (SA_RESETHAND).
-class SigintGuard {
+/// SIGINT and SIGTERM alike set g_stop while alive: the runs in flight finish, the finished ones
+/// are written (marked interrupted), and the exit code is 128 + the signal (130, 143). A second
+/// signal of the same kind ends the process at once (SA_RESETHAND).
+class StopSignalGuard {
  public:
-  SigintGuard() {
+  StopSignalGuard() {
     g_stop.store(false);
+    g_signal.store(0);
     struct sigaction sa {};
-    sa.sa_handler = onSigint;
+    sa.sa_handler = onStopSignal;
     sigemptyset(&sa.sa_mask);
     sa.sa_flags = SA_RESETHAND;
-    installed_ = sigaction(SIGINT, &sa, &old_) == 0;
+    int_ok_ = sigaction(SIGINT, &sa, &old_int_) == 0;
+    term_ok_ = sigaction(SIGTERM, &sa, &old_term_) == 0;
   }
-  ~SigintGuard() {
-    if (installed_) sigaction(SIGINT, &old_, nullptr);
+  ~StopSignalGuard() {
+    if (int_ok_) sigaction(SIGINT, &old_int_, nullptr);
+    if (term_ok_) sigaction(SIGTERM, &old_term_, nullptr);
   }
-  SigintGuard(const SigintGuard&) = delete;
-  SigintGuard& operator=(const SigintGuard&) = delete;
+  StopSignalGuard(const StopSignalGuard&) = delete;
+  StopSignalGuard& operator=(const StopSignalGuard&) = delete;
 
  private:
-  struct sigaction old_ {};
-  bool installed_ = false;
+  struct sigaction old_int_ {}, old_term_ {};
+  bool int_ok_ = false, term_ok_ = false;
 };
 
 int printErrors(const std::vector<std::string>& errors) {
@@ -185,7 +195,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
 
   MonteCarloResult r;
   {
-    SigintGuard guard;
+    StopSignalGuard guard;
     r = runMonteCarlo(s.config, s.scenario, opt.controller, makeController, ranges, static_cast<long>(opt.runs),
                       static_cast<int>(threads), seed, progress, &g_stop, engineFactory(opt.engine));
   }
@@ -218,7 +228,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
     if (S.cuts) printPercentiles("cut peak rotor speed / limit", S.cut_rotor_speed_ratio);
     std::printf("  results in %s/\n", dir.c_str());
   }
-  return r.summary.interrupted ? 130 : 0;
+  return r.summary.interrupted ? 128 + (g_signal.load() != 0 ? g_signal.load() : SIGINT) : 0;
 }
 
 }  // namespace amfce

@@ -590,3 +590,30 @@ TEST_F(CliTest, ConfigOfAResultSetRepeatsTheRun) {
 }
 
 }  // namespace
+
+namespace {
+
+// SIGTERM (a job scheduler's stop, `kill`) behaves as SIGINT (Ctrl-C) in a Monte Carlo campaign:
+// the runs in flight finish, the finished ones are written with the summary marked interrupted,
+// and the exit code is 128 + the signal. The test signals only the process it started, by its id.
+TEST_F(CliTest, MonteCarloStopsCleanlyOnSigtermAndSigint) {
+  for (const auto& [sig, code] : {std::pair<const char*, int>{"TERM", 143}, {"INT", 130}}) {
+    const std::string out = std::string("mc_") + sig;
+    const std::string cmd = "cd " + quote(work_.string()) + " && { " + quote(AMFCE_BINARY) +
+                            " montecarlo short.yaml --runs 100000 --threads 2 --quiet --out " + out +
+                            " < /dev/null > /dev/null 2> " + quote((cap_ / "stderr").string()) +
+                            " & pid=$!; sleep 2; kill -" + sig + " $pid; wait $pid; exit $?; }";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), code) << sig;  // (the shell's 128 + signal too if it killed it:
+    const std::string summary = readAll(work_ / out / "summary.json");
+    // the summary, written only by the handled stop, tells them apart)
+    EXPECT_NE(summary.find("\"interrupted\": true"), std::string::npos) << sig << "\n" << summary;
+    const std::vector<std::string> rows = lines(readAll(work_ / out / "runs.csv"));
+    EXPECT_GE(rows.size(), 1u) << sig;            // the header and the runs finished in 2 s
+    EXPECT_LT(rows.size(), 100001u) << sig;
+    EXPECT_NE(readAll(cap_ / "stderr").find("interrupted: "), std::string::npos) << sig;
+  }
+}
+
+}  // namespace

@@ -180,7 +180,8 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
     return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/compare_" + s.scenario.name : opt.out;
   const std::string created = firstMissingDir(dir);
-  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  OutputLock out_lock;  // held until the results are written: a second writer is refused
+  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   const double duration = expectedMissionDuration(s.config, s.scenario.mission);

@@ -133,7 +133,8 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
     return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/faults_" + s.scenario.name : opt.out;
   const std::string created = firstMissingDir(dir);
-  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  OutputLock out_lock;  // held until the results are written: a second writer is refused
+  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   const bool cuts = missionCuts(s.config, s.scenario.mission);

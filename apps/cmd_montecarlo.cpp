@@ -174,7 +174,8 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   }
   const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
   const std::string created = firstMissingDir(dir);
-  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  OutputLock out_lock;  // held until the results are written: a second writer is refused
+  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;

@@ -227,7 +227,8 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
 
   const std::string dir = opt.out;
   const fs::path created = firstMissingDir(dir);
-  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return fail({"error: --out: " + e});
+  OutputLock out_lock;  // held until the results are written: a second writer is refused
+  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return fail({"error: --out: " + e});
   const fs::path stage = fs::path(dir) / (".render-partial." + std::to_string(::getpid()));
   const std::string strip_tmp = opt.strip + ".tmp." + std::to_string(::getpid());
   auto cleanUp = [&] {

@@ -163,7 +163,8 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   const std::string dir = opt.out.empty() ? "results/" + s.scenario.name : opt.out;
   namespace fs = std::filesystem;
   const std::string created = firstMissingDir(dir);  // removed again if the run cannot write its results
-  if (const std::string e = prepareOutputDir(dir, opt.force); !e.empty()) return printErrors({"error: --out: " + e});
+  OutputLock out_lock;  // held until the results are written: a second writer is refused
+  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
   auto cleanUp = [&] {  // before any result is written: only the directories this run made
     std::error_code ec;
     if (!created.empty()) fs::remove_all(created, ec);

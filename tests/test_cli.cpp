@@ -617,3 +617,30 @@ TEST_F(CliTest, MonteCarloStopsCleanlyOnSigtermAndSigint) {
 }
 
 }  // namespace
+
+namespace {
+
+// Two writers into one output directory: the first holds a lock on it until its results are
+// written, so a second `run --force` started meanwhile is refused (exit 2, one line) instead of
+// mixing its files with the first's; the first (a long campaign, then stopped by the test with
+// SIGINT, exit 130) still writes its set.
+TEST_F(CliTest, SecondWriterIntoTheSameDirectoryIsRefused) {
+  const std::string cmd = "cd " + quote(work_.string()) + " && { " + quote(AMFCE_BINARY) +
+                          " montecarlo short.yaml --runs 100000 --threads 2 --quiet --out same < /dev/null > /dev/null 2>&1" +
+                          " & pid=$!; sleep 2; " + quote(AMFCE_BINARY) + " run short.yaml --out same --force --quiet" +
+                          " < /dev/null > /dev/null 2> " + quote((cap_ / "stderr").string()) +
+                          "; second=$?; kill -INT $pid; wait $pid; first=$?; exit $((second * 100 + first - 128)); }";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status) / 100, 2) << "the second writer";
+  EXPECT_EQ(WEXITSTATUS(status) % 100, 2) << "the first writer: 130, SIGINT";
+  const std::string err = readAll(cap_ / "stderr");
+  EXPECT_NE(err.find("error: --out: output directory 'same' is being written by another amfce process"), std::string::npos)
+      << err;
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  EXPECT_TRUE(fs::exists(work_ / "same" / "summary.json"));
+  EXPECT_TRUE(fs::exists(work_ / "same" / "runs.csv"));
+  EXPECT_FALSE(fs::exists(work_ / "same" / "log.csv"));  // nothing of the refused run
+}
+
+}  // namespace

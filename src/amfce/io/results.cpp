@@ -1,6 +1,8 @@
 #include "amfce/io/results.hpp"
 #include "amfce/core/text.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -162,12 +164,34 @@ std::string writeResultSet(const std::string& dir, const std::vector<std::pair<s
   return "";
 }
 
-std::string prepareOutputDir(const std::string& dir, bool force) {
+OutputLock::~OutputLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+}
+
+std::string OutputLock::acquire(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return "cannot open output directory '" + dir + "': " + std::strerror(errno);
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err == EWOULDBLOCK)
+      return "output directory '" + dir + "' is being written by another amfce process (wait for it, or choose another --out)";
+    return "cannot lock output directory '" + dir + "': " + std::strerror(err);
+  }
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = fd;
+  return "";
+}
+
+std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* lock) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::path created;  // the top-most directory this call creates (removed again on failure)
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec)) return "output path '" + dir + "' exists and is not a directory";
+    // Locked before the emptiness check: two writers starting together see it empty at once.
+    if (lock != nullptr)
+      if (std::string e = lock->acquire(dir); !e.empty()) return e;
     if (!force && !fs::is_empty(dir, ec))
       return "output directory '" + dir + "' is not empty (use --force to overwrite)";
   } else {
@@ -183,6 +207,9 @@ std::string prepareOutputDir(const std::string& dir, bool force) {
       if (!created.empty()) fs::remove_all(created, ec);  // a partly created chain
       return "cannot create output directory '" + dir + "': " + reason;
     }
+    // Not removed on a refusal here: a writer that started at the same time may have made it.
+    if (lock != nullptr)
+      if (std::string e = lock->acquire(dir); !e.empty()) return e;
   }
   // Writable?
   const std::string probe = (fs::path(dir) / (".write-test." + std::to_string(::getpid()))).string();

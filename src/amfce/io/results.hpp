@@ -44,8 +44,23 @@ std::string firstMissingDir(const std::string& dir);
 std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
                            const std::string& created);
 
-/// Prepares an output directory: creates it; refuses a non-empty one unless `force`.
-/// Returns an empty string on success, else a one-line reason.
-std::string prepareOutputDir(const std::string& dir, bool force);
+/// An exclusive lock (flock) on an output directory, held while the object lives: a second
+/// amfce process writing into the same directory is refused instead of mixing its files in.
+class OutputLock {
+ public:
+  OutputLock() = default;
+  ~OutputLock();
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+  /// Locks `dir` (an existing directory); an empty string on success, else a one-line reason.
+  std::string acquire(const std::string& dir);
+
+ private:
+  int fd_ = -1;
+};
+
+/// Prepares an output directory: creates it, locks it into `lock` (when given) and refuses a
+/// non-empty one unless `force`. Returns an empty string on success, else a one-line reason.
+std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* lock = nullptr);
 
 }  // namespace amfce

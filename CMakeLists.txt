@@ -72,6 +72,14 @@ endif()
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
 add_executable(amfce ${app_srcs})
 target_link_libraries(amfce PRIVATE amfce_io ${amfce_viz} CLI11::CLI11)
+# `amfce --version` and the header of a run's config.yaml: the project version and the commit the
+# build was configured from (`git describe`; "unknown" outside a git checkout).
+execute_process(COMMAND git describe --always --dirty --abbrev=12 WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE AMFCE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE git_rc)
+if(NOT git_rc EQUAL 0 OR AMFCE_GIT_COMMIT STREQUAL "")
+  set(AMFCE_GIT_COMMIT "unknown")
+endif()
+target_compile_definitions(amfce PRIVATE AMFCE_VERSION="${PROJECT_VERSION}" AMFCE_COMMIT="${AMFCE_GIT_COMMIT}")
 
 if(AMFCE_BUILD_TESTS)
   enable_testing()

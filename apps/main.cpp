@@ -198,8 +198,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     // No partial result set: all three files or none.
     if (const std::string e = writeResultSet(
             dir,
-            {{"config.yaml", "# how this run was made: `amfce run --config THIS_FILE` repeats it\n" + runRecordYaml(made) +
-                                 dumpYaml(s.config)},
+            {{"config.yaml", std::string("# amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT +
+                                 "); how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
+                                 runRecordYaml(made) + dumpYaml(s.config)},
              {"log.csv", log.text()},
              {"metrics.json", metricsJson(info, m)}},
             created);
@@ -247,6 +248,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
 
 int main(int argc, char** argv) {
   CLI::App app{"amfce: simulator and controllers of the aerial manipulator with front cutting effector"};
+  app.set_version_flag("--version", std::string("amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT + ")");
   app.require_subcommand(1);
   SetupRequest params_req, run_req;
   RunOptions run_opt;
@@ -298,7 +300,8 @@ int main(int argc, char** argv) {
   CLI::App* cmp = app.add_subcommand("compare", "every controller on identical disturbances");
   cmp->add_option("scenario", cmp_req.scenario, "built-in scenario or YAML file (default cut)");
   addSetupOptions(cmp, cmp_req);
-  cmp->add_option("--controllers", cmp_opt.controllers, "comma-separated controllers (default: all)")->delimiter(',');
+  cmp->add_option("--controller,--controllers", cmp_opt.controllers, "comma-separated controllers (default: all)")
+      ->delimiter(',');
   cmp->add_option("--engine", cmp_opt.engine, "physics engine: native (default) | mujoco");
   cmp->add_option("--seed", cmp_opt.seed_text, "seed of the sampled truth, gust and noise (default 0)");
   CLI::Option* cmp_out = cmp->add_option("--out", cmp_opt.out, "output directory");
@@ -358,6 +361,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion&) {
+    std::cout << app.version() << "\n";
+    return 0;
   } catch (const CLI::ParseError& e) {
     std::cerr << "error: command line: " << e.what() << "\n";
     return 2;

@@ -644,3 +644,58 @@ TEST_F(CliTest, SecondWriterIntoTheSameDirectoryIsRefused) {
 }
 
 }  // namespace
+
+namespace {
+
+// tools/plot_results.py on Debian's interpreter: a directory without log.csv, and an interpreter
+// without numpy (-S: no site packages), each give one line and exit 2, not a traceback.
+TEST_F(CliTest, PlotScriptFailsWithOneLine) {
+  const std::string script = quote(std::string(AMFCE_SOURCE_DIR) + "/tools/plot_results.py");
+  auto runPy = [&](const std::string& flags) {
+    const std::string cmd = "cd " + quote(work_.string()) + " && /usr/bin/python3 " + flags + " " + script +
+                            " . < /dev/null > /dev/null 2> " + quote((cap_ / "stderr").string());
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  EXPECT_EQ(runPy("-S"), 2);
+  std::string err = readAll(cap_ / "stderr");
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  EXPECT_NE(err.find("lacks numpy"), std::string::npos) << err;
+  EXPECT_EQ(runPy(""), 2);  // the work directory has no log.csv
+  err = readAll(cap_ / "stderr");
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  EXPECT_NE(err.find("log.csv"), std::string::npos) << err;
+}
+
+}  // namespace
+
+namespace {
+
+// `compare` takes --controller as `faults` does (and --controllers): one controller, one row.
+TEST_F(CliTest, CompareTakesControllerAsFaultsDoes) {
+  const RunResult r = amfce({"compare", "short.yaml", "--controller", "pid", "--out", "cmp", "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> rows = lines(readAll(work_ / "cmp" / "compare.csv"));
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].rfind("pid,", 0), 0u) << rows[1];
+}
+
+}  // namespace
+
+namespace {
+
+// `amfce --version` names the version and the commit the build was configured from; a run's
+// config.yaml opens with the same.
+TEST_F(CliTest, VersionNamesTheCommitAndTheConfigRecordsIt) {
+  const RunResult v = amfce({"--version"});
+  EXPECT_EQ(v.code, 0) << v.err;
+  EXPECT_EQ(v.err, "");
+  ASSERT_EQ(v.out.rfind("amfce ", 0), 0u) << v.out;
+  EXPECT_NE(v.out.find(" (commit "), std::string::npos) << v.out;
+  const RunResult r = amfce({"run", "short.yaml", "--out", "r", "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string first = lines(readAll(work_ / "r" / "config.yaml")).at(0);
+  EXPECT_EQ(first.rfind("# " + v.out.substr(0, v.out.find('\n')) + ";", 0), 0u) << first;
+}
+
+}  // namespace

@@ -29,13 +29,18 @@ import os
 import sys
 import warnings
 
-import numpy as np
-import matplotlib
+try:
+    import numpy as np
+    import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle, Patch  # noqa: E402
-from mpl_toolkits.mplot3d import Axes3D  # noqa: E402,F401  (registers the 3-D projection)
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: E402
+    from matplotlib.patches import Circle, Patch  # noqa: E402
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: E402,F401  (registers the 3-D projection)
+except ImportError as e:  # one line and exit 2, not a traceback (docs: tools/README.md)
+    print("plot_results: this Python (%s) lacks %s; run it with /usr/bin/python3 (Debian: apt-get install "
+          "python3-numpy python3-matplotlib)" % (sys.executable, e.name or str(e)), file=sys.stderr)
+    sys.exit(2)
 
 PROG = "plot_results"
 DEG = 180.0 / math.pi

@@ -110,6 +110,9 @@ struct RunOptions {
   bool quiet = false;
 };
 
+/// "amfce VERSION (commit C)": `--version`, and the first line of a run's config.yaml.
+std::string versionLine() { return std::string("amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT + ")"; }
+
 int cmdRun(SetupRequest& req, RunOptions& opt) {
   req.default_scenario = "cut";
   std::vector<std::string> errors;
@@ -198,8 +201,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     // No partial result set: all three files or none.
     if (const std::string e = writeResultSet(
             dir,
-            {{"config.yaml", std::string("# amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT +
-                                 "); how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
+            {{"config.yaml", "# " + versionLine() + "; how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
                                  runRecordYaml(made) + dumpYaml(s.config)},
              {"log.csv", log.text()},
              {"metrics.json", metricsJson(info, m)}},
@@ -248,7 +250,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
 
 int main(int argc, char** argv) {
   CLI::App app{"amfce: simulator and controllers of the aerial manipulator with front cutting effector"};
-  app.set_version_flag("--version", std::string("amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT + ")");
+  app.set_version_flag("--version", versionLine());
   app.require_subcommand(1);
   SetupRequest params_req, run_req;
   RunOptions run_opt;
@@ -377,13 +379,11 @@ int main(int argc, char** argv) {
       return cmdRun(run_req, run_opt);
     }
     if (mc->parsed()) {
-      mc_req.default_scenario = "cut";
       mc_opt.threads_given = mc_threads->count() > 0;
       mc_opt.out_given = mc_out->count() > 0;
       return cmdMonteCarlo(mc_req, mc_opt);
     }
     if (cmp->parsed()) {
-      cmp_req.default_scenario = "cut";
       cmp_opt.out_given = cmp_out->count() > 0;
       return cmdCompare(cmp_req, cmp_opt);
     }

@@ -176,7 +176,7 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
       scenario_name = rs;
     }
   }
-  if (scenario_name.empty() && !(out.run.present && out.run.scenario.empty())) scenario_name = req.default_scenario;
+  if (scenario_name.empty()) scenario_name = req.default_scenario;  // (a run section's "" with a default refused above)
   out.scenario_source = scenario_name;
   const std::string preset = !req.preset_given && out.run.present && !out.run.preset.empty() ? out.run.preset : req.preset;
   out.preset = preset;
@@ -234,15 +234,13 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   // volume; a start underground was thrown out by the ground spring at 100 m/s.
   const Vec3& p0 = out.scenario.mission.start_position;
   const std::string where = scenario_name.empty() ? "scenario" : scenario_name;
-  auto vec = [](const Vec3& v) {
-    return "[" + formatNumber(v.x()) + ", " + formatNumber(v.y()) + ", " + formatNumber(v.z()) + "]";
-  };
+  const std::string p0_text = param_io_detail::leafYaml(p0);
   const double z_floor = -cfg.plant.vehicle.gear_half_extent.z();
   if (cfg.plant.ground.enabled && p0.z() > z_floor + 1e-6)
-    errors.push_back("error: " + where + ": key 'start.position' = " + vec(p0) + ": must be on or above the ground: z <= " +
+    errors.push_back("error: " + where + ": key 'start.position' = " + p0_text + ": must be on or above the ground: z <= " +
                      formatNumber(z_floor) + " m (E is z down; the gear, vehicle.gear_half_extent, on the ground)");
   if (p0.norm() >= cfg.simulation.flight_radius)
-    errors.push_back("error: " + where + ": key 'start.position' = " + vec(p0) + ": must be inside the flight volume, |p| < " +
+    errors.push_back("error: " + where + ": key 'start.position' = " + p0_text + ": must be inside the flight volume, |p| < " +
                      formatNumber(cfg.simulation.flight_radius) + " m (simulation.flight_radius)");
   if (!errors.empty()) return errors;
 

@@ -150,11 +150,11 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
   const Vec3 att_err(wrapAngleFast(e1.phi - co.att_ref.phi), wrapAngleFast(e1.theta - co.att_ref.theta),
                      wrapAngleFast(e1.psi - co.att_ref.psi));
   const double att_deg = att_err.norm() * kDegPerRad;
+  const RotorVec r = s.truth.w.cwiseQuotient(speed_max_);  // -, each rotor's speed over its limit
   if (mo.phase != MissionPhase::Takeoff && mo.phase != MissionPhase::Landing) {
     overall_.add(pos_err, att_deg);
     ++airborne_;
     if (co.allocation.saturated) ++saturated_;
-    const RotorVec r = s.truth.w.cwiseQuotient(speed_max_);  // the same divisions, packed
     double eff = 0.0;
     for (int k = 0; k < kRotors; ++k) eff += r[k] * r[k];
     effort2_ += (eff / kRotors) * (eff / kRotors);
@@ -168,13 +168,10 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
       free_flight_.add(pos_err, att_deg);
       if (recovery_band_ < 0.0) free_flight_err_.add(pos_err);
       break;
-    case MissionPhase::Cutting: {
+    case MissionPhase::Cutting:
       cutting_.add(pos_err, att_deg);
-      double r_max = cut_speed_ratio_;
-      for (int k = 0; k < kRotors; ++k) r_max = std::max(r_max, s.truth.w[k] / speed_max_[k]);
-      cut_speed_ratio_ = r_max;
+      cut_speed_ratio_ = std::max(cut_speed_ratio_, r.maxCoeff());
       break;
-    }
     case MissionPhase::Recovery: recovery_.add(pos_err, att_deg); break;
     default: break;
   }

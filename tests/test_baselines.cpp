@@ -243,7 +243,8 @@ TEST(ControllerContract, FiniteOutputsWithinRotorLimits) {
 
 // Contract, bumpless mode switches: at the hover trim (the vehicle at rest on its reference, as
 // it is at contact and release), the rotor command changes between the step before and the
-// step after setMode by less than X on every rotor, into and out of cutting. The state is held
+// step after setMode by less than X on every rotor, into and out of cutting, except the ducts out
+// of cutting, which drop the feed force at once and command their free-flight trim. The state is held
 // fixed, as if the kerf held it: the release comes 50 ms after the contact, before an observer
 // or integrator has learnt the reaction force a frozen state implies (ndo_nftsm drops its
 // contact estimates at release by design, docs/control.md; after 1 s frozen that is a
@@ -283,6 +284,13 @@ TEST(ControllerContract, ModeSwitchIsBumplessAtTrim) {
         const RotorVec w = ctl->update(s, ref).w_cmd;
         if (check_first && k == 0) {
           for (int j = 0; j < kRotors; ++j) {
+            if (mode == FlightMode::FreeFlight && j >= kMainRotors) {
+              // Out of cutting the ducts drop the feed force at once (nothing resists it any
+              // more, OuterStage::beginSwitch): back to the free-flight command at trim.
+              EXPECT_LT(std::fabs(w[j] - w_trim[j]), bound(j, w_trim[j])) << name << " out of cutting, duct " << j + 1
+                                                                          << ": " << last[j] << " -> " << w[j];
+              continue;
+            }
             const double dw = std::fabs(w[j] - last[j]);
             const double X = bound(j, std::min(w[j], last[j]));
             worst_ratio = std::max(worst_ratio, dw / X);

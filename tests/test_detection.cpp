@@ -185,6 +185,8 @@ struct ScriptedCut {
   MissionPhase phase_after = MissionPhase::Takeoff;
   FlightMode mode_after = FlightMode::FreeFlight;
   int retries = -1;
+  double back_m = 0.0;  // m, the farthest the reference went back along the heading (x) after the loss
+  double creep_mps = 0.0;  // m/s, the fastest the reference moved forward in the gap
 };
 
 ScriptedCut flyScripted(double gap) {
@@ -195,6 +197,7 @@ ScriptedCut flyScripted(double gap) {
   double t_creep = -1.0, t_on = -1.0;
   ScriptedCut out;
   bool in_gap_seen = false;
+  double x_lost = 0.0;
   for (int k = 0; k < 60000; ++k) {
     const double t = 1e-3 * k;
     const MissionOutput& o = m.output();
@@ -204,6 +207,9 @@ ScriptedCut flyScripted(double gap) {
     const double since = t_on < 0.0 ? -1.0 : t - t_on;
     sn.contact = since >= 0.0 && !(since >= 1.0 && since < 1.0 + gap);
     const MissionOutput& now = m.update(t, sn);
+    if (since >= 1.0 && since < 1.0 + 1e-3) x_lost = now.ref.p_E.x();
+    if (since >= 1.0) out.back_m = std::max(out.back_m, x_lost - now.ref.p_E.x());
+    if (since >= 1.0 && since < 1.0 + gap) out.creep_mps = std::max(out.creep_mps, now.ref.v_E.x());
     if (!in_gap_seen && since >= 1.0 + 0.5 * gap) {
       in_gap_seen = true;
       out.phase_in_gap = now.phase;
@@ -222,16 +228,25 @@ ScriptedCut flyScripted(double gap) {
 }  // namespace
 
 // A release too early for a cut through, with the blade still at the kerf's height: the mission
-// stops, waits in free flight for the contact to come back, and a contact within the wait goes
-// on cutting without a back-off; a longer gap backs off and creeps again (one retry used).
-TEST(Detection, LostKerfWaitsForTheBladeToFallBackBeforeBackingOff) {
-  const ScriptedCut bounce = flyScripted(0.1);
-  EXPECT_EQ(bounce.phase_in_gap, MissionPhase::Approach);
-  EXPECT_EQ(bounce.mode_in_gap, FlightMode::FreeFlight);
-  EXPECT_EQ(bounce.phase_after, MissionPhase::Cutting);
-  EXPECT_EQ(bounce.mode_after, FlightMode::Cutting);
-  EXPECT_EQ(bounce.retries, 0);
-  const ScriptedCut lost = flyScripted(0.6);
+// stops, waits 1 s in free flight for the contact to come back, and a contact within the wait goes
+// on cutting; after a longer gap it creeps on along the heading from where it is (one retry used).
+// The reference never goes back along the heading: backing off with the blade in the slot
+// dragged it out against the slot's vertical hold (docs/control.md, "A lost kerf waits").
+TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
+  for (double gap : {0.1, 0.9}) {
+    const ScriptedCut bounce = flyScripted(gap);
+    EXPECT_EQ(bounce.phase_in_gap, MissionPhase::Approach) << gap;
+    EXPECT_EQ(bounce.mode_in_gap, FlightMode::FreeFlight) << gap;
+    EXPECT_EQ(bounce.phase_after, MissionPhase::Cutting) << gap;
+    EXPECT_EQ(bounce.mode_after, FlightMode::Cutting) << gap;
+    EXPECT_EQ(bounce.retries, 0) << gap;
+    EXPECT_LT(bounce.back_m, 1e-9) << gap;
+    EXPECT_LT(bounce.creep_mps, 0.02) << gap;  // the stop: no creep within the wait
+  }
+  const ScriptedCut lost = flyScripted(1.6);
   EXPECT_EQ(lost.phase_in_gap, MissionPhase::Approach);
+  EXPECT_EQ(lost.phase_after, MissionPhase::Cutting);
   EXPECT_EQ(lost.retries, 1);
+  EXPECT_LT(lost.back_m, 1e-9);
+  EXPECT_GT(lost.creep_mps, 0.03);  // crept on (creep_speed 0.04 m/s) after the wait
 }

@@ -523,17 +523,16 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 }
 
 // The built-in `cut` (the vehicle's own sensors, force feed, physical kerf): every case of `amfce
-// faults cut` for ndo_nftsm (docs/reliability.md). It survives a lost contact of 0.1 s (the
-// mission waits for the blade to fall back into the slot, the branch meets it where the tip is),
-// front duct 5 stopped for 1 s or for good (the ducts now carry the yaw while cutting, and the
-// main rotors take over what a stopped duct cannot give), saw jams and the 10 ms estimate delay;
-// a rotor loss that keeps the force residual from vanishing ends in the lurch rule (an advance
-// past the branch is a cut through). Measured failures: a lost contact of 0.3 s and 1 s (the
-// branch comes back while the detector has released and the mission waits or backs off in free
-// flight with the blade in the slot, whose vertical hold the free-flight loops fight), the
-// 10 m/s side gust (completes the cut, but the lateral loop, holding the vehicle against 30 N
-// with the blade free to slide in its plane, rolls 7 deg, the blade leaves the branch sideways
-// and the re-entry peaks at 34 deg), and the 50 % loss of rotor 1 (yaw lost, as in cut_ideal).
+// faults cut` for ndo_nftsm (docs/reliability.md). It survives a lost contact of every length
+// (the mission waits 1 s for the branch without the feed force, which nothing resists any more,
+// and creeps on from where the vehicle is: the creep's push finds a branch that came back with
+// the blade in its slot), front duct 5 stopped for 1 s or for good (the ducts carry the yaw while
+// cutting, and the main rotors take over what a stopped duct cannot give), saw jams and the 10 ms
+// estimate delay; a rotor loss that keeps the force residual from vanishing ends in the lurch rule
+// (an advance past the branch is a cut through). Measured failures: the 10 m/s side gust (the
+// lateral loop, holding the vehicle against 30 N with the blade free to slide in its plane, rolls
+// the blade out of the branch sideways; the mission completes without the cut) and the 50 % loss
+// of rotor 1 (yaw lost, as in cut_ideal).
 TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortLostContactDuctStopsAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
@@ -543,7 +542,6 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortLostContactDuctStopsAndTheEs
   const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
   auto fails = [](const FaultRow& r) {
     return (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4) ||
-           (r.fault.fault == "contact_loss" && r.fault.specs[0].duration > 0.2) ||
            (r.fault.fault == "gust" && r.fault.specs[0].speed > 8.0);
   };
   int contact_loss = 0, delay10 = 0, duct_stopped = 0;
@@ -556,10 +554,40 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortLostContactDuctStopsAndTheEs
     if (r.fault.fault == "rotor_stuck") ++duct_stopped;
     EXPECT_LT(r.worst_att_deg, 15.0) << what;
   });
-  EXPECT_EQ(contact_loss, 1);
+  EXPECT_EQ(contact_loss, 3);
   EXPECT_EQ(delay10, 1);
   EXPECT_EQ(duct_stopped, 3);
 }
+
+#ifdef AMFCE_WITH_MUJOCO
+// The same cut on MuJoCo (docs/reliability.md, "On MuJoCo"): the two demands on both
+// engines, the lost contact of every length and the 10 ms estimate delay, each completed with the
+// branch cut through and the attitude within 15 deg.
+TEST(FaultSurvival, RealWorldCutOnMujocoSurvivesEveryLostContactAndTheEstimateDelay) {
+  SetupRequest req;
+  req.scenario = "cut";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  std::vector<FaultCase> cases;
+  for (const FaultCase& c : faultCatalogue(true, 0.0)) {
+    if (c.specs.empty()) continue;
+    const FaultSpec& f = c.specs[0];
+    if (f.type == FaultType::ContactLoss || (f.type == FaultType::EstimateDelay && f.delay > 0.009)) cases.push_back(c);
+  }
+  ASSERT_EQ(cases.size(), 4u);
+  const std::vector<FaultRow> rows =
+      runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2, engineFactory("mujoco"));
+  ASSERT_EQ(rows.size(), 4u);
+  for (const FaultRow& r : rows) {
+    const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
+                             r.metrics.reason;
+    EXPECT_TRUE(r.success) << what;
+    EXPECT_TRUE(r.metrics.cut.completed) << what;
+    EXPECT_LT(r.worst_att_deg, 15.0) << what;
+    EXPECT_LT(r.worst_pos_m, 0.8) << what;
+  }
+}
+#endif
 
 // --- the simulator's end conditions --------------------------------------------------------------------
 

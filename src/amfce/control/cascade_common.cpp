@@ -135,9 +135,10 @@ void OuterStage::reset(const Euler& e, const AllocationInput& now, int outer_eve
   u1 = u2 = 0.0;
 }
 
-void OuterStage::beginSwitch() {
+void OuterStage::beginSwitch(FlightMode to) {
   blend_from_ = {phi_des, theta_des, F_t, F_h};
   blend_elapsed_ = 0.0;
+  blend_feed_ = to == FlightMode::Cutting;
 }
 
 void OuterStage::update(const Euler& e, const OuterDemand& a, bool cutting, const CascadeModel& model,
@@ -201,7 +202,7 @@ void OuterStage::blend(double T_b) {
     phi_des += w * (blend_from_[0] - phi_des);
     theta_des += w * (blend_from_[1] - theta_des);
     F_t += w * (blend_from_[2] - F_t);
-    F_h += w * (blend_from_[3] - F_h);
+    if (blend_feed_) F_h += w * (blend_from_[3] - F_h);
   }
 }
 

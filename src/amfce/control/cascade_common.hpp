@@ -143,8 +143,11 @@ class OuterStage {
   void reset(const Euler& e, const AllocationInput& now, int outer_every);
   /// True when the outer loop runs in this step (every outer_every steps, and at a switch).
   bool due(bool switch_pending) const { return step_ % every_ == 0 || switch_pending; }
-  /// At a mode switch: the outputs blend from their present values to the new mode's.
-  void beginSwitch();
+  /// At a mode switch to mode `to`: the outputs blend from their present values to the new
+  /// mode's, except the duct force F_h into free flight: the feed force pushed against the
+  /// branch, which is gone (a cut through, a lost kerf), and blended out over switch_blend it
+  /// drove the vehicle on (3.6 cm in 0.3 s after a lost kerf, docs/control.md).
+  void beginSwitch(FlightMode to);
   /// Free flight: F_t from eq 44 (mass form, C3), eq 47. Cutting: F_t and phi held from the
   /// contact instant, eq 46 with the feed force. (e the present attitude.)
   void update(const Euler& e, const OuterDemand& a, bool cutting, const CascadeModel& m, const ControllerParams& p);
@@ -167,6 +170,7 @@ class OuterStage {
   int step_ = 0;
   std::array<double, 4> blend_from_{};  // phi_des, theta_des, F_t, F_h at the last mode switch
   double blend_elapsed_ = 1e9;           // s since the last mode switch
+  bool blend_feed_ = true;               // F_h blends too (a switch into cutting)
   bool hold_valid_ = false;              // cutting: lift and roll held from the contact instant
   double hold_F_t_ = 0.0, hold_phi_ = 0.0;
   bool pitch_hold_valid_ = false;        // cutting with cut_pitch hold: the pitch reference of the contact instant

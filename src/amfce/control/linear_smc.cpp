@@ -81,7 +81,7 @@ void LinearSmcController::outerLoop(const RigidBodyState& s, const Euler& e, con
 const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const Reference& ref) {
   const CascadeFrame f = makeFrame(model_, s, mode_.mode());
   const bool switching = mode_.pending();
-  if (switching) outer_.beginSwitch();  // bumpless transfer of the outer loop
+  if (switching) outer_.beginSwitch(mode_.mode());  // bumpless transfer of the outer loop
   if (outer_.due(switching)) {
     outerLoop(s, f.e, ref);
     outer_.blend(params_.switch_blend);

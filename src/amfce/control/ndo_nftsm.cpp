@@ -124,7 +124,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
       ndo_[kX + i].setEstimate(cutting ? d_live : saved_dhat_[kX + i], model_.mass, v_f_[kX + i]);
     }
     // Bumpless transfer of the outer loop: blend from the last outputs to the new mode's.
-    outer_.beginSwitch();
+    outer_.beginSwitch(mode_.mode());
   }
   if (outer_.due(switching)) {
     outerLoop(s, e, ref);

@@ -139,7 +139,7 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
   const bool switching = mode_.pending();
   const std::uint8_t last_flags = out_.allocation.flags;
 
-  if (switching) outer_.beginSwitch();  // bumpless transfer of the outer loop
+  if (switching) outer_.beginSwitch(mode_.mode());  // bumpless transfer of the outer loop
   outer_elapsed_ += dt_;
   if (outer_.due(switching)) {
     outerLoop(s, e, ref);

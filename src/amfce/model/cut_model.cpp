@@ -77,8 +77,11 @@ CutEvent CutModel::updatePhase(CutState& cs, const Vec3& p_T, const Vec3& d, dou
     if (running(saw_speed) && (fresh || into_old_kerf)) {
       cs.phase = ContactPhase::InKerf;
       if (fresh) {  // a new kerf
-        cs.feed_dir_E = -d / rho;
-        cs.entry_point_E = Vec3(br_.base.x(), br_.base.y(), p_T.z()) + rho_b_ * (d / rho);
+        // Along the radius from the bark inwards; but a branch that swings back after a
+        // contact_loss meets a blade whose tip may be deep in it (past the axis, where the radius
+        // points backwards): the blade goes on cutting the way it cut before.
+        if (!(cs.branch_away && old_kerf)) cs.feed_dir_E = -d / rho;
+        cs.entry_point_E = Vec3(br_.base.x(), br_.base.y(), p_T.z()) - rho_b_ * cs.feed_dir_E;
         cs.z_cut = p_T.z();
         cs.depth = 0.0;
         cs.cut_area = 0.0;

@@ -286,10 +286,13 @@ constexpr double kBackOffTime = 2.0;    // s, the back-off after a miss (to the 
 constexpr double kShiftTime = 1.0;      // s, the sideways move to the next creep line
 constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 // After a lost kerf (a release too early for a cut through, the blade still at the kerf's height)
-// the reference stops and the mission waits this long for the blade to fall back into the slot
-// (a bounce: the contact returns) before it backs off; backing off with the blade still in the
-// slot drags it out along the kerf in free flight, against the slot's vertical hold.
-constexpr double kLostDwell = 0.3;       // s
+// the reference stops and the mission waits this long for the branch to come back (a bounce, or a
+// branch the wind swung away) before it creeps on from where it is, no further than the branch's
+// far side (a branch back in its place meets the blade in the slot with no push along the feed:
+// the creep's push finds it); backing off with
+// the blade still in the slot dragged it out along the kerf in free flight, against the slot's
+// vertical hold (docs/control.md, "A lost kerf waits").
+constexpr double kLostDwell = 1.0;       // s
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
 // The vehicle's lurch: an estimated advance along the heading of more than the nominal diameter
 // plus this since the first contact can only be a cut through, whatever the detector says (a
@@ -314,6 +317,7 @@ void Mission::startCreep(double t) {
   t_creep_ = t;
   t_searched_ = -1.0;
   creep_start_E_ = out_.ref.p_E;
+  creep_limit_ = -1.0;
   if (!line_set_) {
     line_start_E_ = creep_start_E_;
     line_set_ = true;
@@ -390,15 +394,30 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
     if (cut_stage_ == CutStage::Dwell) {
       evalQuintic(t);
       if (!sensors.contact && t - t_dwell_ > kLostDwell) {
-        lostKerf(t, s);
-        return;
+        // Not back: creep on along the heading from where the vehicle is (never behind it, which
+        // would drag a blade still in the slot backwards). A branch that swung away and returns
+        // meets the blade there and the creep's push finds it; a branch that is gone is not found
+        // within the search distance (below: the stop after a lost kerf).
+        if (attempts_ >= s.retries) {
+          fail("the blade lost the kerf");
+          return;
+        }
+        ++attempts_;
+        const double ahead = (sensors.p_E - out_.ref.p_E).dot(heading_E_);  // m
+        if (ahead > 0.0) out_.ref.p_E += ahead * heading_E_;
+        startCreep(t);
+        // Past the branch's far side (from the first contact, as the lurch test below) there is
+        // nothing left to find.
+        const double far_side = nominal_.branch.diameter + kThroughMargin;  // m
+        creep_limit_ = std::max(0.0, far_side - (out_.ref.p_E - contact_p_E_).dot(heading_E_));
       }
     }
     if (cut_stage_ == CutStage::Creep) {
       double f, fd, fdd;
       creepProfile(t - t_creep_, s.creep_speed, kCreepRamp, f, fd, fdd);
-      if (f >= s.search_distance) {
-        f = s.search_distance;
+      const double limit = creep_limit_ >= 0.0 ? std::min(creep_limit_, s.search_distance) : s.search_distance;
+      if (f >= limit) {
+        f = limit;
         fd = fdd = 0.0;
         if (t_searched_ < 0.0) t_searched_ = t;
       }

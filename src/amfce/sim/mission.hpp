@@ -130,6 +130,7 @@ class Mission {
   double t_dwell_ = 0.0;  // s, start of the wait after a lost kerf (CutStage::Dwell)
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
+  double creep_limit_ = -1.0;          // m, a shorter search than search_distance (-1: none)
   bool await_release_ = false;         // the mission left the kerf on its own: ignore the detector's contact until it releases
   Vec3 contact_p_E_ = Vec3::Zero();    // m, E: the estimated position at the first contact
   double contact_tip_z_ = 0.0;         // m, E: the estimated height of the saw tip at the first contact

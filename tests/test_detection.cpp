@@ -178,7 +178,10 @@ TEST(Detection, BladeRimStraightAheadIsTheTip) {
 namespace {
 
 /// The built-in cut mission flown on scripted detector decisions with perfect tracking (the
-/// estimate is the reference): contact from t_on, lost at t_on + 1 s for `gap` s, then back.
+/// estimate is the reference): contact from t_on, lost at t_on + 1 s for `gap` s, then back. In
+/// the gap the estimate moves `lurch` (m) ahead of the reference along the heading within 0.2 s
+/// (a blade that nothing holds any more moves on). A contact the mission takes back (assume_contact) is the
+/// detector's from then on, as ContactDetector::assumeContact makes it.
 struct ScriptedCut {
   MissionPhase phase_in_gap = MissionPhase::Takeoff;
   FlightMode mode_in_gap = FlightMode::Cutting;
@@ -187,9 +190,11 @@ struct ScriptedCut {
   int retries = -1;
   double back_m = 0.0;  // m, the farthest the reference went back along the heading (x) after the loss
   double creep_mps = 0.0;  // m/s, the fastest the reference moved forward in the gap
+  bool assumed = false;    // the mission took the contact back in the gap
+  FlightMode mode_at_half_second = FlightMode::FreeFlight;  // 0.5 s into the gap
 };
 
-ScriptedCut flyScripted(double gap) {
+ScriptedCut flyScripted(double gap, double lurch = 0.01) {
   const PlantParams nominal;
   Mission m(cutMission(), nominal);
   m.start(0.0);
@@ -201,12 +206,16 @@ ScriptedCut flyScripted(double gap) {
   for (int k = 0; k < 60000; ++k) {
     const double t = 1e-3 * k;
     const MissionOutput& o = m.output();
-    sn.p_E = o.ref.p_E;
     if (t_creep < 0.0 && o.phase == MissionPhase::Approach && o.ref.v_E.norm() > 0.03) t_creep = t;
     if (t_on < 0.0 && t_creep > 0.0 && t > t_creep + 0.5) t_on = t;
     const double since = t_on < 0.0 ? -1.0 : t - t_on;
-    sn.contact = since >= 0.0 && !(since >= 1.0 && since < 1.0 + gap);
+    const bool in_gap = since >= 1.0 && since < 1.0 + gap;
+    sn.contact = since >= 0.0 && (!in_gap || out.assumed);
+    const double ahead = in_gap ? lurch * std::min(1.0, (since - 1.0) / 0.2) : 0.0;  // m, over 0.2 s
+    sn.p_E = o.ref.p_E + ahead * Vec3::UnitX();
     const MissionOutput& now = m.update(t, sn);
+    if (in_gap && now.assume_contact) out.assumed = true;
+    if (since >= 1.5 && since < 1.5 + 1e-3) out.mode_at_half_second = now.mode;
     if (since >= 1.0 && since < 1.0 + 1e-3) x_lost = now.ref.p_E.x();
     if (since >= 1.0) out.back_m = std::max(out.back_m, x_lost - now.ref.p_E.x());
     if (since >= 1.0 && since < 1.0 + gap) out.creep_mps = std::max(out.creep_mps, now.ref.v_E.x());
@@ -227,11 +236,13 @@ ScriptedCut flyScripted(double gap) {
 
 }  // namespace
 
-// A release too early for a cut through, with the blade still at the kerf's height: the mission
-// stops, waits 1 s in free flight for the contact to come back, and a contact within the wait goes
-// on cutting; after a longer gap it creeps on along the heading from where it is (one retry used).
-// The reference never goes back along the heading: backing off with the blade in the slot
-// dragged it out against the slot's vertical hold (docs/control.md, "A lost kerf waits").
+// A release too early for a cut through, with the blade still at the kerf's height and the vehicle
+// lurching on (the branch is away): the mission stops, waits 1 s in free flight for the contact to
+// come back, and a contact within the wait goes on cutting; after a longer gap it creeps on along
+// the heading from where it is (one retry used). The reference never goes back along the heading:
+// backing off with the blade in the slot dragged it out against the slot's vertical hold
+// (docs/control.md, "A lost kerf waits"). Without the lurch the branch still holds the blade (the
+// release was false): the mission takes the contact back after 0.3 s and cuts on.
 TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
   for (double gap : {0.1, 0.9}) {
     const ScriptedCut bounce = flyScripted(gap);
@@ -249,4 +260,11 @@ TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
   EXPECT_EQ(lost.retries, 1);
   EXPECT_LT(lost.back_m, 1e-9);
   EXPECT_GT(lost.creep_mps, 0.03);  // crept on (creep_speed 0.04 m/s) after the wait
+  EXPECT_FALSE(lost.assumed);
+  const ScriptedCut held = flyScripted(1.6, 0.0);
+  EXPECT_TRUE(held.assumed);
+  EXPECT_EQ(held.mode_at_half_second, FlightMode::Cutting);
+  EXPECT_EQ(held.phase_after, MissionPhase::Cutting);
+  EXPECT_EQ(held.retries, 0);
+  EXPECT_LT(held.back_m, 1e-9);
 }

@@ -42,6 +42,14 @@ void ContactDetector::rebase(double t) {
   push_ = force_ = 0.0;
 }
 
+void ContactDetector::assumeContact(double t) {
+  if (ideal_ || contact_) return;
+  contact_ = true;
+  count_ = 0;
+  t_contact_ = t;
+  ++contacts_;
+}
+
 bool ContactDetector::update(const ContactSignals& s) {
   const Vec3 r = mass_ * s.specific_force_B - s.thrust_applied_B;  // N, B: the external force
   if (first_) {

@@ -89,6 +89,11 @@ class ContactDetector {
   /// would otherwise hold the push above force_off and the contact for good. Nothing with the
   /// perfect sensor (method ideal), whose switch decides alone.
   void rebase(double t);
+  /// In contact now, on other evidence (the mission's: after a release too early for a cut
+  /// through the vehicle did not lurch on, so the branch still holds it): a contact decision at t,
+  /// with its hold_time, and the baseline frozen as in any contact. Nothing with the perfect
+  /// sensor (method ideal).
+  void assumeContact(double t);
   /// One control step; returns in_contact().
   bool update(const ContactSignals& s);
   bool inContact() const { return contact_; }

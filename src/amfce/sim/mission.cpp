@@ -212,6 +212,7 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
   const Segment& s = spec_.segments[index_];
   out_.phase = MissionPhase::Flight;
   out_.rebase_detector = false;
+  out_.assume_contact = false;
   switch (s.type) {
     case SegmentType::Circle: {
       const double tau = clamp(t - t_seg_, 0.0, circle_T_);
@@ -293,6 +294,8 @@ constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 // the blade still in the slot dragged it out along the kerf in free flight, against the slot's
 // vertical hold (docs/control.md, "A lost kerf waits").
 constexpr double kLostDwell = 1.0;       // s
+constexpr double kHeldDwell = 0.3;       // s before a vehicle that did not lurch on takes the contact back (below)
+constexpr double kLurch = 0.005;         // m along the heading since the release: a lurch
 constexpr double kThroughShare = 0.5;   // a release after less than this share of the expected cut time is a lost kerf
 // The vehicle's lurch: an estimated advance along the heading of more than the nominal diameter
 // plus this since the first contact can only be a cut through, whatever the detector says (a
@@ -393,7 +396,16 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
   if (cut_stage_ == CutStage::Creep || cut_stage_ == CutStage::Approach || cut_stage_ == CutStage::Dwell) {
     if (cut_stage_ == CutStage::Dwell) {
       evalQuintic(t);
-      if (!sensors.contact && t - t_dwell_ > kLostDwell) {
+      // A vehicle that has not moved on along the heading since the release is still held: the
+      // branch is there and the release was false (the push faded in the kerf, the saw cutting
+      // ahead of the feed). Free flight with the blade in the slot fights the slot's vertical
+      // hold, so the mission takes the contact back on that evidence and feeds on (the detector
+      // with it: MissionOutput::assume_contact).
+      const bool held = (sensors.p_E - dwell_p_E_).dot(heading_E_) < kLurch;
+      if (!sensors.contact && !sensors.contact_exact && held && t - t_dwell_ > kHeldDwell) {
+        sensors.contact = true;
+        out_.assume_contact = true;
+      } else if (!sensors.contact && t - t_dwell_ > kLostDwell) {
         // Not back: creep on along the heading from where the vehicle is (never behind it, which
         // would drag a blade still in the slot backwards). A branch that swung away and returns
         // meets the blade there and the creep's push finds it; a branch that is gone is not found
@@ -503,9 +515,10 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       out_.phase = MissionPhase::Recovery;
     } else if (!fell_out) {
       // Too early for the cut to be through, the blade still at the kerf's height: stop and wait
-      // for the contact to come back (above) before backing off.
+      // for the contact to come back (above) before creeping on.
       cut_stage_ = CutStage::Dwell;
       t_dwell_ = t;
+      dwell_p_E_ = sensors.p_E;
       stopReference(t, s.stop_duration);
       out_.phase = MissionPhase::Approach;
     } else {

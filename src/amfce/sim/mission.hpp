@@ -63,6 +63,7 @@ const char* missionPhaseName(MissionPhase p);
 /// never the plant's contact state.
 struct MissionSensors {
   bool contact = false;     // the detector says the saw is in the cut
+  bool contact_exact = false;  // ... and it is a perfect sensor (detection.method ideal): never second-guessed
   Vec3 p_E = Vec3::Zero();  // m, E: the estimated position of the CoM (where the saw met the bark)
   Quat q_EB = Quat::Identity();  // the estimated attitude (where the blade is)
 };
@@ -79,6 +80,10 @@ struct MissionOutput {
   // the vehicle advanced past the branch) that the blade is out of the kerf while the detector
   // still says contact: the detector restarts from the present residual (ContactDetector::rebase).
   bool rebase_detector = false;
+  // This step the mission takes the contact back on its own evidence (after a release too early
+  // for a cut through, the vehicle did not lurch on: the branch still holds it): the detector
+  // restarts in contact (ContactDetector::assumeContact).
+  bool assume_contact = false;
 };
 
 class Mission {
@@ -128,6 +133,7 @@ class Mission {
   double t_contact_ = -1.0, t_release_ = -1.0;
   double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
   double t_dwell_ = 0.0;  // s, start of the wait after a lost kerf (CutStage::Dwell)
+  Vec3 dwell_p_E_ = Vec3::Zero();  // m, E: the estimated position there
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
   double creep_limit_ = -1.0;          // m, a shorter search than search_distance (-1: none)

@@ -200,10 +200,12 @@ bool Simulation::advance() {
   sense(t, truth);
   MissionSensors sensors;
   sensors.contact = detector_.update(signals_);
+  sensors.contact_exact = detector_.ideal();
   sensors.p_E = est.p_EB_E;
   sensors.q_EB = est.q_EB;
   const MissionOutput& mo = mission_.update(t, sensors);
   if (mo.rebase_detector) detector_.rebase(t);
+  if (mo.assume_contact) detector_.assumeContact(t);
   if (mo.done) {
     if (mo.failed) {
       endMissionFailed(end_state_, mo.reason);

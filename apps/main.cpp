@@ -13,6 +13,7 @@
 #include "commands.hpp"
 
 #include "amfce/io/param_io.hpp"
+#include "amfce/io/log_schema.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
@@ -198,12 +199,13 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     made.controller = opt.controller;
     made.engine = opt.engine;
     made.seed = std::to_string(opt.seed);
-    // No partial result set: all three files or none.
+    // No partial result set: all four files or none.
     if (const std::string e = writeResultSet(
             dir,
             {{"config.yaml", "# " + versionLine() + "; how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
                                  runRecordYaml(made) + dumpYaml(s.config)},
              {"log.csv", log.text()},
+             {"log.schema.json", logSchemaJson()},
              {"metrics.json", metricsJson(info, m)}},
             created);
         !e.empty())
@@ -261,12 +263,18 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("list", "name the scenarios, presets and controllers");
 
+  std::string schema_format = "markdown";
+  CLI::App* schema = app.add_subcommand("log-schema", "print the columns of log.csv: units, frames, meanings, enum values");
+  schema->add_option("--format", schema_format, "markdown (docs/log.md) | json (log.schema.json, written beside every log)")
+      ->check(CLI::IsMember({"markdown", "json"}));
+
   SetupRequest mjcf_req;
   CLI::App* mjcf = app.add_subcommand("export-mjcf", "print the MuJoCo model (MJCF) of the parameter tree");
   addSetupOptions(mjcf, mjcf_req);
   mjcf->add_option("--scenario", mjcf_req.scenario, "include a scenario's parameter changes (its true plant)");
 
-  CLI::App* run = app.add_subcommand("run", "fly a mission and write log.csv, metrics.json, config.yaml");
+  CLI::App* run =
+      app.add_subcommand("run", "fly a mission and write log.csv (and log.schema.json), metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
   run->add_option("--controller", run_opt.controller, "controller (amfce list)")->each([&run_opt](const std::string&) {
@@ -373,6 +381,10 @@ int main(int argc, char** argv) {
   try {
     if (params->parsed()) return cmdParams(params_req);
     if (app.got_subcommand("list")) return cmdList();
+    if (schema->parsed()) {
+      std::cout << (schema_format == "json" ? logSchemaJson() : logSchemaMarkdown());
+      return 0;
+    }
     if (mjcf->parsed()) return cmdExportMjcf(mjcf_req);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;

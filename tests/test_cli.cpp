@@ -349,12 +349,20 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   EXPECT_NE(r.out.find("completed"), std::string::npos) << r.out;
-  for (const char* f : {"config.yaml", "log.csv", "metrics.json"}) EXPECT_TRUE(fs::is_regular_file(work_ / "out" / f)) << f;
+  for (const char* f : {"config.yaml", "log.csv", "log.schema.json", "metrics.json"})
+    EXPECT_TRUE(fs::is_regular_file(work_ / "out" / f)) << f;
   // Nothing else: no temporary or probe files left in the directory.
-  EXPECT_EQ(std::distance(fs::directory_iterator(work_ / "out"), fs::directory_iterator()), 3);
+  EXPECT_EQ(std::distance(fs::directory_iterator(work_ / "out"), fs::directory_iterator()), 4);
   const YAML::Node m = YAML::LoadFile((work_ / "out" / "metrics.json").string());
   EXPECT_EQ(m["scenario"].as<std::string>(), "short");  // the file's stem
   EXPECT_EQ(m["status"].as<std::string>(), "completed");
+  // The schema beside the log names its header's columns in order.
+  const YAML::Node schema = YAML::LoadFile((work_ / "out" / "log.schema.json").string());
+  std::string header = readAll(work_ / "out" / "log.csv");
+  header = header.substr(0, header.find('\n'));
+  std::string names;
+  for (const YAML::Node& c : schema["columns"]) names += (names.empty() ? "" : ",") + c["name"].as<std::string>();
+  EXPECT_EQ(names, header);
 }
 
 TEST_F(CliTest, DefaultOutputDirectoryIsResultsScenario) {

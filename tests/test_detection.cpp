@@ -191,6 +191,7 @@ struct ScriptedCut {
   double back_m = 0.0;  // m, the farthest the reference went back along the heading (x) after the loss
   double creep_mps = 0.0;  // m/s, the fastest the reference moved forward in the gap
   bool assumed = false;    // the mission took the contact back in the gap
+  bool reentry = false;    // it asked the detector for any force as the contact (creeping on after a lost kerf)
   FlightMode mode_at_half_second = FlightMode::FreeFlight;  // 0.5 s into the gap
 };
 
@@ -215,6 +216,7 @@ ScriptedCut flyScripted(double gap, double lurch = 0.01) {
     sn.p_E = o.ref.p_E + ahead * Vec3::UnitX();
     const MissionOutput& now = m.update(t, sn);
     if (in_gap && now.assume_contact) out.assumed = true;
+    if (in_gap && now.reentry) out.reentry = true;
     if (since >= 1.5 && since < 1.5 + 1e-3) out.mode_at_half_second = now.mode;
     if (since >= 1.0 && since < 1.0 + 1e-3) x_lost = now.ref.p_E.x();
     if (since >= 1.0) out.back_m = std::max(out.back_m, x_lost - now.ref.p_E.x());
@@ -253,6 +255,7 @@ TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
     EXPECT_EQ(bounce.retries, 0) << gap;
     EXPECT_LT(bounce.back_m, 1e-9) << gap;
     EXPECT_LT(bounce.creep_mps, 0.02) << gap;  // the stop: no creep within the wait
+    EXPECT_FALSE(bounce.reentry) << gap;
   }
   const ScriptedCut lost = flyScripted(1.6);
   EXPECT_EQ(lost.phase_in_gap, MissionPhase::Approach);
@@ -261,6 +264,7 @@ TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
   EXPECT_LT(lost.back_m, 1e-9);
   EXPECT_GT(lost.creep_mps, 0.03);  // crept on (creep_speed 0.04 m/s) after the wait
   EXPECT_FALSE(lost.assumed);
+  EXPECT_TRUE(lost.reentry);  // the creep on takes a force across the feed as the branch
   const ScriptedCut held = flyScripted(1.6, 0.0);
   EXPECT_TRUE(held.assumed);
   EXPECT_EQ(held.mode_at_half_second, FlightMode::Cutting);

@@ -94,6 +94,12 @@ class ContactDetector {
   /// with its hold_time, and the baseline frozen as in any contact. Nothing with the perfect
   /// sensor (method ideal).
   void assumeContact(double t);
+  /// The mission's word that the blade is where the branch's kerf was (it creeps on after a lost
+  /// kerf): until told otherwise, contact is an external force of force_on in any direction, not
+  /// only a push along the feed. A branch that came back holds the blade in its slot with little
+  /// push along the feed (the kerf bottom where the tip now is) but 5-15 N across it, and free
+  /// flight cannot push along the feed against the slot's vertical hold.
+  void expectReentry(bool on) { reentry_ = on; }
   /// One control step; returns in_contact().
   bool update(const ContactSignals& s);
   bool inContact() const { return contact_; }
@@ -113,7 +119,7 @@ class ContactDetector {
   double mass_ = 1.0, dt_ = 1e-3, saw_min_ = 0.0, gravity_ = 9.81;
   double b_fast_ = 1.0, b_base_ = 0.0;
   int n_on_ = 1, n_off_ = 1;
-  bool first_ = true, ideal_ = false;
+  bool first_ = true, ideal_ = false, reentry_ = false;
   Vec3 r_fast_ = Vec3::Zero(), r_base_ = Vec3::Zero();  // N, B
   double push_ = 0.0, drive_ = 0.0, force_ = 0.0;
   int count_ = 0;

@@ -35,6 +35,14 @@ inline void appendNumber(std::string& s, double x, int significant = 0) {
 }
 
 /// A JSON number as appendNumber writes it; null when x is not finite (JSON has no nan or inf).
+/// s without leading and trailing blanks and tabs.
+inline std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t");
+  return s.substr(b, e - b + 1);
+}
+
 inline std::string jsonNumber(double x, int significant = 0) {
   if (!std::isfinite(x)) return "null";
   std::string s;

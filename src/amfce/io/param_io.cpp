@@ -1,4 +1,5 @@
 #include "amfce/io/param_io.hpp"
+#include "amfce/core/text.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -196,13 +197,6 @@ std::size_t firstBinaryByte(const std::string& s) {
     i += len;
   }
   return std::string::npos;
-}
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t");
-  return s.substr(b, e - b + 1);
 }
 
 std::string lastPart(const std::string& key) {

@@ -213,6 +213,7 @@ const MissionOutput& Mission::update(double t, const MissionSensors& sensors) {
   out_.phase = MissionPhase::Flight;
   out_.rebase_detector = false;
   out_.assume_contact = false;
+  out_.reentry = false;
   switch (s.type) {
     case SegmentType::Circle: {
       const double tau = clamp(t - t_seg_, 0.0, circle_T_);
@@ -437,6 +438,7 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       out_.ref.v_E = fd * heading_E_;
       out_.ref.a_E = fdd * heading_E_;
       out_.ref.psi_dot = out_.ref.psi_ddot = 0.0;
+      out_.reentry = creep_limit_ >= 0.0;  // creeping on after a lost kerf
     }
     if (sensors.contact) {
       cut_stage_ = CutStage::Feed;

@@ -84,6 +84,9 @@ struct MissionOutput {
   // for a cut through, the vehicle did not lurch on: the branch still holds it): the detector
   // restarts in contact (ContactDetector::assumeContact).
   bool assume_contact = false;
+  // The mission creeps on after a lost kerf, the blade where the branch's kerf was: the detector
+  // takes any external force as the contact (ContactDetector::expectReentry).
+  bool reentry = false;
 };
 
 class Mission {

@@ -206,6 +206,7 @@ bool Simulation::advance() {
   const MissionOutput& mo = mission_.update(t, sensors);
   if (mo.rebase_detector) detector_.rebase(t);
   if (mo.assume_contact) detector_.assumeContact(t);
+  detector_.expectReentry(mo.reentry);
   if (mo.done) {
     if (mo.failed) {
       endMissionFailed(end_state_, mo.reason);

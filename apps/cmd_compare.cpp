@@ -151,8 +151,15 @@ void printTable(const std::string& scenario, std::uint64_t seed, const std::vect
   std::printf("  %-12s %-28s %8s %7s %8s %8s\n", "controller", "outcome", "effort", "sat %", "cut s", "recov s");
   for (const CompareRow& r : rows) {
     const RunMetrics& m = r.metrics;
-    std::printf("  %-12s %-28s %8.4f %7.2f %8.2f %8.2f\n", r.controller.c_str(), outcome(r, cuts).c_str(),
-                m.effort_rms, 100.0 * m.saturation_fraction, m.cut.duration_s, m.recovery_time_s);
+    // "-" for what did not happen: no cut through, no recovery within the band.
+    auto seconds = [](bool happened, double x) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.2f", x);
+      return happened ? std::string(b) : std::string("-");
+    };
+    std::printf("  %-12s %-28s %8.4f %7.2f %8s %8s\n", r.controller.c_str(), outcome(r, cuts).c_str(), m.effort_rms,
+                100.0 * m.saturation_fraction, seconds(m.cut.completed, m.cut.duration_s).c_str(),
+                seconds(m.recovered, m.recovery_time_s).c_str());
   }
   for (const CompareRow& r : rows)
     if (!r.metrics.reason.empty()) std::printf("  %s: %s\n", r.controller.c_str(), r.metrics.reason.c_str());

@@ -223,16 +223,26 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     auto line = [](const char* n, const PhaseMetrics& p) {
       std::printf("  %-12s %10.4f %10.4f %11.3f %11.3f\n", n, p.pos_rms_m, p.pos_max_m, p.att_rms_deg, p.att_max_deg);
     };
+    // Phases that did not happen are left out (hover and circle have no cutting or recovery).
     line("overall", m.overall);
-    line("free_flight", m.free_flight);
-    line("cutting", m.cutting);
-    line("recovery", m.recovery);
-    if (m.cut.t_contact_s >= 0.0)
-      std::printf("  cut: %s, contact %.2f s, release %.2f s (%.2f s), roll/pitch dev %.3f deg, yaw dev %.3f deg, "
-                  "pos dev %.4f m, recovery %.2f s (band %.1f cm)\n",
-                  m.cut.completed ? "through" : "NOT through", m.cut.t_contact_s, m.cut.t_release_s, m.cut.duration_s,
-                  m.cut.max_roll_pitch_dev_deg, m.cut.max_yaw_dev_deg, m.cut.max_pos_dev_m, m.recovery_time_s,
-                  100.0 * m.recovery_band_m);
+    if (m.free_flight.samples > 0) line("free_flight", m.free_flight);
+    if (m.cutting.samples > 0) line("cutting", m.cutting);
+    if (m.recovery.samples > 0) line("recovery", m.recovery);
+    if (m.cut.t_contact_s >= 0.0) {
+      char release[96], recovery[96];
+      if (m.cut.completed)
+        std::snprintf(release, sizeof release, "release %.2f s (%.2f s)", m.cut.t_release_s, m.cut.duration_s);
+      else
+        std::snprintf(release, sizeof release, "no release");
+      if (m.recovered)
+        std::snprintf(recovery, sizeof recovery, "recovery %.2f s (band %.1f cm)", m.recovery_time_s,
+                      100.0 * m.recovery_band_m);
+      else
+        std::snprintf(recovery, sizeof recovery, "not recovered%s", m.cut.completed ? " (outside the band when the window closed)" : "");
+      std::printf("  cut: %s, contact %.2f s, %s, roll/pitch dev %.3f deg, yaw dev %.3f deg, pos dev %.4f m, %s\n",
+                  m.cut.completed ? "through" : "NOT through", m.cut.t_contact_s, release, m.cut.max_roll_pitch_dev_deg,
+                  m.cut.max_yaw_dev_deg, m.cut.max_pos_dev_m, recovery);
+    }
     const DetectionMetrics& d = m.detection;
     if (d.true_contacts > 0 || d.contacts > 0) {
       auto ms = [](double x) { return x >= 0.0 ? std::to_string(static_cast<int>(std::lround(1e3 * x))) + " ms" : std::string("none"); };

@@ -365,6 +365,27 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
   EXPECT_EQ(names, header);
 }
 
+// What did not happen is null in metrics.json, never a number, and the summary leaves it out: a
+// flight without a cut has no cutting or recovery phase, no contact, no release, no recovery time.
+TEST_F(CliTest, MetricsAreNullForWhatDidNotHappen) {
+  const RunResult r = amfce({"run", "short.yaml", "--out", "out"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const YAML::Node m = YAML::LoadFile((work_ / "out" / "metrics.json").string());
+  EXPECT_TRUE(m["phases"]["free_flight"].IsMap());
+  EXPECT_TRUE(m["phases"]["cutting"].IsNull());
+  EXPECT_TRUE(m["phases"]["recovery"].IsNull());
+  EXPECT_FALSE(m["cut"]["completed"].as<bool>());
+  for (const char* k : {"t_contact_s", "t_release_s", "duration_s", "max_roll_pitch_dev_deg", "max_rotor_speed_ratio"})
+    EXPECT_TRUE(m["cut"][k].IsNull()) << k;
+  EXPECT_TRUE(m["recovery_time_s"].IsNull());
+  EXPECT_TRUE(m["recovery_band_m"].IsNull());
+  EXPECT_EQ(m["recovery_note"].as<std::string>(), "no cut through");
+  EXPECT_TRUE(m["estimation"]["cutting"].IsNull());
+  EXPECT_EQ(r.out.find("cutting"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("recovery"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("free_flight"), std::string::npos) << r.out;
+}
+
 TEST_F(CliTest, DefaultOutputDirectoryIsResultsScenario) {
   const RunResult r = amfce({"run", "short.yaml", "--quiet", "--seed", "7"});
   EXPECT_EQ(r.code, 0) << r.err;

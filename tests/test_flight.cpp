@@ -70,6 +70,7 @@ TEST(Flight, CutScenarioCutsAndRecovers) {
   EXPECT_NEAR(m.cut.duration_s, 4.0, 1.0);
   EXPECT_LT(m.cut.max_roll_pitch_dev_deg, 1.0);
   EXPECT_LT(m.cut.max_yaw_dev_deg, 1.0);
+  EXPECT_TRUE(m.recovered);
   EXPECT_LT(m.recovery_time_s, 2.0);
   EXPECT_GT(m.cutting.samples, 300);
 }
@@ -193,4 +194,5 @@ TEST(Flight, RealWorldCutRecoveryWindowAndRotorPeakMatchTheLog) {
   EXPECT_GT(m.cut.max_rotor_speed_ratio, 0.7);
   ASSERT_GT(t_saw_off, m.cut.t_release_s + 2.0);
   EXPECT_NEAR(m.recovery_time_s, last_out < 0.0 ? 0.0 : last_out - m.cut.t_release_s, 1.5e-3);
+  EXPECT_TRUE(m.recovered);  // within the band when the window closed
 }

@@ -117,15 +117,15 @@ def main():
              "| cutting pos max m | cut roll/pitch dev deg | cut yaw dev deg | cut s | recovery s | saturation |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (sc, preset, ctl), (d, m) in runs.items():
+        # metrics.json writes null for what did not happen (a phase, a contact, a recovery): "-".
         c = m["cut"]
+        ph = m["phases"]
+        ff, cu = ph["free_flight"] or {}, ph["cutting"] or {}
         L.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             sc, preset, ctl, m["status"] + (" (" + m["reason"] + ")" if m["reason"] else ""),
-            fmt(m["phases"]["free_flight"]["pos_rms_m"], 4), fmt(m["phases"]["free_flight"]["att_max_deg"]),
-            fmt(m["phases"]["cutting"]["pos_max_m"], 4) if c["t_contact_s"] > 0 else "-",
-            fmt(c["max_roll_pitch_dev_deg"]) if c["t_contact_s"] > 0 else "-",
-            fmt(c["max_yaw_dev_deg"]) if c["t_contact_s"] > 0 else "-",
-            fmt(c["duration_s"], 2) if c["completed"] else "-",
-            fmt(m["recovery_time_s"], 2) if c["completed"] else "-", fmt(m["saturation_fraction"])))
+            fmt(ff.get("pos_rms_m"), 4), fmt(ff.get("att_max_deg")), fmt(cu.get("pos_max_m"), 4),
+            fmt(c["max_roll_pitch_dev_deg"]), fmt(c["max_yaw_dev_deg"]), fmt(c["duration_s"], 2),
+            fmt(m["recovery_time_s"], 2), fmt(m["saturation_fraction"])))
     L.append("")
     L.append("Figures of the cut (default preset; the PID baseline overlaid where it applies):\n")
     for name, cap in [("trajectory", "trajectory against the reference (paper Figure 12)"),

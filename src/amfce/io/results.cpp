@@ -20,13 +20,16 @@ namespace {
 constexpr int kDigits = 9;
 std::string jnum(double x) { return jsonNumber(x, kDigits); }
 
+// A phase, an event or a time that did not happen is `null`, never a number (docs/log.md).
 std::string phaseJson(const PhaseMetrics& p, const std::string& ind) {
+  if (p.samples == 0) return "null";
   return "{\n" + ind + "  \"pos_rms_m\": " + jnum(p.pos_rms_m) + ",\n" + ind + "  \"pos_max_m\": " + jnum(p.pos_max_m) +
          ",\n" + ind + "  \"att_rms_deg\": " + jnum(p.att_rms_deg) + ",\n" + ind + "  \"att_max_deg\": " +
          jnum(p.att_max_deg) + ",\n" + ind + "  \"samples\": " + std::to_string(p.samples) + "\n" + ind + "}";
 }
 
 std::string estimationJson(const EstimationPhase& p, const std::string& ind) {
+  if (p.samples == 0) return "null";
   return "{\n" + ind + "  \"pos_rms_m\": " + jnum(p.pos_rms_m) + ",\n" + ind + "  \"vel_rms_mps\": " +
          jnum(p.vel_rms_mps) + ",\n" + ind + "  \"att_rms_deg\": " + jnum(p.att_rms_deg) + ",\n" + ind +
          "  \"rate_rms_dps\": " + jnum(p.rate_rms_dps) + ",\n" + ind + "  \"samples\": " +
@@ -75,15 +78,19 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"cutting\": " + phaseJson(m.cutting, "    ") + ",\n";
   s += "    \"recovery\": " + phaseJson(m.recovery, "    ") + "\n";
   s += "  },\n";
+  // The cut: its times and deviations only when the saw met the branch, the release and duration
+  // only when it was cut through.
+  const bool met = m.cut.t_contact_s >= 0.0, through = m.cut.completed && m.cut.t_release_s >= 0.0;
+  auto when = [](bool happened, double x) { return happened ? jnum(x) : std::string("null"); };
   s += "  \"cut\": {\n";
   s += "    \"completed\": " + std::string(m.cut.completed ? "true" : "false") + ",\n";
-  s += "    \"t_contact_s\": " + jnum(m.cut.t_contact_s) + ",\n";
-  s += "    \"t_release_s\": " + jnum(m.cut.t_release_s) + ",\n";
-  s += "    \"duration_s\": " + jnum(m.cut.duration_s) + ",\n";
-  s += "    \"max_roll_pitch_dev_deg\": " + jnum(m.cut.max_roll_pitch_dev_deg) + ",\n";
-  s += "    \"max_yaw_dev_deg\": " + jnum(m.cut.max_yaw_dev_deg) + ",\n";
-  s += "    \"max_pos_dev_m\": " + jnum(m.cut.max_pos_dev_m) + ",\n";
-  s += "    \"max_rotor_speed_ratio\": " + jnum(m.cut.max_rotor_speed_ratio) + "\n";
+  s += "    \"t_contact_s\": " + when(met, m.cut.t_contact_s) + ",\n";
+  s += "    \"t_release_s\": " + when(through, m.cut.t_release_s) + ",\n";
+  s += "    \"duration_s\": " + when(through, m.cut.duration_s) + ",\n";
+  s += "    \"max_roll_pitch_dev_deg\": " + when(met, m.cut.max_roll_pitch_dev_deg) + ",\n";
+  s += "    \"max_yaw_dev_deg\": " + when(met, m.cut.max_yaw_dev_deg) + ",\n";
+  s += "    \"max_pos_dev_m\": " + when(met, m.cut.max_pos_dev_m) + ",\n";
+  s += "    \"max_rotor_speed_ratio\": " + when(met, m.cut.max_rotor_speed_ratio) + "\n";
   s += "  },\n";
   // The estimate the controller read against the truth (all zero with ideal sensing).
   s += "  \"estimation\": {\n";
@@ -104,8 +111,11 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "    \"true_contacts\": " + std::to_string(d.true_contacts) + ",\n";
   s += "    \"missed_contact\": " + std::string(d.missed_contact ? "true" : "false") + "\n";
   s += "  },\n";
-  s += "  \"recovery_time_s\": " + jnum(m.recovery_time_s) + ",\n";
-  s += "  \"recovery_band_m\": " + jnum(m.recovery_band_m) + ",\n";
+  // Recovery: a time only when the vehicle was back within the band when the window closed.
+  const char* why = m.recovered ? "" : !through ? "no cut through" : "not within the band when the recovery window closed";
+  s += "  \"recovery_time_s\": " + when(m.recovered, m.recovery_time_s) + ",\n";
+  s += "  \"recovery_note\": " + jsonString(why) + ",\n";
+  s += "  \"recovery_band_m\": " + when(through, m.recovery_band_m) + ",\n";
   s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";
   s += "  \"effort_rms\": " + jnum(m.effort_rms) + ",\n";
   s += "  \"max_rotor_speed\": " + jnum(m.max_rotor_speed) + ",\n";

@@ -33,6 +33,7 @@ void MetricsObserver::fill(RunMetrics& m, const CutState& cs) const {
   m.cut.max_rotor_speed_ratio = cut_speed_ratio_;
   m.recovery_time_s = 0.0;
   if (cs.branch_cut) m.recovery_time_s = last_out_of_band_ < 0.0 ? 0.0 : last_out_of_band_ - cs.t_release;
+  m.recovered = cs.branch_cut && recovery_band_ >= 0.0 && recovery_in_band_;
   m.recovery_band_m = recovery_band_ < 0.0 ? 0.0 : recovery_band_;
   m.overall = overall_.result();
   m.free_flight = free_flight_.result();

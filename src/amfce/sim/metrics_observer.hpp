@@ -93,6 +93,7 @@ class MetricsObserver final : public StepObserver {
   bool recovery_closed_ = false;            // the reference moved on: the recovery window is over
   bool recovery_rested_ = false;            // the reference came to rest after the release
   bool recovery_saw_on_ = false;            // the saw command when the recovery started
+  bool recovery_in_band_ = false;           // the last step of the open window was within the band
 };
 
 namespace metrics_detail {
@@ -187,8 +188,10 @@ inline bool MetricsObserver::observe(const StepRecord& s, RunEnd&) {
     if (v_ref > metrics_detail::kRecoveryRefSpeed || mo.saw_on != recovery_saw_on_ ||
         (recovery_rested_ && v_ref > metrics_detail::kRecoveryMoveSpeed))
       recovery_closed_ = true;  // the mission's next action: its tracking error is not the cut's
-    else if (pos_err > recovery_band_)
-      last_out_of_band_ = s.engine.time();
+    else {
+      recovery_in_band_ = pos_err <= recovery_band_;
+      if (!recovery_in_band_) last_out_of_band_ = s.engine.time();
+    }
   }
   return false;
 }

@@ -53,6 +53,7 @@ struct RunMetrics {
   EstimationMetrics estimation;
   DetectionMetrics detection;
   double recovery_time_s = 0.0;      // after release, until |p - p_ref| stays within recovery_band_m
+  bool recovered = false;            // cut through, and within the band when the recovery window closed
   double recovery_band_m = 0.0;      // max(2 cm, p99 of the free-flight |p - p_ref|); 0 before a recovery
   double saturation_fraction = 0.0;  // share of airborne control steps with allocation saturated
   double effort_rms = 0.0;           // rms of sum_k (w_k / w_max,k)^2 / 6 over the airborne steps

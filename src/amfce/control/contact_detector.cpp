@@ -74,14 +74,17 @@ bool ContactDetector::update(const ContactSignals& s) {
   }
   if (!contact_) {
     const bool armed = s.saw_on && s.saw_speed > saw_min_;
-    const double evidence = reentry_ ? force_ : push_;  // N
+    // Re-entry: the kerf's hold, in the blade's own plane's normal (Z_B) and along the feed (X_B);
+    // not sideways (Y_B), where a kerf holds by friction alone and a side gust pushes.
+    const Vec3 e = r_fast_ - r_base_;
+    const double evidence = reentry_ ? std::hypot(e.x(), e.z()) : push_;  // N
     const bool candidate = evidence > p_.force_on && armed;
     count_ = candidate ? count_ + 1 : 0;
     // The baseline follows while nothing is building up. A push above half the threshold with the
     // saw armed freezes it for at most kFreeze (a contact builds up within tens of ms, so it cannot
     // hide in the baseline; an offset that stays, such as the drag of a steady wind, is absorbed).
     constexpr double kFreeze = 0.2;  // s
-    const bool building = armed && evidence >= 0.5 * p_.force_on;
+    const bool building = armed && push_ >= 0.5 * p_.force_on;
     frozen_ = building ? frozen_ + dt_ : 0.0;
     if (!building || frozen_ > kFreeze) r_base_ += b_base_ * (r_fast_ - r_base_);
     if (count_ >= n_on_) {

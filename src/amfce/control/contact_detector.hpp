@@ -95,10 +95,11 @@ class ContactDetector {
   /// sensor (method ideal).
   void assumeContact(double t);
   /// The mission's word that the blade is where the branch's kerf was (it creeps on after a lost
-  /// kerf): until told otherwise, contact is an external force of force_on in any direction, not
-  /// only a push along the feed. A branch that came back holds the blade in its slot with little
-  /// push along the feed (the kerf bottom where the tip now is) but 5-15 N across it, and free
-  /// flight cannot push along the feed against the slot's vertical hold.
+  /// kerf): until told otherwise, contact is an external force of force_on along the feed or
+  /// normal to the blade's plane (X_B, Z_B), not only a push along the feed. A branch that came
+  /// back holds the blade in its slot with little push along the feed (the kerf bottom where the
+  /// tip now is) but 5-15 N vertically, and free flight cannot push along the feed against that
+  /// hold. Sideways (Y_B) a kerf holds by friction alone, and a side gust pushes there.
   void expectReentry(bool on) { reentry_ = on; }
   /// One control step; returns in_contact().
   bool update(const ContactSignals& s);

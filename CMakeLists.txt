@@ -79,7 +79,8 @@ execute_process(COMMAND git describe --always --dirty --abbrev=12 WORKING_DIRECT
 if(NOT git_rc EQUAL 0 OR AMFCE_GIT_COMMIT STREQUAL "")
   set(AMFCE_GIT_COMMIT "unknown")
 endif()
-target_compile_definitions(amfce PRIVATE AMFCE_VERSION="${PROJECT_VERSION}" AMFCE_COMMIT="${AMFCE_GIT_COMMIT}")
+target_compile_definitions(amfce PRIVATE AMFCE_VERSION="${PROJECT_VERSION}" AMFCE_COMMIT="${AMFCE_GIT_COMMIT}"
+                                         AMFCE_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 
 if(AMFCE_BUILD_TESTS)
   enable_testing()

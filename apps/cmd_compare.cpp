@@ -200,8 +200,9 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
   const std::vector<std::pair<std::string, std::string>> files{
       {"compare.csv", compareCsv(rows)},
-      {"compare.md", compareMarkdown(title, req.preset, seed, opt.nominal, s.config, rows, cuts)},
-      {"config.yaml", dumpYaml(s.config)}};
+      {"compare.md", compareMarkdown(title, req.preset, seed, opt.nominal, s.config, rows, cuts) + "\nMade by " +
+                         versionLine() + ".\n"},
+      {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
   if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
   if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);

@@ -148,8 +148,8 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
   const std::vector<std::pair<std::string, std::string>> files{
       {"faults.csv", faultsCsv(rows, cuts)},
-      {"faults.md", faultsMarkdown(title, req.preset, rows, names, cuts)},
-      {"config.yaml", dumpYaml(s.config)}};
+      {"faults.md", faultsMarkdown(title, req.preset, rows, names, cuts) + "\nMade by " + versionLine() + ".\n"},
+      {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
   if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
   if (!opt.quiet) printTable(s.scenario.name, rows, cuts, dir);

@@ -206,8 +206,8 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
 
   const std::vector<std::pair<std::string, std::string>> files{
       {"runs.csv", runsCsv(r.rows)},
-      {"summary.json", summaryJson(r, ranges, req.preset)},
-      {"config.yaml", dumpYaml(s.config)},
+      {"summary.json", summaryJson(r, ranges, req.preset, buildProvenance())},
+      {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)},
       {"ranges.yaml", dumpYaml(ranges)}};
   // All files or none.
   if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});

@@ -58,6 +58,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/montecarlo.hpp"
 
@@ -146,5 +147,12 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
 std::string parseControllerList(const std::vector<std::string>& given, const std::string& option, const Config& cfg,
                                 std::vector<std::string>& names);
 }  // namespace cmd_detail
+
+/// This build: its version, the commit it was configured from and its build type (defined in
+/// main.cpp from the build's AMFCE_VERSION, AMFCE_COMMIT, AMFCE_BUILD_TYPE).
+Provenance buildProvenance();
+/// "amfce 0.1.0 (commit ..., Release build)": `amfce --version`, and the first line of every
+/// config.yaml and summary a command writes.
+std::string versionLine();
 
 }  // namespace amfce

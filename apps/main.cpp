@@ -111,8 +111,17 @@ struct RunOptions {
   bool quiet = false;
 };
 
-/// "amfce VERSION (commit C)": `--version`, and the first line of a run's config.yaml.
-std::string versionLine() { return std::string("amfce ") + AMFCE_VERSION + " (commit " + AMFCE_COMMIT + ")"; }
+}  // namespace
+
+Provenance amfce::buildProvenance() { return Provenance{AMFCE_VERSION, AMFCE_COMMIT, AMFCE_BUILD_TYPE}; }
+
+std::string amfce::versionLine() {
+  const Provenance p = buildProvenance();
+  return "amfce " + p.version + " (commit " + p.commit + ", " + (p.build_type.empty() ? "unknown" : p.build_type) +
+         " build)";
+}
+
+namespace {
 
 int cmdRun(SetupRequest& req, RunOptions& opt) {
   req.default_scenario = "cut";
@@ -191,7 +200,8 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
 
-    RunInfo info{s.scenario.name, opt.controller, s.preset, opt.engine, opt.seed, s.config.plant.sensing.profile};
+    RunInfo info{s.scenario.name, opt.controller, s.preset, opt.engine, opt.seed, s.config.plant.sensing.profile,
+                 buildProvenance()};
     // config.yaml: how the run was made, then the whole tree; `amfce run --config` of it repeats it.
     RunRecord made;
     made.scenario = s.scenario_source;

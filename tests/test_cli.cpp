@@ -713,18 +713,34 @@ TEST_F(CliTest, CompareTakesControllerAsFaultsDoes) {
 
 namespace {
 
-// `amfce --version` names the version and the commit the build was configured from; a run's
-// config.yaml opens with the same.
-TEST_F(CliTest, VersionNamesTheCommitAndTheConfigRecordsIt) {
+// `amfce --version` names the version, the commit the build was configured from and the build
+// type; a run's config.yaml opens with the same, metrics.json and a campaign's summary.json carry
+// them, and the config.yaml and summary of montecarlo, compare and faults name the same build.
+TEST_F(CliTest, VersionNamesTheCommitAndEveryOutputRecordsIt) {
   const RunResult v = amfce({"--version"});
   EXPECT_EQ(v.code, 0) << v.err;
   EXPECT_EQ(v.err, "");
   ASSERT_EQ(v.out.rfind("amfce ", 0), 0u) << v.out;
   EXPECT_NE(v.out.find(" (commit "), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find(" build)"), std::string::npos) << v.out;
+  const std::string line = v.out.substr(0, v.out.find('\n'));
   const RunResult r = amfce({"run", "short.yaml", "--out", "r", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string first = lines(readAll(work_ / "r" / "config.yaml")).at(0);
-  EXPECT_EQ(first.rfind("# " + v.out.substr(0, v.out.find('\n')) + ";", 0), 0u) << first;
+  EXPECT_EQ(first.rfind("# " + line + ";", 0), 0u) << first;
+  const YAML::Node m = YAML::LoadFile((work_ / "r" / "metrics.json").string());
+  const std::string version = m["amfce"]["version"].as<std::string>(), commit = m["amfce"]["commit"].as<std::string>();
+  const std::string build = m["amfce"]["build_type"].as<std::string>();
+  EXPECT_EQ(line, "amfce " + version + " (commit " + commit + ", " + (build.empty() ? "unknown" : build) + " build)");
+  const RunResult mc = amfce({"montecarlo", "short.yaml", "--runs", "2", "--out", "mc", "--quiet"});
+  ASSERT_EQ(mc.code, 0) << mc.err;
+  const YAML::Node sj = YAML::LoadFile((work_ / "mc" / "summary.json").string());
+  EXPECT_EQ(sj["amfce"]["commit"].as<std::string>(), commit);
+  EXPECT_EQ(lines(readAll(work_ / "mc" / "config.yaml")).at(0), "# " + line);
+  const RunResult f = amfce({"faults", "short.yaml", "--controller", "pid", "--out", "f", "--quiet"});
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_NE(readAll(work_ / "f" / "faults.md").find("Made by " + line + "."), std::string::npos);
+  EXPECT_EQ(lines(readAll(work_ / "f" / "config.yaml")).at(0), "# " + line);
 }
 
 }  // namespace

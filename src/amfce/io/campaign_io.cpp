@@ -124,9 +124,11 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
   return s;
 }
 
-std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset) {
+std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset,
+                        const Provenance& made_by) {
   const MonteCarloSummary& S = r.summary;
   std::string s = "{\n";
+  s += "  \"amfce\": " + provenanceJson(made_by) + ",\n";
   s += "  \"scenario\": " + jsonString(r.scenario) + ",\n";
   s += "  \"controller\": " + jsonString(r.controller) + ",\n";
   s += "  \"preset\": " + jsonString(preset) + ",\n";

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/io/results.hpp"
 #include "amfce/sim/montecarlo.hpp"
 
 namespace amfce {
@@ -12,6 +13,7 @@ namespace amfce {
 /// means equal values).
 std::string runsCsv(const std::vector<RunRow>& rows);
 /// summary.json of a result, with the ranges used and the preset named.
-std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset);
+std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset,
+                        const Provenance& made_by = {});
 
 }  // namespace amfce

@@ -57,8 +57,14 @@ std::string CsvLog::text() const {
   return s;
 }
 
+std::string provenanceJson(const Provenance& p) {
+  return "{\"version\": " + jsonString(p.version) + ", \"commit\": " + jsonString(p.commit) +
+         ", \"build_type\": " + jsonString(p.build_type) + "}";
+}
+
 std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   std::string s = "{\n";
+  s += "  \"amfce\": " + provenanceJson(info.made_by) + ",\n";
   s += "  \"scenario\": " + jsonString(info.scenario) + ",\n";
   s += "  \"controller\": " + jsonString(info.controller) + ",\n";
   s += "  \"preset\": " + jsonString(info.preset) + ",\n";

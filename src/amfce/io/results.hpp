@@ -22,10 +22,19 @@ class CsvLog final : public LogSink {
   std::vector<LogRow> rows_;
 };
 
+/// Which build wrote a result: the project's version, the commit the build was configured from
+/// (`git describe`) and the CMake build type.
+struct Provenance {
+  std::string version, commit, build_type;
+};
+/// {"version": ..., "commit": ..., "build_type": ...}
+std::string provenanceJson(const Provenance& p);
+
 struct RunInfo {
   std::string scenario, controller, preset, engine = "native";
   unsigned long seed = 0;
   std::string sensing = "ideal";  // sensing.profile
+  Provenance made_by;
 };
 
 std::string metricsJson(const RunInfo& info, const RunMetrics& m);

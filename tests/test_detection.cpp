@@ -195,7 +195,7 @@ struct ScriptedCut {
   FlightMode mode_at_half_second = FlightMode::FreeFlight;  // 0.5 s into the gap
 };
 
-ScriptedCut flyScripted(double gap, double lurch = 0.01) {
+ScriptedCut flyScripted(double gap, double lurch = 0.01, bool lurch_returns = false) {
   const PlantParams nominal;
   Mission m(cutMission(), nominal);
   m.start(0.0);
@@ -212,7 +212,8 @@ ScriptedCut flyScripted(double gap, double lurch = 0.01) {
     const double since = t_on < 0.0 ? -1.0 : t - t_on;
     const bool in_gap = since >= 1.0 && since < 1.0 + gap;
     sn.contact = since >= 0.0 && (!in_gap || out.assumed);
-    const double ahead = in_gap ? lurch * std::min(1.0, (since - 1.0) / 0.2) : 0.0;  // m, over 0.2 s
+    double ahead = in_gap ? lurch * std::min(1.0, (since - 1.0) / 0.2) : 0.0;  // m, over 0.2 s
+    if (lurch_returns && since >= 1.25) ahead = 0.0;  // ... and back to the stop 0.25 s after the release
     sn.p_E = o.ref.p_E + ahead * Vec3::UnitX();
     const MissionOutput& now = m.update(t, sn);
     if (in_gap && now.assume_contact) out.assumed = true;
@@ -265,6 +266,10 @@ TEST(Detection, LostKerfWaitsForTheBranchThenCreepsOnNeverBack) {
   EXPECT_GT(lost.creep_mps, 0.03);  // crept on (creep_speed 0.04 m/s) after the wait
   EXPECT_FALSE(lost.assumed);
   EXPECT_TRUE(lost.reentry);  // the creep on takes a force across the feed as the branch
+  // A lurch the free-flight loop took back is still a lurch: the branch went away.
+  const ScriptedCut returned = flyScripted(1.6, 0.01, true);
+  EXPECT_FALSE(returned.assumed);
+  EXPECT_EQ(returned.retries, 1);
   const ScriptedCut held = flyScripted(1.6, 0.0);
   EXPECT_TRUE(held.assumed);
   EXPECT_EQ(held.mode_at_half_second, FlightMode::Cutting);

@@ -290,10 +290,10 @@ constexpr double kLostBackOffTime = 0.5;  // s, the back-off after a lost kerf
 // After a lost kerf (a release too early for a cut through, the blade still at the kerf's height)
 // the reference stops and the mission waits this long for the branch to come back (a bounce, or a
 // branch the wind swung away) before it creeps on from where it is, no further than the branch's
-// far side (a branch back in its place meets the blade in the slot with no push along the feed:
-// the creep's push finds it); backing off with
-// the blade still in the slot dragged it out along the kerf in free flight, against the slot's
-// vertical hold (docs/control.md, "A lost kerf waits").
+// far side (a branch back in its place holds the blade in the slot with no push along the feed:
+// the detector's re-entry test finds it, MissionOutput::reentry). Backing off with the blade
+// still in the slot dragged it out along the kerf in free flight, against the slot's vertical
+// hold (docs/control.md, "A lost kerf waits, then creeps on").
 constexpr double kLostDwell = 1.0;       // s
 constexpr double kHeldDwell = 0.3;       // s before a vehicle that did not lurch on takes the contact back (below)
 constexpr double kLurch = 0.005;         // m along the heading since the release: a lurch
@@ -402,8 +402,9 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       // ahead of the feed). Free flight with the blade in the slot fights the slot's vertical
       // hold, so the mission takes the contact back on that evidence and feeds on (the detector
       // with it: MissionOutput::assume_contact).
-      const bool held = (sensors.p_E - dwell_p_E_).dot(heading_E_) < kLurch;
-      if (!sensors.contact && !sensors.contact_exact && held && t - t_dwell_ > kHeldDwell) {
+      // Once it has lurched it stays lurched (the free-flight loop may bring it back to the stop).
+      if ((sensors.p_E - dwell_p_E_).dot(heading_E_) >= kLurch) dwell_lurched_ = true;
+      if (!sensors.contact && !sensors.contact_exact && !dwell_lurched_ && t - t_dwell_ > kHeldDwell) {
         sensors.contact = true;
         out_.assume_contact = true;
       } else if (!sensors.contact && t - t_dwell_ > kLostDwell) {
@@ -521,6 +522,7 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       cut_stage_ = CutStage::Dwell;
       t_dwell_ = t;
       dwell_p_E_ = sensors.p_E;
+      dwell_lurched_ = false;
       stopReference(t, s.stop_duration);
       out_.phase = MissionPhase::Approach;
     } else {

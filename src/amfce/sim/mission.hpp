@@ -137,6 +137,7 @@ class Mission {
   double t_creep_ = 0.0, t_feed_ = 0.0, t_searched_ = -1.0;  // s: creep start, feed start, end of the search
   double t_dwell_ = 0.0;  // s, start of the wait after a lost kerf (CutStage::Dwell)
   Vec3 dwell_p_E_ = Vec3::Zero();  // m, E: the estimated position there
+  bool dwell_lurched_ = false;     // the vehicle moved on along the heading since (kLurch)
   double cut_time_ = 0.0;  // s in the cut over all attempts
   Vec3 creep_start_E_ = Vec3::Zero();  // m, E: the reference where the latest creep began
   double creep_limit_ = -1.0;          // m, a shorter search than search_distance (-1: none)

@@ -365,6 +365,23 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
   EXPECT_EQ(names, header);
 }
 
+// A rule across keys (detection.force_off < detection.force_on) names where the offending value
+// came from: the --config file, --set, or the source of the other key when it kept its default.
+TEST_F(CliTest, CrossKeyErrorsNameTheSourceOfTheValue) {
+  write("c.yaml", "detection:\n  force_off: 10\n");
+  const RunResult f = amfce({"run", "short.yaml", "--config", "c.yaml", "--out", "out"});
+  EXPECT_EQ(f.code, 2);
+  ASSERT_EQ(f.err_lines.size(), 1u) << f.err;
+  EXPECT_EQ(f.err_lines[0].rfind("error: c.yaml: key 'detection.force_off' = 10", 0), 0u) << f.err_lines[0];
+  const RunResult s = amfce({"run", "short.yaml", "--config", "c.yaml", "--set", "detection.force_off=9", "--out", "out"});
+  ASSERT_EQ(s.err_lines.size(), 1u) << s.err;
+  EXPECT_EQ(s.err_lines[0].rfind("error: --set: key 'detection.force_off' = 9", 0), 0u) << s.err_lines[0];
+  const RunResult o = amfce({"run", "short.yaml", "--set", "detection.force_on=1", "--out", "out"});
+  ASSERT_EQ(o.err_lines.size(), 1u) << o.err;
+  EXPECT_EQ(o.err_lines[0].rfind("error: --set: key 'detection.force_off' = 2.5", 0), 0u) << o.err_lines[0];
+  EXPECT_FALSE(fs::exists(work_ / "out"));
+}
+
 // What did not happen is null in metrics.json, never a number, and the summary leaves it out: a
 // flight without a cut has no cutting or recovery phase, no contact, no release, no recovery time.
 TEST_F(CliTest, MetricsAreNullForWhatDidNotHappen) {

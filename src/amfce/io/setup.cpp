@@ -1,5 +1,6 @@
 #include "amfce/io/setup.hpp"
 
+#include <map>
 #include <stdexcept>
 
 #include "amfce/model/plant.hpp"
@@ -12,6 +13,7 @@
 #include "amfce/control/linear_smc.hpp"
 #include "amfce/control/ndo_nftsm.hpp"
 #include "amfce/control/pid_cascade.hpp"
+#include "amfce/core/text.hpp"
 #include "amfce/io/param_io.hpp"
 
 namespace amfce {
@@ -97,6 +99,20 @@ std::string runRecordYaml(const RunRecord& r) {
 
 namespace {
 
+/// Records `source` as where each leaf key of `node` (dotted path under `prefix`) was last set.
+void noteSources(const YAML::Node& node, const std::string& prefix, const std::string& source,
+                 std::map<std::string, std::string>& where) {
+  if (!node.IsMap()) {
+    if (!prefix.empty()) where[prefix] = source;
+    return;
+  }
+  for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) continue;
+    const std::string key = kv.first.as<std::string>();
+    noteSources(kv.second, prefix.empty() ? key : prefix + "." + key, source, where);
+  }
+}
+
 /// Takes the `run:` section out of a --config file's document into `rec`; problems name `path`.
 void takeRunSection(YAML::Node& doc, const std::string& path, RunRecord& rec, std::vector<std::string>& errors) {
   if (!doc.IsMap() || !doc["run"]) return;
@@ -141,6 +157,7 @@ void takeRunSection(YAML::Node& doc, const std::string& path, RunRecord& rec, st
 std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   std::vector<std::string> errors;
   std::vector<Problem> problems;
+  std::map<std::string, std::string> set_by;  // dotted key -> the source (file, --set) that last set it
   Config& cfg = out.config;
   cfg = Config{};
   // The --config files first read whole: a run section (a result set's config.yaml, `amfce params`)
@@ -195,7 +212,10 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
                scenario_name.find(".yaml") != std::string::npos || scenario_name.find(".yml") != std::string::npos) {
       ScenarioFile sf;
       loadScenarioFile(scenario_name, sf, problems);
-      if (problems.empty() && sf.params && !sf.params.IsNull()) applyYaml(sf.params, cfg, scenario_name + ": params", problems);
+      if (problems.empty() && sf.params && !sf.params.IsNull()) {
+        applyYaml(sf.params, cfg, scenario_name + ": params", problems);
+        noteSources(sf.params, "", scenario_name, set_by);
+      }
       for (const Problem& p : problems) errors.push_back(formatProblem(p, scenario_name));
       if (!errors.empty()) return errors;
       out.scenario = sf.scenario;
@@ -211,6 +231,7 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   for (std::size_t i = 0; i < req.config_files.size(); ++i) {
     problems.clear();
     applyYaml(config_docs[i], cfg, req.config_files[i], problems);
+    noteSources(config_docs[i], "", req.config_files[i], set_by);
     for (const Problem& p : problems) errors.push_back(formatProblem(p, req.config_files[i]));
   }
   if (!req.sensing.empty()) {
@@ -223,12 +244,25 @@ std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out) {
   for (const std::string& s : req.sets) {
     problems.clear();
     applySet(s, cfg, problems);
+    set_by[trim(s.substr(0, s.find('=')))] = "--set";
     for (const Problem& p : problems) errors.push_back(formatProblem(p, "--set"));
   }
   if (!errors.empty()) return errors;
   problems.clear();
   validate(cfg, problems);
-  for (const Problem& p : problems) errors.push_back(formatProblem(p, "config"));
+  // A rule across keys (force_off < force_on, ...) names where the offending key was last set (the
+  // scenario, a --config file or --set), else where the other key its rule names was; "config"
+  // when both are defaults or a preset's values.
+  for (const Problem& p : problems) {
+    std::string source = "config";
+    if (const auto it = set_by.find(p.key); it != set_by.end()) {
+      source = it->second;
+    } else {  // the key kept its default: the other key the rule names was set
+      for (const auto& [key, by] : set_by)
+        if (p.rule.find(key) != std::string::npos) source = by;
+    }
+    errors.push_back(formatProblem(p, source));
+  }
   if (!errors.empty()) return errors;
   // The start: on or above the ground (the gear's bottom at z <= 0, E down) and inside the flight
   // volume; a start underground was thrown out by the ground spring at 100 m/s.

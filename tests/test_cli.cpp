@@ -231,6 +231,8 @@ std::vector<BadCase> badCases() {
       {"cli_set_unknown_key", F{}, runWith({"--set", "vehicle.mas=20"}),
        {"key 'vehicle.mas' = 20", "did you mean 'vehicle.mass'?"}},
       {"cli_set_zero_mass", F{}, runWith({"--set", "vehicle.mass=0"}), {"key 'vehicle.mass' = 0", "must be > 0"}},
+      {"cli_set_tiny_mass", F{}, runWith({"--set", "vehicle.mass=1e-300"}),
+       {"key 'vehicle.mass' = 1e-300", "thrust-to-weight ratio of at most 20"}},
       {"cli_set_zero_inertia", F{}, runWith({"--set", "vehicle.inertia=[0, 0, 0]"}),
        {"key 'vehicle.inertia' = [0, 0, 0]", "must be > 0"}},
       {"cli_set_unsafe_gain_k2", F{}, runWith({"--set", "controller.gains.x.k2=2.5"}),

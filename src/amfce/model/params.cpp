@@ -31,6 +31,10 @@ void SawParams::check(ProblemList& p, const std::string& pre) const {
             "P_c + P_0 must be < saw.speed_ref * saw.torque_max (the motor's power, eq 29)");
 }
 
+namespace {
+constexpr double kMaxThrustToWeight = 20.0;  // -, the most the main rotors may lift per unit weight
+}  // namespace
+
 void PlantParams::check(ProblemList& p) const {
   vehicle.check(p, "vehicle.");
   rotors.check(p, "rotors.");
@@ -47,6 +51,16 @@ void PlantParams::check(ProblemList& p) const {
                   "must be below what the main rotors lift at full speed, 4 rotors.thrust_coefficient "
                   "rotors.speed_max^2 / environment.gravity = %.4g kg (the vehicle must be able to hover)",
                   max_lift / environment.gravity);
+    p.require(false, "vehicle.mass", vehicle.mass, buf);
+  } else if (vehicle.mass > 0.0 && max_lift > kMaxThrustToWeight * vehicle.mass * environment.gravity) {
+    // And not absurdly light: a body the rotors accelerate at more than 20 g is no multirotor
+    // (2-5 for lifting vehicles, about 10 for racing ones), and its dynamics are faster than the
+    // fixed 1 kHz control and integration steps (1e-300 kg diverged at t = 0).
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "must be at least 1/%g of what the main rotors lift at full speed, %.4g kg (a thrust-to-weight "
+                  "ratio of at most %g)",
+                  kMaxThrustToWeight, max_lift / environment.gravity / kMaxThrustToWeight, kMaxThrustToWeight);
     p.require(false, "vehicle.mass", vehicle.mass, buf);
   }
 }

@@ -52,6 +52,20 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
   return errors;
 }
 
+std::string checkOneController(const std::string& name, const std::string& command) {
+  std::string names;
+  bool known = false;
+  for (const auto& n : controllerNames()) {
+    names += (names.empty() ? "" : ", ") + n;
+    known = known || n == name;
+  }
+  if (known) return "";
+  const std::string head = "error: --controller: key 'controller' = " + name + ": ";
+  if (name.find(',') != std::string::npos)
+    return head + command + " flies one controller (compare and faults take a comma-separated list)";
+  return head + "must be one of: " + names;
+}
+
 std::string parseControllerList(const std::vector<std::string>& given_opts, const std::string& option, const Config& cfg,
                                 std::vector<std::string>& names) {
   const std::string key = option.substr(2);
@@ -167,11 +181,8 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
-  if (!makeController(opt.controller, s.config)) {
-    std::string names;
-    for (const auto& n : controllerNames()) names += (names.empty() ? "" : ", ") + n;
-    return printErrors({"error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + names});
-  }
+  if (const std::string e = cmd_detail::checkOneController(opt.controller, "montecarlo"); !e.empty())
+    return printErrors({e});
   const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
   const std::string created = firstMissingDir(dir);
   OutputLock out_lock;  // held until the results are written: a second writer is refused

@@ -75,15 +75,6 @@ std::vector<std::string> checkOptions(const RenderOptions& opt) {
   return e;
 }
 
-std::string controllerError(const std::string& name) {
-  std::string names;
-  bool known = false;
-  for (const auto& n : controllerNames()) {
-    names += (names.empty() ? "" : ", ") + n;
-    known = known || n == name;
-  }
-  return known ? "" : "error: --controller: key 'controller' = " + name + ": must be one of: " + names;
-}
 
 #if AMFCE_WITH_MUJOCO
 
@@ -192,7 +183,7 @@ class RenderSink final : public LogSink {
 int cmdRender(SetupRequest& req, RenderOptions& opt) {
   req.default_scenario = "cut";
   std::vector<std::string> errors = checkOptions(opt);
-  if (const std::string e = controllerError(opt.controller); !e.empty()) errors.push_back(e);
+  if (const std::string e = cmd_detail::checkOneController(opt.controller, "render"); !e.empty()) errors.push_back(e);
   Setup s;
   const auto setup_errors = resolveSetup(req, s);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());

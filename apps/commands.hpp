@@ -146,6 +146,9 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
 /// known (for `cfg`) and named once. Returns the one-line error, empty on success.
 std::string parseControllerList(const std::vector<std::string>& given, const std::string& option, const Config& cfg,
                                 std::vector<std::string>& names);
+/// --controller of a command that flies one (`command`: run, montecarlo, render): the one-line
+/// error for a list or an unknown name, empty when `name` is a controller.
+std::string checkOneController(const std::string& name, const std::string& command);
 }  // namespace cmd_detail
 
 /// This build: its version, the commit it was configured from and its build type (defined in

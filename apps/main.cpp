@@ -150,16 +150,8 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   // --seed: a whole number in [0, 2^64 - 1]; CLI11 would wrap "-1" and saturate large values.
   if (std::string e = cmd_detail::parseSeed(opt.seed_text, opt.seed); !e.empty())
     errors.push_back(seed_from_file ? fromFile(e, "seed") : e);
-  std::string controller_names;
-  bool controller_known = false;
-  for (const auto& n : controllerNames()) {
-    controller_names += (controller_names.empty() ? "" : ", ") + n;
-    controller_known = controller_known || n == opt.controller;
-  }
-  std::string controller_error =
-      "error: --controller: key 'controller' = " + opt.controller + ": must be one of: " + controller_names;
-  if (controller_from_file) controller_error = fromFile(controller_error, "controller");
-  if (!controller_known) errors.push_back(controller_error);
+  if (std::string e = cmd_detail::checkOneController(opt.controller, "run"); !e.empty())
+    errors.push_back(controller_from_file ? fromFile(e, "controller") : e);
   if (const std::string e = checkEngineName(opt.engine); !e.empty())
     errors.push_back(engine_from_file ? fromFile(e, "engine") : e);
   errors.insert(errors.end(), setup_errors.begin(), setup_errors.end());  // after the flags' own
@@ -172,7 +164,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   }
   if (!errors.empty()) return printErrors(errors);
   auto controller = makeController(opt.controller, s.config);
-  if (!controller) return printErrors({controller_error});
+  if (!controller) return printErrors({"error: --controller: key 'controller' = " + opt.controller + ": cannot be made"});
   const std::string dir = opt.out.empty() ? "results/" + s.scenario.name : opt.out;
   namespace fs = std::filesystem;
   const std::string created = firstMissingDir(dir);  // removed again if the run cannot write its results
@@ -297,7 +289,7 @@ int main(int argc, char** argv) {
       app.add_subcommand("run", "fly a mission and write log.csv (and log.schema.json), metrics.json, config.yaml");
   run->add_option("scenario", run_req.scenario, "built-in scenario (hover, circle, cut) or a YAML file");
   addSetupOptions(run, run_req);
-  run->add_option("--controller", run_opt.controller, "controller (amfce list)")->each([&run_opt](const std::string&) {
+  run->add_option("--controller,--controllers", run_opt.controller, "controller (amfce list); one")->each([&run_opt](const std::string&) {
     run_opt.controller_given = true;
   });
   run->add_option("--engine", run_opt.engine, "physics engine: native (default) | mujoco (docs/engines.md)")
@@ -319,7 +311,7 @@ int main(int argc, char** argv) {
   mc->add_option("--runs", mc_opt.runs, "number of runs (1..1000000)")->required();
   CLI::Option* mc_threads = mc->add_option("--threads", mc_opt.threads, "worker threads (default: all cores)");
   mc->add_option("--seed", mc_opt.seed_text, "campaign seed (default 0)");
-  mc->add_option("--controller", mc_opt.controller, "controller (amfce list)");
+  mc->add_option("--controller,--controllers", mc_opt.controller, "controller (amfce list); one per campaign");
   mc->add_option("--engine", mc_opt.engine, "physics engine: native (default) | mujoco");
   CLI::Option* mc_out = mc->add_option("--out", mc_opt.out, "output directory");
   mc->add_flag("--force", mc_opt.force, "overwrite a non-empty output directory");
@@ -348,7 +340,7 @@ int main(int argc, char** argv) {
   addSetupOptions(render, render_req);
   CLI::Option* render_out = render->add_option("--out", render_opt.out, "output directory (required)");
   render->add_option("--engine", render_opt.engine, "physics engine: native (default) | mujoco");
-  render->add_option("--controller", render_opt.controller, "controller (amfce list)");
+  render->add_option("--controller,--controllers", render_opt.controller, "controller (amfce list); one");
   render->add_option("--fps", render_opt.fps, "frames per second of flight (default 30)");
   render->add_option("--width", render_opt.width, "frame width in pixels, even (default 960)");
   render->add_option("--height", render_opt.height, "frame height in pixels, even (default 540)");

@@ -728,6 +728,24 @@ TEST_F(CliTest, CompareTakesControllerAsFaultsDoes) {
   EXPECT_EQ(rows[1].rfind("pid,", 0), 0u) << rows[1];
 }
 
+// One spelling everywhere: --controller and --controllers both work on every command; a command
+// that flies one controller says so for a list instead of calling the list an unknown name.
+TEST_F(CliTest, ControllerHasOneSpellingOnEveryCommand) {
+  EXPECT_EQ(amfce({"run", "short.yaml", "--controllers", "pid", "--out", "r", "--quiet"}).code, 0);
+  EXPECT_NE(readAll(work_ / "r" / "metrics.json").find("\"controller\": \"pid\""), std::string::npos);
+  EXPECT_EQ(amfce({"montecarlo", "short.yaml", "--controllers", "pid", "--runs", "1", "--out", "m", "--quiet"}).code, 0);
+  for (const char* cmd : {"run", "montecarlo"}) {
+    std::vector<std::string> a{cmd, "short.yaml", "--controller", "pid,smc", "--out", "x"};
+    if (std::string(cmd) == "montecarlo") a.insert(a.end(), {"--runs", "1"});
+    const RunResult r = amfce(a);
+    EXPECT_EQ(r.code, 2) << cmd;
+    ASSERT_EQ(r.err_lines.size(), 1u) << cmd << ": " << r.err;
+    EXPECT_EQ(r.err_lines[0], std::string("error: --controller: key 'controller' = pid,smc: ") + cmd +
+                                  " flies one controller (compare and faults take a comma-separated list)");
+    EXPECT_FALSE(fs::exists(work_ / "x")) << cmd;
+  }
+}
+
 }  // namespace
 
 namespace {

@@ -13,11 +13,6 @@
 namespace amfce {
 namespace {
 
-int printErrors(const std::vector<std::string>& errors) {
-  for (const auto& e : errors) std::cerr << e << "\n";
-  return 2;
-}
-
 std::string num(double x, int digits = 9) {
   if (!std::isfinite(x)) return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
   char buf[32];

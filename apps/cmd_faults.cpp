@@ -13,11 +13,6 @@
 namespace amfce {
 namespace {
 
-int printErrors(const std::vector<std::string>& errors) {
-  for (const auto& e : errors) std::cerr << e << "\n";
-  return 2;
-}
-
 std::string mdText(std::string x) {
   for (char& c : x)
     if (c == '|') c = '/';

@@ -141,10 +141,20 @@ class StopSignalGuard {
   bool int_ok_ = false, term_ok_ = false;
 };
 
+}  // namespace
+
 int printErrors(const std::vector<std::string>& errors) {
-  for (const auto& e : errors) std::cerr << e << "\n";
+  // One line per problem, the first kShown of them: a file of 100 000 unknown keys printed
+  // 100 000 lines.
+  constexpr std::size_t kShown = 50;
+  for (std::size_t i = 0; i < errors.size() && i < kShown; ++i) std::cerr << errors[i] << "\n";
+  if (errors.size() > kShown)
+    std::cerr << "error: " << errors.size() - kShown << " more problems not shown (" << errors.size()
+              << " in all; the first " << kShown << " above)\n";
   return 2;
 }
+
+namespace {
 
 void printPercentiles(const char* name, const Percentiles& p) {
   if (p.n == 0) {

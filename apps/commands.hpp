@@ -151,6 +151,10 @@ std::string parseControllerList(const std::vector<std::string>& given, const std
 std::string checkOneController(const std::string& name, const std::string& command);
 }  // namespace cmd_detail
 
+/// Prints the one-line errors to stderr (the first 50, then how many more) and returns the exit
+/// code of bad input, 2.
+int printErrors(const std::vector<std::string>& errors);
+
 /// This build: its version, the commit it was configured from and its build type (defined in
 /// main.cpp from the build's AMFCE_VERSION, AMFCE_COMMIT, AMFCE_BUILD_TYPE).
 Provenance buildProvenance();

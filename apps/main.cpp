@@ -25,11 +25,6 @@ using namespace amfce;
 
 namespace {
 
-int printErrors(const std::vector<std::string>& errors) {
-  for (const auto& e : errors) std::cerr << e << "\n";
-  return 2;
-}
-
 void addSetupOptions(CLI::App* cmd, SetupRequest& req) {
   cmd->add_option("--preset", req.preset, "gain preset: default | paper")->each([&req](const std::string&) {
     req.preset_given = true;

@@ -367,6 +367,25 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
   EXPECT_EQ(names, header);
 }
 
+// Bounded input: a file over 1 MiB is refused in one line before it is parsed, and a file of many
+// problems prints the first 50 and how many more, not one line each (100 000 unknown keys took
+// 29 s and printed 100 000 lines).
+TEST_F(CliTest, LargeFilesAndManyProblemsAreBounded) {
+  std::string big;
+  for (int i = 0; i < 110000; ++i) big += "k" + std::to_string(1000000 + i) + ": 1\n";  // 1.1 MB
+  write("big.yaml", big);
+  const RunResult b = amfce({"params", "--config", "big.yaml"});
+  EXPECT_EQ(b.code, 2);
+  ASSERT_EQ(b.err_lines.size(), 1u);
+  EXPECT_NE(b.err_lines[0].find("big.yaml: is larger than 1 MiB"), std::string::npos) << b.err_lines[0];
+  write("many.yaml", big.substr(0, 20000 * 12));  // 20 000 unknown keys of 12 bytes, 240 kB
+  const RunResult m = amfce({"params", "--config", "many.yaml"});
+  EXPECT_EQ(m.code, 2);
+  ASSERT_EQ(m.err_lines.size(), 51u);
+  EXPECT_EQ(m.err_lines[0], "error: many.yaml: key 'k1000000' = 1: unknown key 'k1000000'");
+  EXPECT_EQ(m.err_lines[50], "error: 19950 more problems not shown (20000 in all; the first 50 above)");
+}
+
 // A rule across keys (detection.force_off < detection.force_on) names where the offending value
 // came from: the --config file, --set, or the source of the other key when it kept its default.
 TEST_F(CliTest, CrossKeyErrorsNameTheSourceOfTheValue) {

@@ -77,7 +77,7 @@ bool ContactDetector::update(const ContactSignals& s) {
     // Re-entry: the kerf's hold, in the blade's own plane's normal (Z_B) and along the feed (X_B);
     // not sideways (Y_B), where a kerf holds by friction alone and a side gust pushes.
     const Vec3 e = r_fast_ - r_base_;
-    const double evidence = reentry_ ? std::hypot(e.x(), e.z()) : push_;  // N
+    const double evidence = reentry_ ? std::sqrt(e.x() * e.x() + e.z() * e.z()) : push_;  // N
     const bool candidate = evidence > p_.force_on && armed;
     count_ = candidate ? count_ + 1 : 0;
     // The baseline follows while nothing is building up. A push above half the threshold with the

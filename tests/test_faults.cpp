@@ -533,7 +533,7 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 // lateral loop, holding the vehicle against 30 N with the blade free to slide in its plane, rolls
 // the blade out of the branch sideways; the mission completes without the cut) and the 50 % loss
 // of rotor 1 (yaw lost, as in cut_ideal).
-TEST(FaultSurvival, DefaultRealWorldCutSurvivesShortLostContactDuctStopsAndTheEstimateDelay) {
+TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactsDuctStopsAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
   amfce::Setup s;

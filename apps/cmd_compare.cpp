@@ -144,14 +144,14 @@ void printTable(const std::string& scenario, std::uint64_t seed, const std::vect
                     p->pos_max_m, p->att_rms_deg, p->att_max_deg);
   }
   std::printf("  %-12s %-28s %8s %7s %8s %8s\n", "controller", "outcome", "effort", "sat %", "cut s", "recov s");
+  // "-" for what did not happen: no cut through, no recovery within the band.
+  auto seconds = [](bool happened, double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", x);
+    return happened ? std::string(b) : std::string("-");
+  };
   for (const CompareRow& r : rows) {
     const RunMetrics& m = r.metrics;
-    // "-" for what did not happen: no cut through, no recovery within the band.
-    auto seconds = [](bool happened, double x) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%.2f", x);
-      return happened ? std::string(b) : std::string("-");
-    };
     std::printf("  %-12s %-28s %8.4f %7.2f %8s %8s\n", r.controller.c_str(), outcome(r, cuts).c_str(), m.effort_rms,
                 100.0 * m.saturation_fraction, seconds(m.cut.completed, m.cut.duration_s).c_str(),
                 seconds(m.recovered, m.recovery_time_s).c_str());

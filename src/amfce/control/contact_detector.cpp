@@ -58,8 +58,9 @@ bool ContactDetector::update(const ContactSignals& s) {
     first_ = false;
   }
   r_fast_ += b_fast_ * (r - r_fast_);
-  push_ = -(r_fast_.x() - r_base_.x());
-  force_ = (r_fast_ - r_base_).norm();
+  const Vec3 ext = r_fast_ - r_base_;  // N, B: the external force, baseline removed
+  push_ = -ext.x();
+  force_ = ext.norm();
   // Gravity along X_B: (R_EB^T e_z)_x g = -g sin(theta); the drive is the model's force along X_B.
   const Vec3 down_B = s.q_EB.conjugate() * Vec3::UnitZ();
   drive_ = s.thrust_applied_B.x() + mass_ * gravity_ * down_B.x();
@@ -76,8 +77,7 @@ bool ContactDetector::update(const ContactSignals& s) {
     const bool armed = s.saw_on && s.saw_speed > saw_min_;
     // Re-entry: the kerf's hold, in the blade's own plane's normal (Z_B) and along the feed (X_B);
     // not sideways (Y_B), where a kerf holds by friction alone and a side gust pushes.
-    const Vec3 e = r_fast_ - r_base_;
-    const double evidence = reentry_ ? std::sqrt(e.x() * e.x() + e.z() * e.z()) : push_;  // N
+    const double evidence = reentry_ ? std::sqrt(ext.x() * ext.x() + ext.z() * ext.z()) : push_;  // N
     const bool candidate = evidence > p_.force_on && armed;
     count_ = candidate ? count_ + 1 : 0;
     // The baseline follows while nothing is building up. A push above half the threshold with the

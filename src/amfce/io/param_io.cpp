@@ -396,7 +396,7 @@ std::string leafComment(const FieldInfo& info) {
 MapLevel::MapLevel(const YAML::Node& map, std::string prefix, std::vector<Problem>& problems)
     : prefix_(std::move(prefix)) {
   // The names seen so far, hashed: a scan of the entries per key made a file of 100 000 unknown
-  // keys take 29 s (quadratic); now 0.6 s.
+  // keys take 29 s (quadratic); 9.4 s with the hash, 1.1 s with the suggestion cap below.
   std::unordered_set<std::string> seen;
   for (auto it = map.begin(); it != map.end(); ++it) {
     const YAML::Node k = it->first;

@@ -19,6 +19,8 @@ namespace {
 // files; a float's worth of precision is all a logged quantity carries).
 constexpr int kDigits = 9;
 std::string jnum(double x) { return jsonNumber(x, kDigits); }
+// A number for what happened, `null` for what did not.
+std::string jnumIf(bool happened, double x) { return happened ? jnum(x) : std::string("null"); }
 
 // A phase, an event or a time that did not happen is `null`, never a number (docs/log.md).
 std::string phaseJson(const PhaseMetrics& p, const std::string& ind) {
@@ -87,16 +89,15 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   // The cut: its times and deviations only when the saw met the branch, the release and duration
   // only when it was cut through.
   const bool met = m.cut.t_contact_s >= 0.0, through = m.cut.completed && m.cut.t_release_s >= 0.0;
-  auto when = [](bool happened, double x) { return happened ? jnum(x) : std::string("null"); };
   s += "  \"cut\": {\n";
   s += "    \"completed\": " + std::string(m.cut.completed ? "true" : "false") + ",\n";
-  s += "    \"t_contact_s\": " + when(met, m.cut.t_contact_s) + ",\n";
-  s += "    \"t_release_s\": " + when(through, m.cut.t_release_s) + ",\n";
-  s += "    \"duration_s\": " + when(through, m.cut.duration_s) + ",\n";
-  s += "    \"max_roll_pitch_dev_deg\": " + when(met, m.cut.max_roll_pitch_dev_deg) + ",\n";
-  s += "    \"max_yaw_dev_deg\": " + when(met, m.cut.max_yaw_dev_deg) + ",\n";
-  s += "    \"max_pos_dev_m\": " + when(met, m.cut.max_pos_dev_m) + ",\n";
-  s += "    \"max_rotor_speed_ratio\": " + when(met, m.cut.max_rotor_speed_ratio) + "\n";
+  s += "    \"t_contact_s\": " + jnumIf(met, m.cut.t_contact_s) + ",\n";
+  s += "    \"t_release_s\": " + jnumIf(through, m.cut.t_release_s) + ",\n";
+  s += "    \"duration_s\": " + jnumIf(through, m.cut.duration_s) + ",\n";
+  s += "    \"max_roll_pitch_dev_deg\": " + jnumIf(met, m.cut.max_roll_pitch_dev_deg) + ",\n";
+  s += "    \"max_yaw_dev_deg\": " + jnumIf(met, m.cut.max_yaw_dev_deg) + ",\n";
+  s += "    \"max_pos_dev_m\": " + jnumIf(met, m.cut.max_pos_dev_m) + ",\n";
+  s += "    \"max_rotor_speed_ratio\": " + jnumIf(met, m.cut.max_rotor_speed_ratio) + "\n";
   s += "  },\n";
   // The estimate the controller read against the truth (all zero with ideal sensing).
   s += "  \"estimation\": {\n";
@@ -107,10 +108,9 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "  },\n";
   // The contact detector against the truth (delays null when the event did not happen).
   const DetectionMetrics& d = m.detection;
-  auto delay = [](double x) { return x >= 0.0 ? jnum(x) : std::string("null"); };
   s += "  \"detection\": {\n";
-  s += "    \"contact_delay_s\": " + delay(d.contact_delay_s) + ",\n";
-  s += "    \"release_delay_s\": " + delay(d.release_delay_s) + ",\n";
+  s += "    \"contact_delay_s\": " + jnumIf(d.contact_delay_s >= 0.0, d.contact_delay_s) + ",\n";
+  s += "    \"release_delay_s\": " + jnumIf(d.release_delay_s >= 0.0, d.release_delay_s) + ",\n";
   s += "    \"false_contacts\": " + std::to_string(d.false_contacts) + ",\n";
   s += "    \"false_releases\": " + std::to_string(d.false_releases) + ",\n";
   s += "    \"contacts\": " + std::to_string(d.contacts) + ",\n";
@@ -119,9 +119,9 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   s += "  },\n";
   // Recovery: a time only when the vehicle was back within the band when the window closed.
   const char* why = m.recovered ? "" : !through ? "no cut through" : "not within the band when the recovery window closed";
-  s += "  \"recovery_time_s\": " + when(m.recovered, m.recovery_time_s) + ",\n";
+  s += "  \"recovery_time_s\": " + jnumIf(m.recovered, m.recovery_time_s) + ",\n";
   s += "  \"recovery_note\": " + jsonString(why) + ",\n";
-  s += "  \"recovery_band_m\": " + when(through, m.recovery_band_m) + ",\n";
+  s += "  \"recovery_band_m\": " + jnumIf(through, m.recovery_band_m) + ",\n";
   s += "  \"saturation_fraction\": " + jnum(m.saturation_fraction) + ",\n";
   s += "  \"effort_rms\": " + jnum(m.effort_rms) + ",\n";
   s += "  \"max_rotor_speed\": " + jnum(m.max_rotor_speed) + ",\n";

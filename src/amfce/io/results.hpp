@@ -34,7 +34,7 @@ struct RunInfo {
   std::string scenario, controller, preset, engine = "native";
   unsigned long seed = 0;
   std::string sensing = "ideal";  // sensing.profile
-  Provenance made_by;
+  Provenance made_by{};
 };
 
 std::string metricsJson(const RunInfo& info, const RunMetrics& m);

@@ -410,8 +410,8 @@ void Mission::updateCut(double t, const MissionSensors& sensed, const Segment& s
       } else if (!sensors.contact && t - t_dwell_ > kLostDwell) {
         // Not back: creep on along the heading from where the vehicle is (never behind it, which
         // would drag a blade still in the slot backwards). A branch that swung away and returns
-        // meets the blade there and the creep's push finds it; a branch that is gone is not found
-        // within the search distance (below: the stop after a lost kerf).
+        // meets the blade there and the detector's re-entry test finds it (MissionOutput::reentry);
+        // a branch that is gone is not found within the search (below: the stop after a lost kerf).
         if (attempts_ >= s.retries) {
           fail("the blade lost the kerf");
           return;

@@ -85,7 +85,8 @@ struct MissionOutput {
   // restarts in contact (ContactDetector::assumeContact).
   bool assume_contact = false;
   // The mission creeps on after a lost kerf, the blade where the branch's kerf was: the detector
-  // takes any external force as the contact (ContactDetector::expectReentry).
+  // takes a force along the feed or normal to the blade's plane as the contact
+  // (ContactDetector::expectReentry).
   bool reentry = false;
 };
 

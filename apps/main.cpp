@@ -15,6 +15,7 @@
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/log_schema.hpp"
 #include "amfce/io/results.hpp"
+#include "amfce/control/controller_registry.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
 #ifdef AMFCE_WITH_MUJOCO
@@ -52,14 +53,6 @@ int cmdParams(SetupRequest& req) {
   return 0;
 }
 
-const char* controllerDescription(const std::string& name) {
-  if (name == "ndo_nftsm") return "NDO + NFTSM, the paper's (default)";
-  if (name == "nftsm") return "NFTSM without the observer";
-  if (name == "pid") return "cascaded PID in the style of PX4 (docs/baselines.md)";
-  if (name == "smc") return "linear sliding mode with a boundary layer (docs/baselines.md)";
-  return "";
-}
-
 int cmdExportMjcf(SetupRequest& req) {
 #ifdef AMFCE_WITH_MUJOCO
   Setup s;
@@ -88,7 +81,7 @@ int cmdList() {
   }
   std::cout << "presets:\n  default  tuned gains (docs/control.md)\n  paper    Table 2 exactly as printed\n";
   std::cout << "controllers:\n";
-  for (const auto& n : controllerNames()) std::cout << "  " << n << "  " << controllerDescription(n) << "\n";
+  for (const auto& n : controllerNames()) std::cout << "  " << n << "  " << findController(n)->description << "\n";
   return 0;
 }
 

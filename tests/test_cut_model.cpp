@@ -124,7 +124,9 @@ TEST(CutModel, ImplicitAdvanceNeverPassesTheTip) {
     const double chord = std::max(2.0 * std::sqrt(c * (p.branch.diameter - c)), p.saw.kerf);
     const double dc = r * dA_max / chord;
     EXPECT_LE(dc, e_f * (1.0 + 1e-12));
-    if (r < 1.0) EXPECT_NEAR(r, p.contact.stiffness * (e_f - dc) / p.contact.engage_force, 1e-9);
+    if (r < 1.0) {
+      EXPECT_NEAR(r, p.contact.stiffness * (e_f - dc) / p.contact.engage_force, 1e-9);
+    }
   }
 }
 

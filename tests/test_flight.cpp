@@ -179,7 +179,8 @@ TEST(Flight, RealWorldCutRecoveryWindowAndRotorPeakMatchTheLog) {
     const double t = f.at(i, "t");
     if (static_cast<MissionPhase>(static_cast<int>(f.at(i, "phase"))) == MissionPhase::Cutting) {
       for (int k = 1; k <= 6; ++k) {
-        const std::string w = "w" + std::to_string(k);
+        std::string w = "w";
+        w += std::to_string(k);
         ratio = std::max(ratio, f.at(i, w.c_str()) / (k <= 4 ? w_main : w_duct));
       }
     }

@@ -299,7 +299,8 @@ TEST(LogColumns, HeaderIsTheTable) {
   std::string header;
   std::set<std::string> names;
   for (const LogColumn& c : kLogTable) {
-    header += (header.empty() ? "" : ",") + std::string(c.name);
+    if (!header.empty()) header += ',';
+    header += c.name;
     EXPECT_TRUE(names.insert(c.name).second) << "duplicate column " << c.name;
     EXPECT_GT(std::strlen(c.unit), 0u) << c.name;
     EXPECT_GT(std::strlen(c.frame), 0u) << c.name;

@@ -2,7 +2,11 @@
 // paper's (gains, Table 2 layout) and the two baselines' (pid, smc; docs/baselines.md).
 #pragma once
 
+#include <stdexcept>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include "amfce/control/gains.hpp"
 #include "amfce/core/reflect.hpp"
@@ -68,6 +72,50 @@ inline PidAttitudeGains pidAttitude(double P, double rate_P, double rate_I, doub
 inline PidPositionGains pidPosition(double P, double vel_P, double vel_I, double vel_D, double vel_max, double i_max) {
   return {P, vel_P, vel_I, vel_D, vel_max, i_max};
 }
+
+/// The own parameters of one registered controller (`controller.<name>.<key>`), in the order
+/// its registration declared them (control/controller_registry.hpp). Numbers only.
+struct ControllerParamTable {
+  struct Entry {
+    std::string key;
+    double value = 0.0;
+    FieldInfo info{};  // unit and source point into the registry, which outlives every table
+  };
+  std::vector<Entry> entries;
+
+  /// The value of `key`; throws std::out_of_range naming it when the table has no such key.
+  double get(std::string_view key) const {
+    for (const Entry& e : entries)
+      if (e.key == key) return e.value;
+    throw std::out_of_range("controller parameter '" + std::string(key) + "': not declared by the controller's registration");
+  }
+  template <class V>
+  void visit(V& v) {
+    for (Entry& e : entries) v.field(e.key, e.value, e.info);
+  }
+  void check(ProblemList&, const std::string&) const {}
+};
+
+/// The own-parameter groups of the registered controllers that declared any (none of the
+/// built-ins does: the baselines' gains are the `pid` and `smc` groups above).
+struct ControllerOwnParams {
+  std::vector<std::pair<std::string, ControllerParamTable>> groups;
+
+  /// The table of controller `name`; an empty one if it declared no parameters.
+  const ControllerParamTable& of(std::string_view name) const {
+    static const ControllerParamTable kEmpty{};
+    for (const auto& g : groups)
+      if (g.first == name) return g.second;
+    return kEmpty;
+  }
+  template <class V>
+  void visit(V& v) {
+    for (auto& g : groups) v.group(g.first, g.second);
+  }
+};
+
+/// The registered controllers' groups with their defaults (defined with the registry).
+ControllerOwnParams defaultOwnParams();
 
 /// Gains of the `pid` baseline (the `controller.pid` group).
 struct PidParams {
@@ -177,6 +225,7 @@ struct ControllerParams {
   ChannelSet gains{};                 // Table 2 layout
   PidParams pid{};                    // the `pid` baseline (docs/baselines.md)
   SmcParams smc{};                    // the `smc` baseline (docs/baselines.md)
+  ControllerOwnParams own = defaultOwnParams();  // registered controllers' own groups, controller.<name>.*
 
   template <class V>
   void visit(V& v) {
@@ -203,6 +252,7 @@ struct ControllerParams {
     v.group("gains", gains);
     v.group("pid", pid);
     v.group("smc", smc);
+    own.visit(v);
   }
   void check(ProblemList& p, const std::string& prefix) const {
     p.require(feed_force <= feed_force_max, prefix + "feed_force", feed_force, "must be <= " + prefix + "feed_force_max");

@@ -10,9 +10,7 @@
 
 #include <filesystem>
 
-#include "amfce/control/linear_smc.hpp"
-#include "amfce/control/ndo_nftsm.hpp"
-#include "amfce/control/pid_cascade.hpp"
+#include "amfce/control/controller_registry.hpp"
 #include "amfce/core/text.hpp"
 #include "amfce/io/param_io.hpp"
 
@@ -66,22 +64,19 @@ EngineFactory engineFactory(const std::string& name) {
   };
 }
 
-std::vector<std::string> controllerNames() { return {"ndo_nftsm", "nftsm", "pid", "smc"}; }
+std::vector<std::string> controllerNames() { return registeredControllers(); }
 
 std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg) {
+  const ControllerEntry* entry = findController(name);
+  if (entry == nullptr) return nullptr;
   ControllerParams p = cfg.controller;
   // switch_lookback -1 (auto): none with a perfect contact sensor (the switch comes at the event),
   // 50 ms with the detector (longer than its delay: docs/control.md, "Contact detection").
   if (p.switch_lookback < 0.0) p.switch_lookback = idealContactSensing(cfg) ? 0.0 : 0.05;
-  if (name == "ndo_nftsm") return std::make_unique<NdoNftsmController>(p, cfg.plant);
-  if (name == "nftsm") {
-    p.observer = false;
-    return std::make_unique<NdoNftsmController>(p, cfg.plant);
-  }
-  // Baselines, tuned to the default NFTSM gains' closed-loop bandwidth (docs/baselines.md).
-  if (name == "pid") return std::make_unique<PidCascadeController>(p, cfg.plant);
-  if (name == "smc") return std::make_unique<LinearSmcController>(p, cfg.plant);
-  return nullptr;
+  const ControllerContext context{p, cfg.plant, cfg.controller.own.of(name)};
+  auto controller = entry->make(context);
+  if (!controller) throw std::runtime_error("controller '" + name + "': its factory returned no controller");
+  return controller;
 }
 
 std::string runRecordYaml(const RunRecord& r) {

@@ -47,8 +47,11 @@ struct Setup {
 /// Fills `out`; returns the one-line error messages (empty on success).
 std::vector<std::string> resolveSetup(const SetupRequest& req, Setup& out);
 
+/// The registered controllers (control/controller_registry.hpp), built-ins first.
 std::vector<std::string> controllerNames();
-/// nullptr if the name is unknown.
+/// The registered controller `name` for this configuration (its own parameters from
+/// cfg.controller.own); nullptr if no controller of that name is registered. Throws what the
+/// controller's factory throws.
 std::unique_ptr<Controller> makeController(const std::string& name, const Config& cfg);
 
 /// The physics engines of this build: "native", and "mujoco" when built with MuJoCo.

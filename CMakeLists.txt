@@ -31,12 +31,19 @@ endif()
 # Layers, each a library depending only on the ones before it:
 # core -> model -> sensing -> control -> sim -> io -> viz -> apps (sensing and control both
 # need only model; sim links both).
+# Each is installed and exported as amfce::<layer> (see "Install" below).
+include(GNUInstallDirs)
+set(amfce_exported)
 function(amfce_layer name)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/${name}/*.cpp)
   add_library(amfce_${name} STATIC ${srcs})
-  target_include_directories(amfce_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_include_directories(amfce_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>
+                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(amfce_${name} PUBLIC ${ARGN})
-  set_target_properties(amfce_${name} PROPERTIES LINKER_LANGUAGE CXX)
+  target_compile_features(amfce_${name} PUBLIC cxx_std_20)
+  set_target_properties(amfce_${name} PROPERTIES LINKER_LANGUAGE CXX EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  add_library(amfce::${name} ALIAS amfce_${name})
+  set(amfce_exported ${amfce_exported} amfce_${name} PARENT_SCOPE)
 endfunction()
 
 # The MuJoCo engine sits beside the native plant (it needs only core and model); the io layer,
@@ -49,8 +56,10 @@ if(AMFCE_WITH_MUJOCO)
   # headers never use; the library and its headers are found directly instead.
   find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
   find_library(MUJOCO_LIBRARY mujoco REQUIRED)
-  amfce_layer(mujoco amfce_model ${MUJOCO_LIBRARY})
-  target_include_directories(amfce_mujoco PUBLIC ${MUJOCO_INCLUDE_DIR})
+  # Installed, the package links MuJoCo by name from the system's library path and finds its
+  # headers again (cmake/amfceConfig.cmake.in), so no path of this machine is baked into it.
+  amfce_layer(mujoco amfce_model $<BUILD_INTERFACE:${MUJOCO_LIBRARY}> $<INSTALL_INTERFACE:mujoco>)
+  target_include_directories(amfce_mujoco PUBLIC $<BUILD_INTERFACE:${MUJOCO_INCLUDE_DIR}>)
   target_compile_definitions(amfce_mujoco PUBLIC AMFCE_WITH_MUJOCO=1)
   set(amfce_engines amfce_mujoco)
 endif()
@@ -58,6 +67,16 @@ amfce_layer(sensing amfce_model)
 amfce_layer(control amfce_model)
 amfce_layer(sim amfce_control amfce_sensing)
 amfce_layer(io amfce_sim ${amfce_engines} yaml-cpp)
+# `amfce --version`, metrics.json's "amfce" object and the header of a run's config.yaml: the
+# project version and the commit the build was configured from (`git describe`; "unknown"
+# outside a git checkout). Only io/provenance.cpp is compiled with them.
+execute_process(COMMAND git describe --always --dirty --abbrev=12 WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE AMFCE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE git_rc)
+if(NOT git_rc EQUAL 0 OR AMFCE_GIT_COMMIT STREQUAL "")
+  set(AMFCE_GIT_COMMIT "unknown")
+endif()
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/io/provenance.cpp PROPERTIES COMPILE_DEFINITIONS
+  "AMFCE_VERSION=\"${PROJECT_VERSION}\";AMFCE_COMMIT=\"${AMFCE_GIT_COMMIT}\";AMFCE_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 # Offscreen rendering (amfce render): MuJoCo's renderer in an EGL context. libEGL is opened at
 # run time, so only its headers are needed here and the binary starts without it.
 set(amfce_viz)
@@ -69,18 +88,42 @@ if(AMFCE_WITH_MUJOCO)
   set(amfce_viz amfce_viz)
 endif()
 
+# The command line is a library (amfce::cli, amfce/cli.hpp) so that a program of the user's,
+# with its own controllers registered, is the same command line; the amfce program is its main.
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
-add_executable(amfce ${app_srcs})
-target_link_libraries(amfce PRIVATE amfce_io ${amfce_viz} CLI11::CLI11)
-# `amfce --version` and the header of a run's config.yaml: the project version and the commit the
-# build was configured from (`git describe`; "unknown" outside a git checkout).
-execute_process(COMMAND git describe --always --dirty --abbrev=12 WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE AMFCE_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE git_rc)
-if(NOT git_rc EQUAL 0 OR AMFCE_GIT_COMMIT STREQUAL "")
-  set(AMFCE_GIT_COMMIT "unknown")
-endif()
-target_compile_definitions(amfce PRIVATE AMFCE_VERSION="${PROJECT_VERSION}" AMFCE_COMMIT="${AMFCE_GIT_COMMIT}"
-                                         AMFCE_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/apps/main.cpp)
+add_library(amfce_cli STATIC ${app_srcs})
+target_include_directories(amfce_cli PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/apps/include>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(amfce_cli PUBLIC amfce_io ${amfce_viz} PRIVATE CLI11::CLI11)
+set_target_properties(amfce_cli PROPERTIES EXPORT_NAME cli POSITION_INDEPENDENT_CODE ON)
+add_library(amfce::cli ALIAS amfce_cli)
+add_executable(amfce ${CMAKE_CURRENT_SOURCE_DIR}/apps/main.cpp)
+target_link_libraries(amfce PRIVATE amfce_cli)
+
+# Everything a downstream project links: amfce::amfce (the library layers with the renderer),
+# amfce::cli (the command line as a function).
+add_library(amfce_all INTERFACE)
+target_link_libraries(amfce_all INTERFACE amfce_io ${amfce_viz})
+set_target_properties(amfce_all PROPERTIES EXPORT_NAME amfce)
+add_library(amfce::amfce ALIAS amfce_all)
+
+# Install: `cmake --install build --prefix P` puts the program in P/bin, the headers in
+# P/include/amfce, the static libraries in P/lib and the CMake package in P/lib/cmake/amfce,
+# so that a project does find_package(amfce REQUIRED) and links amfce::amfce (docs/api.md).
+include(CMakePackageConfigHelpers)
+install(TARGETS amfce RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS ${amfce_exported} amfce_cli amfce_all EXPORT amfceTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce ${CMAKE_CURRENT_SOURCE_DIR}/apps/include/amfce
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+set(amfce_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/amfce)
+install(EXPORT amfceTargets NAMESPACE amfce:: DESTINATION ${amfce_cmake_dir})
+configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/cmake/amfceConfig.cmake.in
+                              ${CMAKE_CURRENT_BINARY_DIR}/amfceConfig.cmake INSTALL_DESTINATION ${amfce_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/amfceConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/amfceConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/amfceConfigVersion.cmake
+        DESTINATION ${amfce_cmake_dir})
 
 if(AMFCE_BUILD_TESTS)
   enable_testing()
@@ -92,6 +135,17 @@ if(AMFCE_BUILD_TESTS)
     AMFCE_BINARY="$<TARGET_FILE:amfce>"
     AMFCE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(amfce_tests amfce)
+  # The installed package as a user meets it: install into a fresh prefix, build the example
+  # controller of examples/custom_controller against it with find_package(amfce), run it.
+  set(example_flags "")
+  if(AMFCE_SANITIZE)
+    set(example_flags "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer")
+  endif()
+  add_test(NAME Install.CustomControllerExampleBuildsAndCuts
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test -DCXX=${CMAKE_CXX_COMPILER}
+                   -DCXX_FLAGS=${example_flags} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_install_example.cmake)
   include(GoogleTest)
   if(AMFCE_SANITIZE)
     # The one-hour hover soak takes minutes under the sanitizers: ctest runs 600 s of it there

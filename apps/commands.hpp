@@ -155,11 +155,5 @@ std::string checkOneController(const std::string& name, const std::string& comma
 /// code of bad input, 2.
 int printErrors(const std::vector<std::string>& errors);
 
-/// This build: its version, the commit it was configured from and its build type (defined in
-/// main.cpp from the build's AMFCE_VERSION, AMFCE_COMMIT, AMFCE_BUILD_TYPE).
-Provenance buildProvenance();
-/// "amfce 0.1.0 (commit ..., Release build)": `amfce --version`, and the first line of every
-/// config.yaml and summary a command writes.
-std::string versionLine();
 
 }  // namespace amfce

@@ -29,12 +29,18 @@ struct Provenance {
 };
 /// {"version": ..., "commit": ..., "build_type": ...}
 std::string provenanceJson(const Provenance& p);
+/// This build of the library: its version, the commit it was configured from and its build type
+/// (io/provenance.cpp, from the build's AMFCE_VERSION, AMFCE_COMMIT, AMFCE_BUILD_TYPE).
+Provenance buildProvenance();
+/// "amfce 0.1.0 (commit ..., Release build)": `amfce --version`, and the first line of every
+/// config.yaml and summary a command writes.
+std::string versionLine();
 
 struct RunInfo {
   std::string scenario, controller, preset, engine = "native";
   unsigned long seed = 0;
   std::string sensing = "ideal";  // sensing.profile
-  Provenance made_by{};
+  Provenance made_by = buildProvenance();
 };
 
 std::string metricsJson(const RunInfo& info, const RunMetrics& m);

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "amfce/core/text.hpp"
+#include "amfce/io/campaign_io.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "commands.hpp"
@@ -171,7 +172,7 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   if (opt.out_given && opt.out.empty())
     return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for results/compare_SCENARIO)"});
   MonteCarloRanges ranges;
-  if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
+  if (auto errors = resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
     return printErrors(errors);
   if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;

@@ -30,28 +30,6 @@ std::string parseSeed(const std::string& t, std::uint64_t& seed) {
   return "";
 }
 
-std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
-                                       MonteCarloRanges& ranges) {
-  std::vector<std::string> errors;
-  std::vector<Problem> problems;
-  ranges = MonteCarloRanges{};
-  for (const std::string& f : files) {
-    problems.clear();
-    loadYamlFile(f, ranges, problems);
-    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--ranges " + f));
-  }
-  for (const std::string& s : sets) {
-    problems.clear();
-    applySet(s, ranges, problems);
-    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
-  }
-  if (!errors.empty()) return errors;
-  problems.clear();
-  validate(ranges, problems);
-  for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
-  return errors;
-}
-
 std::string checkOneController(const std::string& name, const std::string& command) {
   std::string names;
   bool known = false;
@@ -186,7 +164,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
     return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for "
                         "results/montecarlo_SCENARIO_CONTROLLER)"});
   MonteCarloRanges ranges;
-  if (auto errors = cmd_detail::resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
+  if (auto errors = resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
     return printErrors(errors);
   if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;

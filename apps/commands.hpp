@@ -138,9 +138,6 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt);
 namespace cmd_detail {
 /// --seed: a whole number in [0, 2^64 - 1]; returns the one-line error, empty on success.
 std::string parseSeed(const std::string& text, std::uint64_t& seed);
-/// Defaults -> --ranges files -> --range overrides, then validation; one-line errors.
-std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
-                                       MonteCarloRanges& ranges);
 /// A list of controllers given with `option` (entries may themselves hold comma-separated
 /// names; spaces trimmed) into `names`, every controller when none is given; each must be
 /// known (for `cfg`) and named once. Returns the one-line error, empty on success.

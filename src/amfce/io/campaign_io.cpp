@@ -4,6 +4,7 @@
 
 #include "amfce/core/reflect.hpp"
 #include "amfce/core/text.hpp"
+#include "amfce/io/param_io.hpp"
 
 namespace amfce {
 namespace {
@@ -168,6 +169,28 @@ std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& range
   s += "\n  }\n";
   s += "}\n";
   return s;
+}
+
+std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
+                                       MonteCarloRanges& ranges) {
+  std::vector<std::string> errors;
+  std::vector<Problem> problems;
+  ranges = MonteCarloRanges{};
+  for (const std::string& f : files) {
+    problems.clear();
+    loadYamlFile(f, ranges, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--ranges " + f));
+  }
+  for (const std::string& s : sets) {
+    problems.clear();
+    applySet(s, ranges, problems);
+    for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
+  }
+  if (!errors.empty()) return errors;
+  problems.clear();
+  validate(ranges, problems);
+  for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
+  return errors;
 }
 
 }  // namespace amfce

@@ -16,4 +16,9 @@ std::string runsCsv(const std::vector<RunRow>& rows);
 std::string summaryJson(const MonteCarloResult& r, const MonteCarloRanges& ranges, const std::string& preset,
                         const Provenance& made_by = {});
 
+/// The sampling ranges from range files (YAML, in order) and then `KEY=VALUE` overrides
+/// (`--ranges`, `--range` of montecarlo and compare); the one-line errors, empty on success.
+std::vector<std::string> resolveRanges(const std::vector<std::string>& files, const std::vector<std::string>& sets,
+                                       MonteCarloRanges& ranges);
+
 }  // namespace amfce

@@ -14,6 +14,7 @@ option(AMFCE_BUILD_BENCH "Build the benchmarks" ON)
 option(AMFCE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(AMFCE_FUZZ "Build the libFuzzer target (clang)" OFF)
 option(AMFCE_WITH_MUJOCO "Build the MuJoCo engine, export-mjcf and render" ON)
+option(AMFCE_BUILD_PYTHON "Build the Python module (pybind11; docs/python.md)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -101,6 +102,32 @@ add_library(amfce::cli ALIAS amfce_cli)
 add_executable(amfce ${CMAKE_CURRENT_SOURCE_DIR}/apps/main.cpp)
 target_link_libraries(amfce PRIVATE amfce_cli)
 
+# The Python module: build/python/amfce (PYTHONPATH=build/python), installed under the prefix's
+# lib/pythonX.Y/site-packages. Debian's interpreter, which has numpy, unless told otherwise.
+if(AMFCE_BUILD_PYTHON)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python interpreter the module is built for")
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  # NO_EXTRAS: no link-time optimisation (the libraries are not built for it) and no stripping.
+  pybind11_add_module(amfce_python MODULE NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/python/core.cpp)
+  target_link_libraries(amfce_python PRIVATE amfce_io)
+  set(amfce_py_dir ${CMAKE_CURRENT_BINARY_DIR}/python/amfce)
+  set_target_properties(amfce_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${amfce_py_dir})
+  file(GLOB amfce_py_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/amfce/*.py)
+  set(amfce_py_copies)
+  foreach(f ${amfce_py_srcs})
+    get_filename_component(n ${f} NAME)
+    add_custom_command(OUTPUT ${amfce_py_dir}/${n} COMMAND ${CMAKE_COMMAND} -E copy ${f} ${amfce_py_dir}/${n} DEPENDS ${f})
+    list(APPEND amfce_py_copies ${amfce_py_dir}/${n})
+  endforeach()
+  add_custom_target(amfce_python_files ALL DEPENDS ${amfce_py_copies})
+  add_dependencies(amfce_python amfce_python_files)
+  set(AMFCE_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages
+      CACHE STRING "Where cmake --install puts the amfce package, relative to the prefix")
+  install(TARGETS amfce_python LIBRARY DESTINATION ${AMFCE_PYTHON_INSTALL_DIR}/amfce)
+  install(FILES ${amfce_py_srcs} DESTINATION ${AMFCE_PYTHON_INSTALL_DIR}/amfce)
+endif()
+
 # Everything a downstream project links: amfce::amfce (the library layers with the renderer),
 # amfce::cli (the command line as a function).
 add_library(amfce_all INTERFACE)
@@ -146,6 +173,20 @@ if(AMFCE_BUILD_TESTS)
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test -DCXX=${CMAKE_CXX_COMPILER}
                    -DCXX_FLAGS=${example_flags} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_install_example.cmake)
+  if(AMFCE_BUILD_PYTHON)
+    # The Python suite with the real interpreter, against the module of this build.
+    add_test(NAME Python.pytest
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/tests)
+    set(py_env "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/python;AMFCE_BINARY=$<TARGET_FILE:amfce>;PYTHONDONTWRITEBYTECODE=1")
+    if(AMFCE_SANITIZE)
+      # The interpreter is not instrumented: the sanitizer runtime is preloaded for the module,
+      # and leak checking is off (it would report the interpreter's own allocations).
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_lib
+                      OUTPUT_STRIP_TRAILING_WHITESPACE)
+      list(APPEND py_env "LD_PRELOAD=${asan_lib}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+    endif()
+    set_tests_properties(Python.pytest PROPERTIES ENVIRONMENT "${py_env}")
+  endif()
   include(GoogleTest)
   if(AMFCE_SANITIZE)
     # The one-hour hover soak takes minutes under the sanitizers: ctest runs 600 s of it there

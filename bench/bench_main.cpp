@@ -295,6 +295,32 @@ void BM_CutMission(benchmark::State& state) {
 }
 BENCHMARK(BM_CutMission)->Unit(benchmark::kMillisecond);
 
+void BM_CutMissionStepped(benchmark::State& state) {
+  // The same mission stepped from outside, Simulation::step(n) until it ends, then finish():
+  // the stepping interface's cost against run() (BM_CutMission). n = range(0) control periods
+  // per call (1: one call per period, as a caller reading the state after every period).
+  Scenario sc;
+  const Config cfg = scenarioConfig("cut", sc);
+  const PlantParams truth = cfg.truth();
+  const long n = state.range(0);
+  double steps = 0.0;
+  bool ok = true;
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto controller = std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
+    auto sim = std::make_unique<Simulation>(cfg, truth, sc.mission, *controller);
+    state.ResumeTiming();
+    while (!sim->step(n).ended) benchmark::DoNotOptimize(sim->truth().body.p_EB_E);
+    const RunMetrics m = sim->finish();
+    benchmark::DoNotOptimize(m.overall);
+    steps += static_cast<double>(m.control_steps);
+    ok = ok && m.status == RunStatus::Completed;
+  }
+  if (!ok) state.SkipWithError("the cut mission did not complete");
+  state.counters["sim_steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CutMissionStepped)->Arg(1)->Arg(100)->Unit(benchmark::kMillisecond);
+
 void sensingStep(benchmark::State& state, const char* profile) {
   // One SensingPipeline::step (sensors + ESKF predict, delayed fusion with re-propagation when a
   // sample arrives, rate filters) at 1 kHz along the closed-form test flight (tests/sensing_support.hpp).

@@ -165,6 +165,10 @@ if(AMFCE_BUILD_TESTS)
   # The installed package as a user meets it: install into a fresh prefix, build the example
   # controller of examples/custom_controller against it with find_package(amfce), run it.
   set(example_flags "")
+  set(example_python "")  # the installed Python package is imported too (not under the sanitizers: Python.pytest is)
+  if(AMFCE_BUILD_PYTHON AND NOT AMFCE_SANITIZE)
+    set(example_python ${Python_EXECUTABLE})
+  endif()
   if(AMFCE_SANITIZE)
     set(example_flags "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer")
   endif()
@@ -172,6 +176,7 @@ if(AMFCE_BUILD_TESTS)
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_CURRENT_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test -DCXX=${CMAKE_CXX_COMPILER}
                    -DCXX_FLAGS=${example_flags} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+                   -DPYTHON=${example_python} -DPYTHON_DIR=${AMFCE_PYTHON_INSTALL_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/test_install_example.cmake)
   if(AMFCE_BUILD_PYTHON)
     # The Python suite with the real interpreter, against the module of this build.

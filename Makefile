@@ -39,7 +39,7 @@ FUZZ_SECONDS ?= 60
 fuzz:
 	@bash scripts/deps.sh fuzz
 	@CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAMFCE_FUZZ=ON -DAMFCE_SANITIZE=ON \
-	  -DAMFCE_BUILD_TESTS=OFF -DAMFCE_BUILD_BENCH=OFF >/dev/null
+	  -DAMFCE_BUILD_TESTS=OFF -DAMFCE_BUILD_BENCH=OFF -DAMFCE_BUILD_PYTHON=OFF >/dev/null
 	@cmake --build $(FUZZ_DIR) -j $(JOBS) --target amfce_fuzz
 	@mkdir -p $(FUZZ_DIR)/corpus $(FUZZ_DIR)/artifacts
 	@cp -n fuzz/corpus/* scenarios/*.yaml $(FUZZ_DIR)/corpus/ 2>/dev/null || true

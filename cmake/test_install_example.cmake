@@ -1,6 +1,7 @@
 # ctest: installs this build into a fresh prefix, builds examples/custom_controller against it
 # with find_package(amfce) as a project of its own, and runs what it built. Invoked as
-#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DCXX=... -DCXX_FLAGS=... -DBUILD_TYPE=... -P this file
+#   cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DCXX=... -DCXX_FLAGS=... -DBUILD_TYPE=...
+#         [-DPYTHON=interpreter -DPYTHON_DIR=the package's directory under the prefix] -P this file
 # Fails (FATAL_ERROR, with the step's output) at the first step that does not do what it should.
 cmake_minimum_required(VERSION 3.22)
 set(prefix ${WORK_DIR}/prefix)
@@ -59,5 +60,13 @@ expect_in("amfce_pd run" "${config}" "example_pd:")
 step("amfce_pd run --controller example_dp" 2 ${example_build}/amfce_pd run cut --controller example_dp --out ${WORK_DIR}/bad)
 if(EXISTS ${WORK_DIR}/bad)
   message(FATAL_ERROR "a refused run left ${WORK_DIR}/bad behind")
+endif()
+# The Python package from the prefix alone (when this build has it).
+if(PYTHON AND PYTHON_DIR)
+  set(ENV{PYTHONPATH} ${prefix}/${PYTHON_DIR})
+  # (no semicolons in the program: CMake would split the argument at them)
+  step("python from the prefix" 0 ${PYTHON} -c
+       "import amfce, sys\nr = amfce.run('hover', controller='pid', log=False)\nsys.stdout.write(amfce.__file__ + ' ' + r.status)")
+  expect_in("python from the prefix" "${step_out}" "${prefix}/${PYTHON_DIR}/amfce/__init__.py completed")
 endif()
 file(REMOVE_RECURSE ${WORK_DIR})

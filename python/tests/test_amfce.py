@@ -8,6 +8,8 @@ import math
 import os
 import subprocess
 import tempfile
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -226,6 +228,36 @@ def test_montecarlo_matches_the_cli_and_releases_the_gil():
     assert r.runs["status"] == [row.split(",")[21] for row in cli_runs.strip().split("\n")[1:]]
     np.testing.assert_array_equal(r.runs["index"], [0, 1, 2, 3])
     assert len(r.runs["mass_scale"]) == 4
+
+
+def ticks_while(fn):
+    """How often the calling thread ran Python code while fn ran in another thread: with the GIL
+    held for the whole call this stays near 1."""
+    done = threading.Event()
+    result = {}
+
+    def worker():
+        try:
+            result["value"] = fn()
+        finally:
+            done.set()
+
+    t = threading.Thread(target=worker)
+    t.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    return ticks, result.get("value")
+
+
+def test_runs_and_campaigns_release_the_gil():
+    ticks, r = ticks_while(lambda: amfce.montecarlo("cut", runs=6, threads=1, seed=1))
+    assert len(r.runs["index"]) == 6
+    assert ticks >= 20, ticks
+    ticks, r = ticks_while(lambda: [amfce.run("cut", log=False) for _ in range(3)])
+    assert ticks >= 20, ticks
 
 
 def rss_bytes():

@@ -185,10 +185,16 @@ if(AMFCE_BUILD_TESTS)
     set(py_env "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}/python;AMFCE_BINARY=$<TARGET_FILE:amfce>;PYTHONDONTWRITEBYTECODE=1")
     if(AMFCE_SANITIZE)
       # The interpreter is not instrumented: the sanitizer runtime is preloaded for the module,
-      # and leak checking is off (it would report the interpreter's own allocations).
+      # with libstdc++ (or ASan's __cxa_throw interceptor finds no real one and aborts at the first
+      # exception); leak checking is off (it would report the interpreter's own allocations), and
+      # the quarantine of freed memory is 1 MB (the default 256 MB reads as growth in the test that
+      # 10,000 environment steps keep the memory bounded).
       execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_lib
                       OUTPUT_STRIP_TRAILING_WHITESPACE)
-      list(APPEND py_env "LD_PRELOAD=${asan_lib}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE stdcxx_lib
+                      OUTPUT_STRIP_TRAILING_WHITESPACE)
+      list(APPEND py_env "LD_PRELOAD=${asan_lib} ${stdcxx_lib}"
+                         "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:quarantine_size_mb=1")
     endif()
     set_tests_properties(Python.pytest PROPERTIES ENVIRONMENT "${py_env}")
   endif()

@@ -152,10 +152,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   const std::string created = firstMissingDir(dir);  // removed again if the run cannot write its results
   OutputLock out_lock;  // held until the results are written: a second writer is refused
   if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
-  auto cleanUp = [&] {  // before any result is written: only the directories this run made
-    std::error_code ec;
-    if (!created.empty()) fs::remove_all(created, ec);
-  };
+  auto cleanUp = [&] { removeCreatedIfEmpty(dir, created); };  // the directories this run made, if still empty
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   RunMetrics m;
@@ -184,6 +181,7 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     made.engine = opt.engine;
     made.seed = std::to_string(opt.seed);
     // No partial result set: all four files or none.
+    bool io_error = false;
     if (const std::string e = writeResultSet(
             dir,
             {{"config.yaml", "# " + versionLine() + "; how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
@@ -191,9 +189,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
              {"log.csv", log.text()},
              {"log.schema.json", logSchemaJson()},
              {"metrics.json", metricsJson(info, m)}},
-            created);
+            created, &io_error);
         !e.empty())
-      return printErrors({"error: --out: " + e});
+      return printWriteError(e, io_error);
   } catch (...) {
     cleanUp();
     throw;

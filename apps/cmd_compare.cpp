@@ -200,7 +200,8 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
                          versionLine() + ".\n"},
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
-  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
+  bool io_error = false;
+  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
   if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);
   for (const CompareRow& r : rows)
     if (r.metrics.status != RunStatus::Completed) return 1;

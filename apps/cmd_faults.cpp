@@ -146,7 +146,8 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
       {"faults.md", faultsMarkdown(title, req.preset, rows, names, cuts) + "\nMade by " + versionLine() + ".\n"},
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
-  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
+  bool io_error = false;
+  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
   if (!opt.quiet) printTable(s.scenario.name, rows, cuts, dir);
   return 0;
 }

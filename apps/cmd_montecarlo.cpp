@@ -132,6 +132,11 @@ int printErrors(const std::vector<std::string>& errors) {
   return 2;
 }
 
+int printWriteError(const std::string& reason, bool io_error) {
+  std::cerr << "error: --out: " << reason << "\n";
+  return io_error ? kExitWriteFailed : 2;
+}
+
 namespace {
 
 void printPercentiles(const char* name, const Percentiles& p) {
@@ -209,7 +214,8 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)},
       {"ranges.yaml", dumpYaml(ranges)}};
   // All files or none.
-  if (const std::string e = writeResultSet(dir, files, created); !e.empty()) return printErrors({"error: --out: " + e});
+  bool io_error = false;
+  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
 
   if (!opt.quiet) {
     const MonteCarloSummary& S = r.summary;

@@ -220,13 +220,19 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   const fs::path created = firstMissingDir(dir);
   OutputLock out_lock;  // held until the results are written: a second writer is refused
   if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return fail({"error: --out: " + e});
+  {
+    // Frames are written into the directory itself (not published as one set like run's).
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) return fail({"error: --out: cannot create output directory '" + dir + "': " + ec.message()});
+  }
   const fs::path stage = fs::path(dir) / (".render-partial." + std::to_string(::getpid()));
   const std::string strip_tmp = opt.strip + ".tmp." + std::to_string(::getpid());
   auto cleanUp = [&] {
     std::error_code ec;
     fs::remove_all(stage, ec);
     if (!opt.strip.empty()) fs::remove(strip_tmp, ec);
-    if (!created.empty()) fs::remove_all(created, ec);
+    removeCreatedIfEmpty(dir, created.string());  // the directories this run made, if still empty
   };
 #if !AMFCE_WITH_MUJOCO
   cleanUp();

@@ -152,5 +152,12 @@ std::string checkOneController(const std::string& name, const std::string& comma
 /// code of bad input, 2.
 int printErrors(const std::vector<std::string>& errors);
 
+/// Exit code of a command whose results could not be written (disk full, permissions, a removed
+/// directory): the OS error is in its one line; nothing of the new set was published.
+inline constexpr int kExitWriteFailed = 4;
+/// Prints "error: --out: REASON" and returns kExitWriteFailed for an I/O failure, 2 for an entry
+/// in the way of the result set.
+int printWriteError(const std::string& reason, bool io_error);
+
 
 }  // namespace amfce

@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -163,79 +164,236 @@ std::string firstMissingDir(const std::string& dir) {
   return created.string();
 }
 
-std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
-                           const std::string& created) {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> written;
-  for (const auto& [name, text] : files) {
-    const fs::path path = fs::path(dir) / name;
-    if (std::string e = writeFileAtomic(path.string(), text); !e.empty()) {
-      std::error_code ec;
-      for (const auto& f : written) fs::remove(f, ec);
-      if (!created.empty()) fs::remove_all(created, ec);
-      return e;
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string osError(const std::string& what, const std::string& path, int err) {
+  return what + " " + path + ": " + std::strerror(err);
+}
+
+/// Writes and fsyncs one file (POSIX calls, so that a full disk reports its errno).
+std::string writeSynced(const fs::path& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return osError("cannot create", path.string(), errno);
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      return osError("cannot write", path.string(), err);
     }
-    written.push_back(path);
+    p += n;
+    left -= static_cast<std::size_t>(n);
   }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return osError("cannot write", path.string(), err);
+  }
+  if (::close(fd) != 0) return osError("cannot write", path.string(), errno);
+  return "";
+}
+
+std::string syncDir(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return osError("cannot open", dir.string(), errno);
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  return rc == 0 ? "" : osError("cannot sync", dir.string(), err);
+}
+
+/// Removes what a set's staging directory holds: the files (ours, or hard links of files that
+/// stay where they are) and then the directory. A directory inside (an earlier set's, carried only
+/// after the exchange a killed writer did not finish) is not removed: the staging directory is
+/// renamed to NAME.leftover.PID instead, and that name returned.
+std::string clearStaging(const fs::path& staging, const fs::path& dir) {
+  std::error_code ec;
+  bool kept = false;
+  for (const auto& e : fs::directory_iterator(staging, ec)) {
+    if (e.symlink_status(ec).type() == fs::file_type::directory) {
+      kept = true;
+      continue;
+    }
+    fs::remove(e.path(), ec);
+  }
+  if (!kept) {
+    fs::remove(staging, ec);
+    return "";
+  }
+  const std::string pid = staging.filename().string().substr(staging.filename().string().rfind('.') + 1);
+  const fs::path to = dir.parent_path() / (dir.filename().string() + ".leftover." + pid);
+  fs::rename(staging, to, ec);
+  return to.string();
+}
+
+/// `dir` as a path with a file name (no trailing slash, "." resolved against the parent).
+fs::path normalised(const std::string& dir) {
+  fs::path p = fs::path(dir).lexically_normal();
+  if (p.has_filename()) return p;
+  return p.parent_path();
+}
+
+}  // namespace
+
+void removeCreatedIfEmpty(const std::string& dir, const std::string& created) {
+  if (created.empty()) return;
+  std::error_code ec;
+  const fs::path top = fs::path(created).lexically_normal();
+  const fs::path d = normalised(dir);
+  // The directory's lock file (OutputLock, held by the caller: removing it is what releasing does).
+  if (d.has_parent_path()) fs::remove(d.parent_path() / ("." + d.filename().string() + ".lock"), ec);
+  for (fs::path p = d; !p.empty(); p = p.parent_path()) {
+    const auto type = fs::symlink_status(p, ec).type();
+    if (type != fs::file_type::not_found) {
+      if (type != fs::file_type::directory || !fs::is_empty(p, ec)) return;
+      fs::remove(p, ec);  // an empty directory only
+    }
+    if (p == top || p == p.parent_path()) return;
+  }
+}
+
+std::string writeResultSet(const std::string& dir_text, const std::vector<std::pair<std::string, std::string>>& files,
+                           const std::string& created, bool* io_error) {
+  std::error_code ec;
+  if (io_error != nullptr) *io_error = false;
+  const fs::path dir = normalised(dir_text);
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  const std::string name = dir.filename().string();
+  const bool have_dir = fs::is_directory(dir, ec);
+  // An entry of the earlier set in the way (a directory where the set has a file) is not removed.
+  if (have_dir) {
+    for (const auto& f : files) {
+      const auto t = fs::symlink_status(dir / f.first, ec).type();
+      if (t != fs::file_type::not_found && t != fs::file_type::regular)
+        return (dir / f.first).string() + " is in the way of the result file of that name (not a file); remove it or choose another --out";
+    }
+  }
+  auto fail = [&](const std::string& e, const fs::path& staging) {
+    if (io_error != nullptr) *io_error = true;
+    std::error_code ec2;
+    if (!staging.empty()) fs::remove_all(staging, ec2);  // only the new files and links to kept ones
+    removeCreatedIfEmpty(dir_text, created);
+    return e;
+  };
+  // Staging directories of writers killed before they finished (the caller holds the lock).
+  const std::string stale_prefix = "." + name + ".new.";
+  for (const auto& e : fs::directory_iterator(parent, ec))
+    if (e.path().filename().string().rfind(stale_prefix, 0) == 0) clearStaging(e.path(), dir);
+
+  const fs::path staging = parent / (stale_prefix + std::to_string(::getpid()));
+  if (::mkdir(staging.c_str(), 0755) != 0) return fail(osError("cannot create", staging.string(), errno), {});
+  for (const auto& [file, text] : files)
+    if (std::string e = writeSynced(staging / file, text); !e.empty()) return fail(e, staging);
+  // Carried over: the earlier directory's other files, as hard links (their data stays put).
+  std::vector<fs::path> carried_dirs;
+  if (have_dir) {
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string n = e.path().filename().string();
+      bool in_set = false;
+      for (const auto& f : files) in_set = in_set || f.first == n;
+      if (in_set) continue;
+      if (e.symlink_status(ec).type() == fs::file_type::directory) {
+        carried_dirs.push_back(n);
+        continue;
+      }
+      if (::link(e.path().c_str(), (staging / n).c_str()) != 0)
+        return fail(osError("cannot keep", e.path().string(), errno), staging);
+    }
+  }
+  if (std::string e = syncDir(staging); !e.empty()) return fail(e, staging);
+
+  // Into place: one rename. Over a missing or empty directory plainly; over an earlier set by
+  // exchanging the two, after which the staging name holds the earlier set.
+  const bool exchange = have_dir && !fs::is_empty(dir, ec);
+  if (!exchange) {
+    if (::rename(staging.c_str(), dir.c_str()) != 0) return fail(osError("cannot publish into", dir.string(), errno), staging);
+  } else {
+    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) != 0)
+      return fail(osError("cannot publish into", dir.string(), errno), staging);
+    // The earlier set's directories into the new one, then the earlier set's files away.
+    for (const fs::path& n : carried_dirs) fs::rename(staging / n, dir / n, ec);
+    clearStaging(staging, dir);
+  }
+  (void)syncDir(parent);  // the rename made durable; the set is complete either way
   return "";
 }
 
 OutputLock::~OutputLock() {
-  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
+  if (fd_ >= 0) {
+    // Unlinked while still held, so the next writer creates a fresh one (acquire checks that the
+    // file it locked is still the one at the path).
+    ::unlink(path_.c_str());
+    ::close(fd_);  // closing the descriptor releases the flock
+  }
 }
 
 std::string OutputLock::acquire(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) return "cannot open output directory '" + dir + "': " + std::strerror(errno);
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    const int err = errno;
+  const fs::path d = normalised(dir);
+  const fs::path lock_path = (d.has_parent_path() ? d.parent_path() : fs::path(".")) / ("." + d.filename().string() + ".lock");
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) return "cannot lock output directory '" + dir + "': " + osError("cannot open", lock_path.string(), errno);
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      ::close(fd);
+      if (err == EWOULDBLOCK)
+        return "output directory '" + dir + "' is being written by another amfce process (wait for it, or choose another --out)";
+      return "cannot lock output directory '" + dir + "': " + std::strerror(err);
+    }
+    // The holder before us may have unlinked the file between our open and our flock: then the
+    // lock is on a file nobody else will see; try again with the one at the path.
+    struct stat held {}, at_path {};
+    if (::fstat(fd, &held) == 0 && ::stat(lock_path.c_str(), &at_path) == 0 && held.st_ino == at_path.st_ino &&
+        held.st_dev == at_path.st_dev) {
+      if (fd_ >= 0) {
+        ::unlink(path_.c_str());
+        ::close(fd_);
+      }
+      fd_ = fd;
+      path_ = lock_path.string();
+      return "";
+    }
     ::close(fd);
-    if (err == EWOULDBLOCK)
-      return "output directory '" + dir + "' is being written by another amfce process (wait for it, or choose another --out)";
-    return "cannot lock output directory '" + dir + "': " + std::strerror(err);
   }
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = fd;
-  return "";
+  return "cannot lock output directory '" + dir + "': its lock file keeps being replaced";
 }
 
 std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* lock) {
-  namespace fs = std::filesystem;
   std::error_code ec;
-  fs::path created;  // the top-most directory this call creates (removed again on failure)
-  if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec)) return "output path '" + dir + "' exists and is not a directory";
-    // Locked before the emptiness check: two writers starting together see it empty at once.
-    if (lock != nullptr)
-      if (std::string e = lock->acquire(dir); !e.empty()) return e;
-    if (!force && !fs::is_empty(dir, ec))
-      return "output directory '" + dir + "' is not empty (use --force to overwrite)";
-  } else {
-    // Only paths known not to exist (not those we cannot look at) count as ours to remove.
-    for (fs::path p = fs::path(dir).lexically_normal();
-         !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
-      created = p;
-      if (p == p.parent_path()) break;
-    }
-    fs::create_directories(dir, ec);
-    if (ec) {
-      const std::string reason = ec.message();
-      if (!created.empty()) fs::remove_all(created, ec);  // a partly created chain
-      return "cannot create output directory '" + dir + "': " + reason;
-    }
-    // Not removed on a refusal here: a writer that started at the same time may have made it.
-    if (lock != nullptr)
-      if (std::string e = lock->acquire(dir); !e.empty()) return e;
+  const fs::path d = normalised(dir);
+  const fs::path parent = d.has_parent_path() ? d.parent_path() : fs::path(".");
+  fs::path created;  // the top-most directory this call creates (removed again on a refusal)
+  if (fs::exists(d, ec) && !fs::is_directory(d, ec)) return "output path '" + dir + "' exists and is not a directory";
+  // The parents only: the directory itself appears when its set is published (writeResultSet).
+  // Only paths known not to exist (not those we cannot look at) count as ours to remove.
+  for (fs::path p = parent; !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
+    created = p;
+    if (p == p.parent_path()) break;
   }
-  // Writable?
-  const std::string probe = (fs::path(dir) / (".write-test." + std::to_string(::getpid()))).string();
-  std::ofstream f(probe);
-  if (!f) {
-    if (!created.empty()) fs::remove_all(created, ec);  // leave nothing behind on a refusal
-    return "output directory '" + dir + "' is not writable";
+  fs::create_directories(parent, ec);
+  if (ec) {
+    const std::string reason = ec.message();
+    if (!created.empty()) removeCreatedIfEmpty(parent.string(), created.string());  // a partly created chain
+    return "cannot create output directory '" + dir + "': " + reason;
   }
-  f.close();
-  fs::remove(probe, ec);
+  // Locked before the emptiness check: two writers starting together see it empty at once.
+  if (lock != nullptr)
+    if (std::string e = lock->acquire(dir); !e.empty()) return e;
+  if (!force && fs::is_directory(d, ec) && !fs::is_empty(d, ec))
+    return "output directory '" + dir + "' is not empty (use --force to overwrite)";
+  // Writable? (where the set is staged, beside the directory)
+  const fs::path probe = parent / ("." + d.filename().string() + ".new." + std::to_string(::getpid()));
+  if (::mkdir(probe.c_str(), 0755) != 0) {
+    const int err = errno;
+    if (!created.empty()) removeCreatedIfEmpty(parent.string(), created.string());  // nothing left on a refusal
+    return "output directory '" + dir + "' is not writable: " + osError("cannot create", probe.string(), err);
+  }
+  ::rmdir(probe.c_str());
   return "";
 }
 

@@ -53,25 +53,44 @@ std::string writeFileAtomic(const std::string& path, const std::string& text);
 /// adds, for removing again), or empty.
 std::string firstMissingDir(const std::string& dir);
 
-/// A result set: every (file name, text) written into `dir`, each atomically. On the first
-/// failure the files already written and `created` (see firstMissingDir) are removed, so the
-/// set is whole or absent. Returns an empty string on success, else the reason.
+/// Publishes a result set: every (file name, text) into `dir`, all of them or none.
+///
+/// The files are written and fsynced into a fresh sibling directory (`.NAME.new.PID` beside
+/// `dir`), which then takes `dir`'s place in one rename: over a missing or empty `dir`, or, when
+/// `dir` holds an earlier set (`--force`), exchanged with it (renameat2 RENAME_EXCHANGE), so that a
+/// reader, a crash or `kill -9` at any instant finds either the complete earlier set or the complete
+/// new one. Entries of the earlier directory that the new set does not replace (a user's notes,
+/// another command's files) are carried over: files by hard link before the exchange, directories
+/// by rename after it. Nothing the program did not write is removed. Staging directories left by a
+/// killed writer are cleared by the next writer of `dir` (it holds the lock; see OutputLock).
+///
+/// On failure nothing of the new set is left, `dir` is as it was, and of `created` (see
+/// firstMissingDir) only the directories still empty are removed. Returns an empty string on
+/// success, else the reason with the OS error; `*io_error` (when given) tells an I/O failure (disk
+/// full, permissions, a removed directory) from an entry in the way of the set.
 std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
-                           const std::string& created);
+                           const std::string& created, bool* io_error = nullptr);
+
+/// Removes the directories of the chain from `created` down to `dir` that are empty (what
+/// creating `dir` added), never a file.
+void removeCreatedIfEmpty(const std::string& dir, const std::string& created);
 
 /// An exclusive lock (flock) on an output directory, held while the object lives: a second
-/// amfce process writing into the same directory is refused instead of mixing its files in.
+/// amfce process writing into the same directory is refused instead of mixing its files in. The
+/// lock is on `.NAME.lock` beside the directory (the directory itself is replaced when a set is
+/// published), created when the lock is taken and removed when it is released.
 class OutputLock {
  public:
   OutputLock() = default;
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;
-  /// Locks `dir` (an existing directory); an empty string on success, else a one-line reason.
+  /// Locks `dir` (whose parent exists); an empty string on success, else a one-line reason.
   std::string acquire(const std::string& dir);
 
  private:
   int fd_ = -1;
+  std::string path_;  // the lock file
 };
 
 /// Prepares an output directory: creates it, locks it into `lock` (when given) and refuses a

@@ -1,6 +1,8 @@
-// amfce: command-line front end (amfce/cli.hpp; the program's main is apps/main.cpp). Exit codes: 0 success, 1 mission crashed/diverged/failed,
-// 2 bad input (one line naming the key, the value and the rule; nothing written),
-// 3 `render` cannot run on this machine (one line naming the missing library or program).
+// amfce: command-line front end (amfce/cli.hpp; the program's main is apps/main.cpp).
+// Exit codes: 0 success, 1 mission crashed/diverged/failed, 2 bad input (one line naming the key,
+// the value and the rule; nothing written), 3 `render` cannot run on this machine (one line naming
+// the missing library or program), 4 the results could not be written (the OS error; the earlier
+// set, if any, untouched), 130 / 143 a campaign interrupted by SIGINT / SIGTERM.
 #include <CLI/CLI.hpp>
 
 #include <charconv>

@@ -168,10 +168,20 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     }
     Simulation sim(s.config, truth, s.scenario.mission, *controller, std::move(engine));
     sim.setSeed(opt.seed);  // the sensors' noise (sensing.profile rtk or mocap)
-    CsvLog log;
+    // The set is staged beside the directory while the run flies: log.csv streams into it (memory
+    // independent of the mission's length), the rest is written at the end, then all of it is
+    // published in one rename (io/results.hpp).
+    StagedResultSet set;
+    bool io_error = false;
+    if (const std::string e = set.begin(dir, created, {"config.yaml", "log.csv", "log.schema.json", "metrics.json"}, &io_error);
+        !e.empty())
+      return printWriteError(e, io_error);
+    CsvFileLog log;
+    if (const std::string e = log.open(set.path("log.csv")); !e.empty()) return printWriteError(e, true);
     sim.setLogSink(&log);
     sim.setFaults(s.scenario.faults);  // the scenario file's `faults:` (none: the run is unchanged)
     m = sim.run();
+    if (const std::string e = log.close(); !e.empty()) return printWriteError(e, true);
 
     RunInfo info{s.scenario.name, opt.controller, s.preset, opt.engine, opt.seed, s.config.plant.sensing.profile,
                  buildProvenance()};
@@ -183,15 +193,12 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     made.engine = opt.engine;
     made.seed = std::to_string(opt.seed);
     // No partial result set: all four files or none.
-    bool io_error = false;
-    if (const std::string e = writeResultSet(
-            dir,
+    if (const std::string e = set.publish(
             {{"config.yaml", "# " + versionLine() + "; how this run was made: `amfce run --config THIS_FILE` repeats it\n" +
                                  runRecordYaml(made) + dumpYaml(s.config)},
-             {"log.csv", log.text()},
              {"log.schema.json", logSchemaJson()},
              {"metrics.json", metricsJson(info, m)}},
-            created, &io_error);
+            &io_error);
         !e.empty())
       return printWriteError(e, io_error);
   } catch (...) {

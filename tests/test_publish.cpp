@@ -9,6 +9,7 @@
 
 #include <signal.h>
 #include <sys/mount.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -220,6 +221,39 @@ TEST_F(Publish, AFullDiskGivesExitFourWithTheOsErrorAndKeepsTheEarlierSet) {
   const RunResult n = runAmfce(*scratch_, {"run", "short.yaml", "--out", "disk/new/out", "--quiet", "--log-rate", "1000"});
   EXPECT_EQ(n.code, 4) << n.err;
   EXPECT_FALSE(fs::exists(work_ / "disk" / "new"));
+}
+
+/// Peak resident memory (kB) of `amfce ARGS` run in `work`.
+long peakKb(const fs::path& work, const std::vector<std::string>& args, int& code) {
+  const pid_t pid = spawn(work, args);
+  int status = 0;
+  struct rusage ru {};
+  if (::wait4(pid, &status, 0, &ru) != pid) return -1;
+  code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ru.ru_maxrss;
+}
+
+// log.csv streams to disk in a bounded buffer: `run`'s peak memory does not grow with the
+// mission (a 1000 s hold writes 100 000 rows at the default 100 Hz; held in memory they took
+// about 86 MB and their CSV text 90 MB more).
+TEST_F(Publish, RunPeakMemoryDoesNotGrowWithTheMission) {
+  auto mission = [this](const char* name, int hold_s) {
+    std::ofstream(work_ / name) << "mission:\n  - {type: takeoff, altitude: 1.0, duration: 1.0}\n  - {type: hold, duration: "
+                                << hold_s << "}\n  - {type: land, duration: 1.0}\n";
+  };
+  mission("h100.yaml", 100);
+  mission("h1000.yaml", 1000);
+  int code = -1;
+  const long short_kb = peakKb(work_, {"run", "h100.yaml", "--out", "a", "--quiet"}, code);
+  ASSERT_EQ(code, 0);
+  const long long_kb = peakKb(work_, {"run", "h1000.yaml", "--out", "b", "--quiet"}, code);
+  ASSERT_EQ(code, 0);
+  const long rows = static_cast<long>(std::count(std::istreambuf_iterator<char>(std::ifstream(work_ / "b" / "log.csv").rdbuf()),
+                                                 std::istreambuf_iterator<char>(), '\n')) - 1;
+  EXPECT_GE(rows, 100000);
+  std::cout << "  peak " << short_kb / 1024.0 << " MiB for 100 s, " << long_kb / 1024.0 << " MiB for 1000 s (" << rows
+            << " rows)\n";
+  EXPECT_LT(long_kb - short_kb, 8 * 1024) << short_kb << " kB against " << long_kb << " kB";
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -41,22 +42,32 @@ std::string estimationJson(const EstimationPhase& p, const std::string& ind) {
 
 }  // namespace
 
-std::string CsvLog::text() const {
-  std::string s;
-  s.reserve(rows_.size() * kLogColumns * 10 + 1024);
+namespace {
+
+void appendLogHeader(std::string& s) {
   const auto& cols = logColumns();
   for (int i = 0; i < kLogColumns; ++i) {
     if (i) s += ',';
     s += cols[i];
   }
   s += '\n';
-  for (const LogRow& r : rows_) {
-    for (int i = 0; i < kLogColumns; ++i) {
-      if (i) s += ',';
-      appendNumber(s, r[i], kDigits);
-    }
-    s += '\n';
+}
+
+void appendLogRow(std::string& s, const LogRow& r) {
+  for (int i = 0; i < kLogColumns; ++i) {
+    if (i) s += ',';
+    appendNumber(s, r[i], kDigits);
   }
+  s += '\n';
+}
+
+}  // namespace
+
+std::string CsvLog::text() const {
+  std::string s;
+  s.reserve(rows_.size() * kLogColumns * 10 + 1024);
+  appendLogHeader(s);
+  for (const LogRow& r : rows_) appendLogRow(s, r);
   return s;
 }
 
@@ -257,70 +268,146 @@ void removeCreatedIfEmpty(const std::string& dir, const std::string& created) {
   }
 }
 
-std::string writeResultSet(const std::string& dir_text, const std::vector<std::pair<std::string, std::string>>& files,
-                           const std::string& created, bool* io_error) {
+std::string StagedResultSet::begin(const std::string& dir_text, const std::string& created,
+                                   const std::vector<std::string>& names, bool* io_error) {
+  abort();
   std::error_code ec;
   if (io_error != nullptr) *io_error = false;
   const fs::path dir = normalised(dir_text);
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   const std::string name = dir.filename().string();
-  const bool have_dir = fs::is_directory(dir, ec);
   // An entry of the earlier set in the way (a directory where the set has a file) is not removed.
-  if (have_dir) {
-    for (const auto& f : files) {
-      const auto t = fs::symlink_status(dir / f.first, ec).type();
+  if (fs::is_directory(dir, ec)) {
+    for (const auto& n : names) {
+      const auto t = fs::symlink_status(dir / n, ec).type();
       if (t != fs::file_type::not_found && t != fs::file_type::regular)
-        return (dir / f.first).string() + " is in the way of the result file of that name (not a file); remove it or choose another --out";
+        return (dir / n).string() + " is in the way of the result file of that name (not a file); remove it or choose another --out";
     }
   }
-  auto fail = [&](const std::string& e, const fs::path& staging) {
-    if (io_error != nullptr) *io_error = true;
-    std::error_code ec2;
-    if (!staging.empty()) fs::remove_all(staging, ec2);  // only the new files and links to kept ones
-    removeCreatedIfEmpty(dir_text, created);
-    return e;
-  };
   // Staging directories of writers killed before they finished (the caller holds the lock).
   const std::string stale_prefix = "." + name + ".new.";
   for (const auto& e : fs::directory_iterator(parent, ec))
     if (e.path().filename().string().rfind(stale_prefix, 0) == 0) clearStaging(e.path(), dir);
-
   const fs::path staging = parent / (stale_prefix + std::to_string(::getpid()));
-  if (::mkdir(staging.c_str(), 0755) != 0) return fail(osError("cannot create", staging.string(), errno), {});
+  if (::mkdir(staging.c_str(), 0755) != 0) {
+    if (io_error != nullptr) *io_error = true;
+    const std::string e = osError("cannot create", staging.string(), errno);
+    removeCreatedIfEmpty(dir_text, created);
+    return e;
+  }
+  dir_ = dir_text;
+  created_ = created;
+  staging_ = staging.string();
+  names_ = names;
+  return "";
+}
+
+std::string StagedResultSet::path(const std::string& name) const { return (fs::path(staging_) / name).string(); }
+
+void StagedResultSet::abort() {
+  if (staging_.empty()) return;
+  std::error_code ec;
+  fs::remove_all(staging_, ec);  // only the new files and links to kept ones
+  removeCreatedIfEmpty(dir_, created_);
+  staging_.clear();
+}
+
+std::string StagedResultSet::publish(const std::vector<std::pair<std::string, std::string>>& files, bool* io_error) {
+  std::error_code ec;
+  if (io_error != nullptr) *io_error = false;
+  if (staging_.empty()) return "no result set begun";
+  auto fail = [&](const std::string& e) {
+    if (io_error != nullptr) *io_error = true;
+    abort();
+    return e;
+  };
+  const fs::path dir = normalised(dir_), staging = staging_;
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   for (const auto& [file, text] : files)
-    if (std::string e = writeSynced(staging / file, text); !e.empty()) return fail(e, staging);
+    if (std::string e = writeSynced(staging / file, text); !e.empty()) return fail(e);
   // Carried over: the earlier directory's other files, as hard links (their data stays put).
+  const bool have_dir = fs::is_directory(dir, ec);
   std::vector<fs::path> carried_dirs;
   if (have_dir) {
     for (const auto& e : fs::directory_iterator(dir, ec)) {
       const std::string n = e.path().filename().string();
-      bool in_set = false;
-      for (const auto& f : files) in_set = in_set || f.first == n;
-      if (in_set) continue;
+      if (std::find(names_.begin(), names_.end(), n) != names_.end()) continue;
       if (e.symlink_status(ec).type() == fs::file_type::directory) {
         carried_dirs.push_back(n);
         continue;
       }
-      if (::link(e.path().c_str(), (staging / n).c_str()) != 0)
-        return fail(osError("cannot keep", e.path().string(), errno), staging);
+      if (::link(e.path().c_str(), (staging / n).c_str()) != 0) return fail(osError("cannot keep", e.path().string(), errno));
     }
   }
-  if (std::string e = syncDir(staging); !e.empty()) return fail(e, staging);
+  if (std::string e = syncDir(staging); !e.empty()) return fail(e);
 
   // Into place: one rename. Over a missing or empty directory plainly; over an earlier set by
   // exchanging the two, after which the staging name holds the earlier set.
   const bool exchange = have_dir && !fs::is_empty(dir, ec);
   if (!exchange) {
-    if (::rename(staging.c_str(), dir.c_str()) != 0) return fail(osError("cannot publish into", dir.string(), errno), staging);
+    if (::rename(staging.c_str(), dir.c_str()) != 0) return fail(osError("cannot publish into", dir.string(), errno));
   } else {
     if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) != 0)
-      return fail(osError("cannot publish into", dir.string(), errno), staging);
+      return fail(osError("cannot publish into", dir.string(), errno));
     // The earlier set's directories into the new one, then the earlier set's files away.
     for (const fs::path& n : carried_dirs) fs::rename(staging / n, dir / n, ec);
     clearStaging(staging, dir);
   }
+  staging_.clear();
   (void)syncDir(parent);  // the rename made durable; the set is complete either way
   return "";
+}
+
+std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
+                           const std::string& created, bool* io_error) {
+  std::vector<std::string> names;
+  for (const auto& f : files) names.push_back(f.first);
+  StagedResultSet set;
+  if (std::string e = set.begin(dir, created, names, io_error); !e.empty()) return e;
+  return set.publish(files, io_error);
+}
+
+CsvFileLog::~CsvFileLog() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string CsvFileLog::open(const std::string& path) {
+  path_ = path;
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) return osError("cannot create", path, errno);
+  constexpr std::size_t kBuffer = std::size_t{1} << 20;  // bytes
+  buf_.reserve(kBuffer + 64 * 1024);  // a row is under 2 kB: no reallocation while rows come
+  appendLogHeader(buf_);
+  return "";
+}
+
+void CsvFileLog::flush() {
+  std::size_t done = 0;
+  while (done < buf_.size() && error_ == 0) {
+    const ssize_t n = ::write(fd_, buf_.data() + done, buf_.size() - done);
+    if (n < 0) {
+      if (errno != EINTR) error_ = errno;
+      continue;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  buf_.clear();
+}
+
+void CsvFileLog::row(const LogRow& r) {
+  if (fd_ < 0 || error_ != 0) return;
+  appendLogRow(buf_, r);
+  ++rows_;
+  if (buf_.size() >= (std::size_t{1} << 20)) flush();
+}
+
+std::string CsvFileLog::close() {
+  if (fd_ < 0) return error_ != 0 ? osError("cannot write", path_, error_) : "";
+  flush();
+  if (error_ == 0 && ::fsync(fd_) != 0) error_ = errno;
+  if (::close(fd_) != 0 && error_ == 0) error_ = errno;
+  fd_ = -1;
+  return error_ != 0 ? osError("cannot write", path_, error_) : "";
 }
 
 OutputLock::~OutputLock() {

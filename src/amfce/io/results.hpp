@@ -71,6 +71,58 @@ std::string firstMissingDir(const std::string& dir);
 std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
                            const std::string& created, bool* io_error = nullptr);
 
+/// A result set whose files may be written while the run flies (log.csv, streamed): begin()
+/// makes the staging directory (the same as writeResultSet's), files are written into it under
+/// path(name), and publish() adds the rest and puts the set into place as writeResultSet does.
+/// Destroyed without publish(), it removes its staging directory (and, of `created`, what is
+/// still empty).
+class StagedResultSet {
+ public:
+  StagedResultSet() = default;
+  ~StagedResultSet() { abort(); }
+  StagedResultSet(const StagedResultSet&) = delete;
+  StagedResultSet& operator=(const StagedResultSet&) = delete;
+  /// `names`: every file the set will hold (checked against entries in the way). The caller holds
+  /// the directory's OutputLock. Empty string on success, else the reason (and `*io_error`).
+  std::string begin(const std::string& dir, const std::string& created, const std::vector<std::string>& names,
+                    bool* io_error = nullptr);
+  /// Where to write the set's file `name` before publish().
+  std::string path(const std::string& name) const;
+  /// Writes `files` (the names not yet written) and publishes the set.
+  std::string publish(const std::vector<std::pair<std::string, std::string>>& files, bool* io_error = nullptr);
+  /// Removes the staging directory (nothing published).
+  void abort();
+
+ private:
+  std::string dir_, created_, staging_;
+  std::vector<std::string> names_;
+};
+
+/// log.csv streamed to a file as the rows come, in one buffer of about 1 MiB (memory independent
+/// of the mission's length): the same text as CsvLog::text(). A write error is kept and reported
+/// by close(); the rows after it are dropped.
+class CsvFileLog final : public LogSink {
+ public:
+  CsvFileLog() = default;
+  ~CsvFileLog();
+  CsvFileLog(const CsvFileLog&) = delete;
+  CsvFileLog& operator=(const CsvFileLog&) = delete;
+  /// Creates `path` and writes the header; empty string on success, else the OS error.
+  std::string open(const std::string& path);
+  void row(const LogRow& r) override;
+  /// Writes what is buffered, fsyncs and closes; empty string on success, else the first error.
+  std::string close();
+  long rows() const { return rows_; }
+
+ private:
+  void flush();
+  int fd_ = -1;
+  int error_ = 0;  // errno of the first failed write
+  long rows_ = 0;
+  std::string path_;
+  std::string buf_;
+};
+
 /// Removes the directories of the chain from `created` down to `dir` that are empty (what
 /// creating `dir` added), never a file.
 void removeCreatedIfEmpty(const std::string& dir, const std::string& created);

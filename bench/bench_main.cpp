@@ -269,10 +269,11 @@ void BM_ClosedLoopPeriod(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopPeriod);
 
-void BM_CutMission(benchmark::State& state) {
-  // The whole `cut` mission through Simulation::run (metrics on, no log sink). The Simulation
-  // is built outside the timed region; sim_steps_per_s counts control periods per wall second
-  // and real_time_factor simulated seconds per wall second.
+/// The whole `cut` mission (metrics on, no log sink), each time a fresh Simulation built outside
+/// the timed region: through Simulation::run (steps_per_call 0) or stepped from outside,
+/// Simulation::step(n) until it ends and then finish(). sim_steps_per_s counts control periods
+/// per wall second, real_time_factor simulated seconds per wall second.
+void flyCutMission(benchmark::State& state, long steps_per_call) {
   Scenario sc;
   const Config cfg = scenarioConfig("cut", sc);
   const PlantParams truth = cfg.truth();
@@ -283,7 +284,13 @@ void BM_CutMission(benchmark::State& state) {
     auto controller = std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
     auto sim = std::make_unique<Simulation>(cfg, truth, sc.mission, *controller);
     state.ResumeTiming();
-    const RunMetrics m = sim->run();
+    RunMetrics m;
+    if (steps_per_call == 0) {
+      m = sim->run();
+    } else {
+      while (!sim->step(steps_per_call).ended) benchmark::DoNotOptimize(sim->truth().body.p_EB_E);
+      m = sim->finish();
+    }
     benchmark::DoNotOptimize(m.overall);
     steps += static_cast<double>(m.control_steps);
     sim_s += m.sim_time_s;
@@ -293,32 +300,13 @@ void BM_CutMission(benchmark::State& state) {
   state.counters["sim_steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
   state.counters["real_time_factor"] = benchmark::Counter(sim_s, benchmark::Counter::kIsRate);
 }
+
+void BM_CutMission(benchmark::State& state) { flyCutMission(state, 0); }
 BENCHMARK(BM_CutMission)->Unit(benchmark::kMillisecond);
 
-void BM_CutMissionStepped(benchmark::State& state) {
-  // The same mission stepped from outside, Simulation::step(n) until it ends, then finish():
-  // the stepping interface's cost against run() (BM_CutMission). n = range(0) control periods
-  // per call (1: one call per period, as a caller reading the state after every period).
-  Scenario sc;
-  const Config cfg = scenarioConfig("cut", sc);
-  const PlantParams truth = cfg.truth();
-  const long n = state.range(0);
-  double steps = 0.0;
-  bool ok = true;
-  for (auto _ : state) {
-    state.PauseTiming();
-    auto controller = std::make_unique<NdoNftsmController>(cfg.controller, cfg.plant);
-    auto sim = std::make_unique<Simulation>(cfg, truth, sc.mission, *controller);
-    state.ResumeTiming();
-    while (!sim->step(n).ended) benchmark::DoNotOptimize(sim->truth().body.p_EB_E);
-    const RunMetrics m = sim->finish();
-    benchmark::DoNotOptimize(m.overall);
-    steps += static_cast<double>(m.control_steps);
-    ok = ok && m.status == RunStatus::Completed;
-  }
-  if (!ok) state.SkipWithError("the cut mission did not complete");
-  state.counters["sim_steps_per_s"] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
-}
+// The stepping interface's cost against run(): range(0) control periods per call (1: a caller
+// reading the state after every period).
+void BM_CutMissionStepped(benchmark::State& state) { flyCutMission(state, state.range(0)); }
 BENCHMARK(BM_CutMissionStepped)->Arg(1)->Arg(100)->Unit(benchmark::kMillisecond);
 
 void sensingStep(benchmark::State& state, const char* profile) {

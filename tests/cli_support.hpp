@@ -21,6 +21,15 @@ namespace amfce::testing_support {
 
 namespace fs = std::filesystem;
 
+/// The tests' short flight: takeoff to 1 m in 1 s, hold 0.5 s, land in 1 s (+1 s settling),
+/// 3.5 s simulated.
+inline const char* const kShortScenario =
+    "# short test flight\n"
+    "mission:\n"
+    "  - {type: takeoff, altitude: 1.0, duration: 1.0}\n"
+    "  - {type: hold, duration: 0.5}\n"
+    "  - {type: land, duration: 1.0}\n";
+
 /// `s` as one shell word.
 inline std::string quote(const std::string& s) {
   std::string q = "'";

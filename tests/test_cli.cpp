@@ -33,13 +33,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace amfce::testing_support;
 
-// Takeoff to 1 m in 1 s, hold 0.5 s, land in 1 s (+1 s settling): 3.5 s simulated.
-const char* const kShortScenario =
-    "# short test flight\n"
-    "mission:\n"
-    "  - {type: takeoff, altitude: 1.0, duration: 1.0}\n"
-    "  - {type: hold, duration: 0.5}\n"
-    "  - {type: land, duration: 1.0}\n";
 
 std::string joinLines(const std::vector<std::string>& ls) {
   std::string s;
@@ -363,7 +356,10 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
   std::string header = readAll(work_ / "out" / "log.csv");
   header = header.substr(0, header.find('\n'));
   std::string names;
-  for (const YAML::Node& c : schema["columns"]) names += (names.empty() ? "" : ",") + c["name"].as<std::string>();
+  for (const YAML::Node& c : schema["columns"]) {
+    if (!names.empty()) names += ',';
+    names += c["name"].as<std::string>();
+  }
   EXPECT_EQ(names, header);
 }
 
@@ -372,7 +368,11 @@ TEST_F(CliTest, ShortRunCompletesWithExitZero) {
 // 29 s and printed 100 000 lines).
 TEST_F(CliTest, LargeFilesAndManyProblemsAreBounded) {
   std::string big;
-  for (int i = 0; i < 110000; ++i) big += "k" + std::to_string(1000000 + i) + ": 1\n";  // 1.1 MB
+  for (int i = 0; i < 110000; ++i) {  // 1.1 MB
+    big += 'k';
+    big += std::to_string(1000000 + i);
+    big += ": 1\n";
+  }
   write("big.yaml", big);
   const RunResult b = amfce({"params", "--config", "big.yaml"});
   EXPECT_EQ(b.code, 2);

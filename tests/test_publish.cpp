@@ -32,11 +32,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace amfce::testing_support;
 
-const char* const kShortScenario =
-    "mission:\n"
-    "  - {type: takeoff, altitude: 1.0, duration: 1.0}\n"
-    "  - {type: hold, duration: 0.5}\n"
-    "  - {type: land, duration: 1.0}\n";
 
 const std::vector<std::string> kSet{"config.yaml", "log.csv", "log.schema.json", "metrics.json"};
 

@@ -190,8 +190,11 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   const double duration = expectedMissionDuration(s.config, s.scenario.mission);
   const RunSample sample = opt.nominal ? nominalSample() : drawSample(ranges, seed, 0, duration);
   const bool cuts = missionCuts(s.config, s.scenario.mission);
+  ProgressLine line("compare " + s.scenario.name, "controllers", opt.quiet);
   const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample,
-                                                          engineFactory(opt.engine));
+                                                          engineFactory(opt.engine),
+                                                          [&line](long done, long total) { line.update(done, total); });
+  line.finish();
 
   const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
   const std::vector<std::pair<std::string, std::string>> files{

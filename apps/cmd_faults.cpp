@@ -137,8 +137,11 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
   const std::vector<FaultCase> cases = faultCatalogue(cuts, t_start);
   const int threads = opt.threads_given ? static_cast<int>(opt.threads)
                                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  ProgressLine line("faults " + s.scenario.name, "flights", opt.quiet);
   const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, names, makeController, threads,
-                                                     engineFactory(opt.engine));
+                                                     engineFactory(opt.engine),
+                                                     [&line](long done, long total) { line.update(done, total); });
+  line.finish();
 
   const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
   const std::vector<std::pair<std::string, std::string>> files{

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <charconv>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -132,6 +133,37 @@ int printErrors(const std::vector<std::string>& errors) {
   return 2;
 }
 
+namespace {
+double steadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+ProgressLine::ProgressLine(std::string label, std::string unit, bool quiet)
+    : label_(std::move(label)), unit_(std::move(unit)), quiet_(quiet), tty_(::isatty(STDERR_FILENO) != 0),
+      t0_(steadySeconds()) {}
+
+void ProgressLine::update(long done, long total, const std::string& extra, double elapsed_s) {
+  if (quiet_) return;
+  if (!tty_) {
+    const long decile = done * 10 / std::max(1L, total);
+    if (decile == last_decile_) return;
+    last_decile_ = decile;
+  }
+  const double elapsed = elapsed_s >= 0.0 ? elapsed_s : steadySeconds() - t0_;
+  const double eta = done > 0 ? elapsed * static_cast<double>(total - done) / static_cast<double>(done) : 0.0;
+  std::fprintf(stderr, "%s%s: %ld/%ld %s (%.1f %%)%s, %.1f s, ETA %.0f s%s", tty_ ? "\r" : "", label_.c_str(), done,
+               total, unit_.c_str(), 100.0 * static_cast<double>(done) / static_cast<double>(std::max(1L, total)),
+               extra.c_str(), elapsed, eta, tty_ ? "   " : "\n");
+  std::fflush(stderr);
+  open_ = tty_;
+}
+
+void ProgressLine::finish() {
+  if (open_) std::fprintf(stderr, "\n");
+  open_ = false;
+}
+
 int printWriteError(const std::string& reason, bool io_error) {
   std::cerr << "error: --out: " << reason << "\n";
   return io_error ? kExitWriteFailed : 2;
@@ -182,20 +214,9 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
-  const bool tty = ::isatty(STDERR_FILENO) != 0;
-  long last_decile = -1;  // not a terminal: a line per tenth of the runs instead of a '\r' line
+  ProgressLine line(s.scenario.name + "/" + opt.controller, "runs", opt.quiet);
   auto progress = [&](const MonteCarloProgress& p) {
-    if (opt.quiet) return;
-    if (!tty) {
-      const long decile = p.done * 10 / std::max(1L, p.total);
-      if (decile == last_decile) return;
-      last_decile = decile;
-    }
-    const double eta = p.done > 0 ? p.elapsed_s * static_cast<double>(p.total - p.done) / p.done : 0.0;
-    std::fprintf(stderr, "\r%s/%s: %ld/%ld runs (%.1f %%), %ld succeeded, %.1f s, ETA %.0f s   %s",
-                 s.scenario.name.c_str(), opt.controller.c_str(), p.done, p.total, 100.0 * p.done / p.total,
-                 p.succeeded, p.elapsed_s, eta, tty ? "" : "\n");
-    std::fflush(stderr);
+    line.update(p.done, p.total, ", " + std::to_string(p.succeeded) + " succeeded", p.elapsed_s);
   };
 
   MonteCarloResult r;
@@ -204,7 +225,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
     r = runMonteCarlo(s.config, s.scenario, opt.controller, makeController, ranges, static_cast<long>(opt.runs),
                       static_cast<int>(threads), seed, progress, &g_stop, engineFactory(opt.engine));
   }
-  if (!opt.quiet && tty) std::fprintf(stderr, "\n");
+  line.finish();
   if (r.summary.interrupted)
     std::cerr << "interrupted: " << r.summary.finished << " of " << r.summary.requested << " runs finished, written\n";
 

@@ -94,9 +94,12 @@ struct WriteError : std::runtime_error {
 /// Renders a frame at every log row inside the window; collects the strip's shots.
 class RenderSink final : public LogSink {
  public:
+  /// `expected_frames`: the frames the window should hold (for the progress line's estimate).
   RenderSink(Simulation& sim, const mj::MujocoEngine* mj_engine, viz::SceneRenderer& r, const RenderOptions& opt,
-             const fs::path& frames_dir, viz::VideoEncoder* video, std::vector<StripShot>& shots)
-      : sim_(sim), mj_engine_(mj_engine), r_(r), opt_(opt), frames_dir_(frames_dir), video_(video), shots_(shots) {
+             const fs::path& frames_dir, viz::VideoEncoder* video, std::vector<StripShot>& shots, ProgressLine& progress,
+             long expected_frames)
+      : sim_(sim), mj_engine_(mj_engine), r_(r), opt_(opt), frames_dir_(frames_dir), video_(video), shots_(shots),
+        progress_(progress), expected_frames_(expected_frames) {
     const auto& cols = logColumns();
     for (int i = 0; i < kLogColumns; ++i)
       if (std::string(cols[i]) == "phase") phase_col_ = i;
@@ -145,6 +148,7 @@ class RenderSink final : public LogSink {
     std::snprintf(line, sizeof(line), "%d,%.4f,%s,%.4f\n", frames_, t, missionPhaseName(phase), ps.cut.depth);
     index_ += line;
     ++frames_;
+    progress_.update(frames_, std::max<long>(expected_frames_, frames_));
   }
 
   int frames() const { return frames_; }
@@ -169,6 +173,8 @@ class RenderSink final : public LogSink {
   fs::path frames_dir_;
   viz::VideoEncoder* video_;
   std::vector<StripShot>& shots_;
+  ProgressLine& progress_;
+  long expected_frames_ = 0;
   int phase_col_ = 0;
   int frames_ = 0;
   viz::Image frame_;
@@ -303,10 +309,16 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
         cleanUp();
         return fail({"error: render: " + e}, kUnavailable);
       }
-    RenderSink sink(sim, mj_engine, renderer, opt, stage / "frames", opt.no_video ? nullptr : &video, shots);
+    // The frames expected: the window (to the planned end of the mission) at fps.
+    const double end_s = opt.to_given ? opt.to : expectedMissionDuration(cfg, s.scenario.mission);
+    const long expected = std::max(1L, static_cast<long>(std::floor((end_s - opt.from) * opt.fps)) + 1);
+    ProgressLine line("render " + s.scenario.name, "frames", opt.quiet);
+    RenderSink sink(sim, mj_engine, renderer, opt, stage / "frames", opt.no_video ? nullptr : &video, shots, line,
+                    expected);
     sim.setLogSink(&sink);
     const auto wall0 = std::chrono::steady_clock::now();
     const RunMetrics m = sim.run();
+    line.finish();
     const std::string video_error = opt.no_video ? "" : video.finish();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     if (!video_error.empty()) {

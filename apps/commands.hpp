@@ -152,6 +152,26 @@ std::string checkOneController(const std::string& name, const std::string& comma
 /// code of bad input, 2.
 int printErrors(const std::vector<std::string>& errors);
 
+/// A progress line on stderr with the time left, for commands that fly many missions or draw many
+/// frames: rewritten in place ('\r') on a terminal, one line per tenth of the work otherwise (a
+/// log file or a batch job). Nothing when `quiet`. Not thread-safe: call from one thread at a time.
+///   cut/ndo_nftsm: 120/1000 runs (12.0 %), 118 succeeded, 6.1 s, ETA 45 s
+class ProgressLine {
+ public:
+  ProgressLine(std::string label, std::string unit, bool quiet);
+  /// `done` of `total` finished; `extra` follows the percentage (e.g. ", 118 succeeded");
+  /// `elapsed_s` < 0: the time since construction.
+  void update(long done, long total, const std::string& extra = "", double elapsed_s = -1.0);
+  /// Ends a terminal's line (a newline after the last '\r' update).
+  void finish();
+
+ private:
+  std::string label_, unit_;
+  bool quiet_ = false, tty_ = false, open_ = false;
+  long last_decile_ = -1;
+  double t0_ = 0.0;  // s, steady clock at construction
+};
+
 /// Exit code of a command whose results could not be written (disk full, permissions, a removed
 /// directory): the OS error is in its one line; nothing of the new set was published.
 inline constexpr int kExitWriteFailed = 4;

@@ -559,7 +559,12 @@ TEST_F(CliTest, RerunFromSavedConfigReproducesTheRun) {
 TEST_F(CliTest, FaultsWritesTheSurvivalTable) {
   const RunResult r = amfce({"faults", "short.yaml", "--controller", "pid", "--out", "out", "--threads", "2"});
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.err, "");
+  // stderr (not a terminal): a progress line per tenth of the 25 flights, the last one complete.
+  ASSERT_GE(r.err_lines.size(), 2u) << r.err;
+  ASSERT_LE(r.err_lines.size(), 11u) << r.err;
+  for (const auto& l : r.err_lines) EXPECT_EQ(l.rfind("faults short: ", 0), 0u) << l;
+  EXPECT_EQ(r.err_lines.back().rfind("faults short: 25/25 flights (100.0 %), ", 0), 0u) << r.err_lines.back();
+  EXPECT_EQ(amfce({"faults", "short.yaml", "--controller", "pid", "--out", "quiet", "--quiet"}).err, "");
   EXPECT_NE(r.out.find("rotor_loss"), std::string::npos) << r.out;
   for (const char* f : {"faults.csv", "faults.md", "config.yaml"}) EXPECT_TRUE(fs::is_regular_file(work_ / "out" / f)) << f;
   EXPECT_EQ(std::distance(fs::directory_iterator(work_ / "out"), fs::directory_iterator()), 3);

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <exception>
 #include <stdexcept>
+#include <mutex>
 #include <thread>
 
 namespace amfce {
@@ -171,17 +172,24 @@ FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCa
 
 std::vector<FaultRow> runFaultTable(const Config& cfg, const Scenario& scenario, const std::vector<FaultCase>& cases,
                                     const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                    int threads, const EngineFactory& engine) {
+                                    int threads, const EngineFactory& engine, const TaskProgressFn& progress) {
   if (threads < 1) throw std::invalid_argument("threads must be >= 1");
   for (const std::string& c : controllers)
     if (!make || !make(c, cfg)) throw std::invalid_argument("unknown controller '" + c + "'");
   const std::size_t n = cases.size() * controllers.size();
   std::vector<FaultRow> rows(n);
   std::atomic<std::size_t> next{0};
+  std::mutex progress_mutex;
+  long done = 0;
   auto worker = [&] {
-    for (std::size_t i = next.fetch_add(1); i < n; i = next.fetch_add(1))
+    for (std::size_t i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
       rows[i] =
           flyFaultCase(cfg, scenario, cases[i / controllers.size()], controllers[i % controllers.size()], make, engine);
+      if (progress) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, static_cast<long>(n));
+      }
+    }
   };
   const int nw = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(n, 1)));
   std::vector<std::thread> pool;

@@ -50,9 +50,10 @@ FaultRow flyFaultCase(const Config& cfg, const Scenario& scenario, const FaultCa
                       const ControllerFactory& make, const EngineFactory& engine = {});
 
 /// Every case for every controller on `threads` worker threads; rows in (case, controller) order.
+/// `progress` (optional) is called after each flight, by the worker that flew it, one at a time.
 /// Throws std::invalid_argument on an unknown controller or threads < 1.
 std::vector<FaultRow> runFaultTable(const Config& cfg, const Scenario& scenario, const std::vector<FaultCase>& cases,
                                     const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                    int threads, const EngineFactory& engine = {});
+                                    int threads, const EngineFactory& engine = {}, const TaskProgressFn& progress = {});
 
 }  // namespace amfce

@@ -362,7 +362,8 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
 
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                           const RunSample& sample, const EngineFactory& engine) {
+                                           const RunSample& sample, const EngineFactory& engine,
+                                           const TaskProgressFn& progress) {
   std::vector<std::unique_ptr<Controller>> ctls;
   for (const std::string& name : controllers) {
     ctls.push_back(make ? make(name, cfg) : nullptr);
@@ -378,6 +379,7 @@ std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& sc
     r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults, engine);
     r.success = runSucceeded(r.metrics, cuts);
     rows.push_back(std::move(r));
+    if (progress) progress(static_cast<long>(k + 1), static_cast<long>(controllers.size()));
   }
   return rows;
 }

@@ -242,9 +242,14 @@ struct CompareRow {
   RunMetrics metrics;  // wall_time_s kept
   bool success = false;
 };
+/// Progress of a batch of flights: `done` of `total` finished. Called on one thread at a time.
+using TaskProgressFn = std::function<void(long done, long total)>;
+
+/// `progress` (optional) is called after each controller's flight.
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
-                                           const RunSample& sample, const EngineFactory& engine = {});
+                                           const RunSample& sample, const EngineFactory& engine = {},
+                                           const TaskProgressFn& progress = {});
 
 
 }  // namespace amfce

@@ -154,7 +154,10 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
   const std::string created = firstMissingDir(dir);  // removed again if the run cannot write its results
   OutputLock out_lock;  // held until the results are written: a second writer is refused
   if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
-  auto cleanUp = [&] { removeCreatedIfEmpty(dir, created); };  // the directories this run made, if still empty
+  auto cleanUp = [&] {  // the directories this run made, if still empty (the lock's file first)
+    out_lock.release();
+    removeCreatedIfEmpty(dir, created);
+  };
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
   RunMetrics m;
@@ -173,7 +176,8 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     // published in one rename (io/results.hpp).
     StagedResultSet set;
     bool io_error = false;
-    if (const std::string e = set.begin(dir, created, {"config.yaml", "log.csv", "log.schema.json", "metrics.json"}, &io_error);
+    if (const std::string e = set.begin(dir, created, {"config.yaml", "log.csv", "log.schema.json", "metrics.json"}, &io_error,
+                                         &out_lock);
         !e.empty())
       return printWriteError(e, io_error);
     CsvFileLog log;

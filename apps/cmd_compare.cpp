@@ -204,7 +204,7 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
   bool io_error = false;
-  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
+  if (const std::string e = writeResultSet(dir, files, created, &io_error, &out_lock); !e.empty()) return printWriteError(e, io_error);
   if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);
   for (const CompareRow& r : rows)
     if (r.metrics.status != RunStatus::Completed) return 1;

@@ -150,7 +150,7 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt) {
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
   // All files or none.
   bool io_error = false;
-  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
+  if (const std::string e = writeResultSet(dir, files, created, &io_error, &out_lock); !e.empty()) return printWriteError(e, io_error);
   if (!opt.quiet) printTable(s.scenario.name, rows, cuts, dir);
   return 0;
 }

@@ -236,7 +236,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
       {"ranges.yaml", dumpYaml(ranges)}};
   // All files or none.
   bool io_error = false;
-  if (const std::string e = writeResultSet(dir, files, created, &io_error); !e.empty()) return printWriteError(e, io_error);
+  if (const std::string e = writeResultSet(dir, files, created, &io_error, &out_lock); !e.empty()) return printWriteError(e, io_error);
 
   if (!opt.quiet) {
     const MonteCarloSummary& S = r.summary;

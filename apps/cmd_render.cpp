@@ -238,7 +238,8 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     std::error_code ec;
     fs::remove_all(stage, ec);
     if (!opt.strip.empty()) fs::remove(strip_tmp, ec);
-    removeCreatedIfEmpty(dir, created.string());  // the directories this run made, if still empty
+    out_lock.release();  // its file first, so that the directories this run made can go if empty
+    removeCreatedIfEmpty(dir, created.string());
   };
 #if !AMFCE_WITH_MUJOCO
   cleanUp();

@@ -9,6 +9,7 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <charconv>
 #include <cstring>
 #include <limits>
 #include <cmath>
@@ -55,19 +56,39 @@ std::string joinErrors(const std::vector<std::string>& errors) {
 
 // --- parameters -------------------------------------------------------------------------
 
-/// A `set` value as the text `--set KEY=VALUE` would carry.
+/// The shortest text that reads back as `x` (what --set would carry for a float).
+std::string numberText(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+/// A numpy bool (numpy.bool_: its dtype's kind is "b").
+bool isNumpyBool(const py::handle& v) {
+  return py::hasattr(v, "dtype") && py::str(v.attr("dtype").attr("kind")).cast<std::string>() == "b";
+}
+
+/// An integer (Python's, or numpy's: anything with __index__, but not a bool), or nullopt.
+std::optional<py::int_> asIndex(const py::handle& v) {
+  if (py::isinstance<py::bool_>(v) || isNumpyBool(v)) return std::nullopt;
+  if (py::isinstance<py::int_>(v)) return v.cast<py::int_>();
+  if (py::isinstance<py::float_>(v) || !py::hasattr(v, "__index__")) return std::nullopt;
+  return py::module_::import("operator").attr("index")(v).cast<py::int_>();
+}
+
+/// A `set` value as the text `--set KEY=VALUE` would carry: Python's or numpy's bools, integers
+/// and floats, strings, and lists of numbers (3-vectors).
 std::string setText(const std::string& key, const py::handle& v) {
-  if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
-  if (py::isinstance<py::int_>(v)) return py::str(v).cast<std::string>();
-  if (py::isinstance<py::float_>(v)) return py::repr(v).cast<std::string>();  // round-trips exactly
+  if (py::isinstance<py::bool_>(v) || isNumpyBool(v)) return py::bool_(v.cast<py::object>()).cast<bool>() ? "true" : "false";
+  if (const auto i = asIndex(v)) return py::repr(*i).cast<std::string>();
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  if (py::isinstance<py::float_>(v) || py::hasattr(v, "__float__"))
+    return numberText(PyFloat_AsDouble(py::float_(v.cast<py::object>()).ptr()));
   if (py::isinstance<py::sequence>(v)) {
     std::string out = "[";
     for (const py::handle& x : v.cast<py::sequence>()) out += (out.size() > 1 ? ", " : "") + setText(key, x);
     return out + "]";
   }
-  // numpy scalars and other numbers
-  if (py::hasattr(v, "__float__")) return py::repr(py::float_(v.cast<py::object>())).cast<std::string>();
   throw InputError("set: key '" + key + "' = " + py::repr(v).cast<std::string>() +
                    ": must be a number, a bool, a string or a list of numbers");
 }
@@ -355,12 +376,12 @@ py::array_t<double> logArray(const CsvLog& log) {
 
 std::uint64_t toSeed(const py::object& seed) {
   if (seed.is_none()) return 0;
-  if (!py::isinstance<py::int_>(seed) || py::isinstance<py::bool_>(seed))
-    throw InputError("seed: key 'seed' = " + py::repr(seed).cast<std::string>() + ": must be a whole number in [0, 2^64 - 1]");
-  const py::int_ i = seed.cast<py::int_>();
-  if (i < py::int_(0) || i > py::int_(std::numeric_limits<std::uint64_t>::max()))
-    throw InputError("seed: key 'seed' = " + py::repr(i).cast<std::string>() + ": must be a whole number in [0, 2^64 - 1]");
-  return i.cast<std::uint64_t>();
+  const auto i = asIndex(seed);
+  const std::string rule = ": must be a whole number in [0, 2^64 - 1]";
+  if (!i) throw InputError("seed: key 'seed' = " + py::repr(seed).cast<std::string>() + rule);
+  if (*i < py::int_(0) || *i > py::int_(std::numeric_limits<std::uint64_t>::max()))
+    throw InputError("seed: key 'seed' = " + py::repr(*i).cast<std::string>() + rule);
+  return i->cast<std::uint64_t>();
 }
 
 void checkEngine(const std::string& engine) {
@@ -416,6 +437,7 @@ class PySimulation {
   }
 
   void reset(const py::object& seed) {
+    const Busy busy(*this);
     if (!seed.is_none()) {
       seed_ = toSeed(seed);
       sim_->setSeed(seed_);
@@ -424,12 +446,14 @@ class PySimulation {
       log_ = std::make_unique<CsvLog>();
       sim_->setLogSink(log_.get());
     }
-    broken_ = false;
+    broken_ = true;  // until the reset (which calls the controller's reset) has gone through
     sim_->reset();
+    broken_ = false;
   }
 
   bool step(long n) {
     if (n < 1) throw InputError("step: n = " + std::to_string(n) + ": must be a whole number >= 1");
+    const Busy busy(*this);
     if (broken_) throw std::runtime_error("step: the last step raised an exception; call reset() first");
     if (sim_->ended()) return true;
     try {
@@ -443,12 +467,14 @@ class PySimulation {
   }
 
   void setCommand(const std::vector<double>& c) {
+    check();
     auto* h = dynamic_cast<HeldCommandController*>(controller_.get());
     if (h == nullptr) throw InputError("command: only a Simulation with controller=\"command\" takes a command");
     h->set(c);
   }
 
   std::string metricsJsonNow(bool final) {
+    const Busy busy(*this);
     RunMetrics m = final ? sim_->finish() : sim_->metrics();
     return metricsJson(info(), m);
   }
@@ -458,11 +484,35 @@ class PySimulation {
                    setup_->config.plant.sensing.profile, buildProvenance()};
   }
 
-  py::object log() const { return log_ ? py::object(logArray(*log_)) : py::object(py::none()); }
+  py::object log() const {
+    check();
+    return log_ ? py::object(logArray(*log_)) : py::object(py::none());
+  }
+  /// For run_mission, which owns this object alone.
   Simulation& sim() { return *sim_; }
-  const Simulation& sim() const { return *sim_; }
+  /// For the readers: refused while a step runs (another thread, or the controller calling back).
+  const Simulation& sim() const {
+    check();
+    return *sim_;
+  }
 
  private:
+  /// Marks a call that changes the simulation; a second one meanwhile is refused. The step
+  /// releases the GIL (a C++ controller), so another Python thread may call in.
+  struct Busy {
+    explicit Busy(PySimulation& s) : s_(s) {
+      if (s_.busy_.exchange(true)) throw std::runtime_error(kBusy);
+    }
+    ~Busy() { s_.busy_ = false; }
+    PySimulation& s_;
+  };
+  static constexpr const char* kBusy =
+      "Simulation is busy: a step is running (in another thread, or the controller called back into it)";
+  void check() const {
+    if (busy_) throw std::runtime_error(kBusy);
+  }
+
+  std::atomic<bool> busy_{false};
   std::shared_ptr<Setup> setup_;
   PlantParams truth_;
   std::unique_ptr<Controller> controller_;
@@ -498,8 +548,14 @@ py::dict monteCarlo(const PyParams& params, const std::string& controller, long 
                     const std::string& engine) {
   if (runs < 1 || runs > 1000000)
     throw InputError("runs: key 'runs' = " + std::to_string(runs) + ": must be a whole number in [1, 1000000]");
-  long threads = threads_obj.is_none() ? static_cast<long>(std::max(1u, std::thread::hardware_concurrency()))
-                                       : threads_obj.cast<long>();
+  long threads = static_cast<long>(std::max(1u, std::thread::hardware_concurrency()));
+  if (!threads_obj.is_none()) {
+    const auto i = asIndex(threads_obj);
+    if (!i || *i < py::int_(1) || *i > py::int_(256))
+      throw InputError("threads: key 'threads' = " + py::repr(threads_obj).cast<std::string>() +
+                       ": must be a whole number in [1, 256]");
+    threads = i->cast<long>();
+  }
   if (threads < 1 || threads > 256)
     throw InputError("threads: key 'threads' = " + std::to_string(threads) + ": must be a whole number in [1, 256]");
   const std::uint64_t s = toSeed(seed);

@@ -183,6 +183,40 @@ TEST_F(Publish, AnOverwriteKeepsTheUsersOwnFiles) {
   }
 }
 
+// What is beside or behind the output directory and not the program's is never removed: a user's
+// file whose name starts like a staging directory, a stale staging directory holding a file of the
+// user's (kept, renamed to out.leftover.*), the target of a symbolic link given as --out
+// (refused), and '.' as --out (refused).
+TEST_F(Publish, NothingThatIsNotTheProgramsIsRemoved) {
+  std::ofstream(work_ / ".out.new.txt") << "mine\n";
+  fs::create_directories(work_ / ".out.new.AbC123");  // a stale staging directory of a killed writer
+  std::ofstream(work_ / ".out.new.AbC123" / "config.yaml") << "partial";  // the set's: cleared
+  fs::create_directories(work_ / ".out.new.XyZ789");
+  std::ofstream(work_ / ".out.new.XyZ789" / "notes.txt") << "not the program's";  // kept
+  ASSERT_EQ(runAmfce(*scratch_, runArgs(1, 100)).code, 0);
+  EXPECT_EQ(readAll(work_ / ".out.new.txt"), "mine\n");
+  EXPECT_FALSE(fs::exists(work_ / ".out.new.AbC123"));
+  EXPECT_FALSE(fs::exists(work_ / ".out.new.XyZ789"));
+  EXPECT_EQ(readAll(work_ / "out.leftover.XyZ789" / "notes.txt"), "not the program's");
+  std::string why;
+  EXPECT_EQ(checkCompleteSet(work_ / "out", why), 1) << why;
+
+  fs::create_directories(work_ / "real");
+  std::ofstream(work_ / "real" / "keep.txt") << "keep";
+  fs::create_directory_symlink("real", work_ / "link");
+  const RunResult l = runAmfce(*scratch_, {"run", "short.yaml", "--out", "link", "--force", "--quiet"});
+  EXPECT_EQ(l.code, 2);
+  ASSERT_EQ(l.err_lines.size(), 1u) << l.err;
+  EXPECT_NE(l.err_lines[0].find("'link' is a symbolic link"), std::string::npos) << l.err_lines[0];
+  EXPECT_TRUE(fs::is_symlink(work_ / "link"));
+  EXPECT_EQ(readAll(work_ / "real" / "keep.txt"), "keep");
+
+  const RunResult d = runAmfce(*scratch_, {"run", "short.yaml", "--out", ".", "--force", "--quiet"});
+  EXPECT_EQ(d.code, 2);
+  ASSERT_EQ(d.err_lines.size(), 1u) << d.err;
+  EXPECT_NE(d.err_lines[0].find("must name a directory of its own"), std::string::npos) << d.err_lines[0];
+}
+
 /// A small tmpfs mounted at `at` for the test's life (root only; skipped otherwise).
 struct SmallDisk {
   fs::path at;

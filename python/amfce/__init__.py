@@ -113,6 +113,8 @@ class Params:
         return node
 
     def __repr__(self):
+        if not hasattr(self, "_p"):  # its construction raised
+            return "Params(<invalid>)"
         return f"Params(scenario={self.scenario!r}, preset={self.preset!r})"
 
 
@@ -221,7 +223,8 @@ def montecarlo(scenario="cut", runs=100, controller="ndo_nftsm", *, threads=None
     ranges       sampling ranges to override: {"wind_speed_max": 0, ...} or ["wind_speed_max=0"]
     range_files  YAML files of ranges, applied before `ranges`
 
-    Ctrl-C stops the campaign (the runs in flight finish) and raises KeyboardInterrupt.
+    Ctrl-C stops the campaign (the runs in flight finish) and raises KeyboardInterrupt; the finished
+    runs are not returned (the CLI's `amfce montecarlo` writes them).
     """
     p = _params(params, scenario, preset, config, set, sensing)
     if not isinstance(controller, str):

@@ -104,6 +104,7 @@ class CutEnv:
         self._progress = 0.0
         self._through = False
         self._done = True
+        self._seeds = _np.random.default_rng()  # each reset without a seed draws new sensor noise
 
     def _command(self, a):
         s = self.action_scale
@@ -125,10 +126,12 @@ class CutEnv:
         return {"time": self._sim.time, "phase": self._sim.phase, "mode": self._sim.mode, "cut_progress": self._progress}
 
     def reset(self, seed=None, options=None):
-        """Back to the start; `seed` sets the sensors' noise (and the action space's sampler)."""
+        """Back to the start. `seed` seeds the episodes from here on (the sensors' noise and the
+        action space's sampler), as in Gymnasium; without it each episode draws a new noise seed."""
         if seed is not None:
             self.action_space.seed(seed)
-        self._sim.reset(seed)
+            self._seeds = _np.random.default_rng(seed)
+        self._sim.reset(int(self._seeds.integers(0, 2**63)))
         self._sim.set_command([0.0] * 5 if self.action_mode == "residual"
                               else list(self._command(_np.zeros(5))))
         self._progress = 0.0

@@ -323,3 +323,62 @@ def test_the_python_example_flies_the_cut_and_plots_it():
         assert "cut: through" in p.stdout
         with open(png, "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_numpy_values_are_numbers_and_a_busy_simulation_refuses_calls():
+    # numpy scalars wherever numbers go
+    p = amfce.load_params(set={"vehicle.mass": np.float64(19.5), "controller.observer": np.bool_(False),
+                               "controller.rate_inner": np.int64(1000)})
+    assert p["vehicle.mass"] == 19.5 and p["controller.observer"] is False and p["controller.rate_inner"] == 1000.0
+    m = amfce.run("hover", seed=np.uint64(4), log=False).metrics
+    assert m["seed"] == 4
+    with pytest.raises(amfce.InputError, match="threads"):
+        amfce.montecarlo("hover", runs=1, threads=1.5)
+
+    # the controller calling back into its own simulation while it steps
+    holder = {}
+
+    class CallsBack:
+        def update(self, state, ref):
+            holder["sim"].step()
+            return [0.0] * 6
+
+    sim = amfce.Simulation("hover", controller=CallsBack())
+    holder["sim"] = sim
+    with pytest.raises(RuntimeError, match="busy"):
+        sim.step()
+    sim.reset()  # usable again
+    assert sim.time == 0.0
+
+    # a second thread while a long step runs with the GIL released
+    long_sim = amfce.Simulation("cut", controller="pid")
+    errors = []
+
+    def reader():
+        time.sleep(0.01)
+        try:
+            long_sim.truth
+        except RuntimeError as e:
+            errors.append(str(e))
+
+    t = threading.Thread(target=reader)
+    t.start()
+    long_sim.step(60000)
+    t.join()
+    assert errors and "busy" in errors[0]
+
+
+def test_environment_episodes_draw_new_noise_unless_seeded():
+    env = CutEnv(frame_skip=50)
+    first = [env.reset(seed=3)[0] for _ in range(1)][0]
+    env.step(np.zeros(5))
+    a = env.step(np.zeros(5))[0]
+    env.reset(seed=3)
+    env.step(np.zeros(5))
+    b = env.step(np.zeros(5))[0]
+    np.testing.assert_array_equal(a, b)  # the same seed: the same episode
+    env.reset()
+    env.step(np.zeros(5))
+    c = env.step(np.zeros(5))[0]
+    assert not np.array_equal(a, c)  # no seed: new noise
+    assert first.shape == (14,)

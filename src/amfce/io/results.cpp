@@ -218,28 +218,56 @@ std::string syncDir(const fs::path& dir) {
   return rc == 0 ? "" : osError("cannot sync", dir.string(), err);
 }
 
-/// Removes what a set's staging directory holds: the files (ours, or hard links of files that
-/// stay where they are) and then the directory. A directory inside (an earlier set's, carried only
-/// after the exchange a killed writer did not finish) is not removed: the staging directory is
-/// renamed to NAME.leftover.PID instead, and that name returned.
-std::string clearStaging(const fs::path& staging, const fs::path& dir) {
+/// lstat() of both names gives one file (device and inode): a hard link of it.
+bool sameFile(const fs::path& a, const fs::path& b) {
+  struct stat x {}, y {};
+  return ::lstat(a.c_str(), &x) == 0 && ::lstat(b.c_str(), &y) == 0 && x.st_ino == y.st_ino && x.st_dev == y.st_dev;
+}
+
+/// Clears a set's staging directory. Entries provably the program's own go: regular files named
+/// in `names` (the new set's, or the earlier set's after an exchange) and hard links of files
+/// that are also in `dir` under the same name (carried there). With `carry` (the live writer,
+/// after its exchange), every other entry (a directory of the earlier set, a file made in it after
+/// the links were taken) moves into `dir` when its name is free there. Whatever is left, nothing
+/// being deleted that is not provably ours, keeps the staging directory, renamed to
+/// NAME.leftover.SUFFIX beside `dir`.
+void clearStaging(const fs::path& staging, const fs::path& dir, const std::vector<std::string>& names, bool carry) {
   std::error_code ec;
   bool kept = false;
-  for (const auto& e : fs::directory_iterator(staging, ec)) {
-    if (e.symlink_status(ec).type() == fs::file_type::directory) {
-      kept = true;
+  std::vector<fs::path> entries;
+  for (const auto& e : fs::directory_iterator(staging, ec)) entries.push_back(e.path());
+  if (ec) kept = true;  // could not list it all: do not remove it
+  for (const fs::path& e : entries) {
+    const std::string n = e.filename().string();
+    const auto type = fs::symlink_status(e, ec).type();
+    const bool named = type == fs::file_type::regular && std::find(names.begin(), names.end(), n) != names.end();
+    if (named || (type == fs::file_type::regular && sameFile(e, dir / n))) {
+      if (::unlink(e.c_str()) != 0) kept = true;
       continue;
     }
-    fs::remove(e.path(), ec);
+    if (carry && ::renameat2(AT_FDCWD, e.c_str(), AT_FDCWD, (dir / n).c_str(), RENAME_NOREPLACE) == 0) continue;
+    kept = true;
   }
-  if (!kept) {
-    fs::remove(staging, ec);
-    return "";
-  }
-  const std::string pid = staging.filename().string().substr(staging.filename().string().rfind('.') + 1);
-  const fs::path to = dir.parent_path() / (dir.filename().string() + ".leftover." + pid);
-  fs::rename(staging, to, ec);
-  return to.string();
+  if (!kept && ::rmdir(staging.c_str()) == 0) return;
+  const std::string suffix = staging.filename().string().substr(staging.filename().string().rfind('.') + 1);
+  const fs::path to = dir.parent_path() / (dir.filename().string() + ".leftover." + suffix);
+  ::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE);
+}
+
+/// A staging directory of `dir`'s sets: .NAME.new.XXXXXX (mkdtemp's six characters).
+bool isStaging(const fs::directory_entry& e, const std::string& prefix) {
+  const std::string n = e.path().filename().string();
+  std::error_code ec;
+  return n.size() == prefix.size() + 6 && n.rfind(prefix, 0) == 0 &&
+         e.symlink_status(ec).type() == fs::file_type::directory;
+}
+
+/// Makes a fresh staging directory beside `dir`; its path, or empty with errno set.
+fs::path makeStaging(const fs::path& dir) {
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  std::string tmpl = (parent / ("." + dir.filename().string() + ".new.XXXXXX")).string();
+  if (::mkdtemp(tmpl.data()) == nullptr) return {};
+  return tmpl;
 }
 
 /// `dir` as a path with a file name (no trailing slash, "." resolved against the parent).
@@ -256,8 +284,6 @@ void removeCreatedIfEmpty(const std::string& dir, const std::string& created) {
   std::error_code ec;
   const fs::path top = fs::path(created).lexically_normal();
   const fs::path d = normalised(dir);
-  // The directory's lock file (OutputLock, held by the caller: removing it is what releasing does).
-  if (d.has_parent_path()) fs::remove(d.parent_path() / ("." + d.filename().string() + ".lock"), ec);
   for (fs::path p = d; !p.empty(); p = p.parent_path()) {
     const auto type = fs::symlink_status(p, ec).type();
     if (type != fs::file_type::not_found) {
@@ -269,13 +295,12 @@ void removeCreatedIfEmpty(const std::string& dir, const std::string& created) {
 }
 
 std::string StagedResultSet::begin(const std::string& dir_text, const std::string& created,
-                                   const std::vector<std::string>& names, bool* io_error) {
+                                   const std::vector<std::string>& names, bool* io_error, OutputLock* lock) {
   abort();
   std::error_code ec;
   if (io_error != nullptr) *io_error = false;
   const fs::path dir = normalised(dir_text);
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-  const std::string name = dir.filename().string();
   // An entry of the earlier set in the way (a directory where the set has a file) is not removed.
   if (fs::is_directory(dir, ec)) {
     for (const auto& n : names) {
@@ -285,13 +310,14 @@ std::string StagedResultSet::begin(const std::string& dir_text, const std::strin
     }
   }
   // Staging directories of writers killed before they finished (the caller holds the lock).
-  const std::string stale_prefix = "." + name + ".new.";
+  const std::string prefix = "." + dir.filename().string() + ".new.";
   for (const auto& e : fs::directory_iterator(parent, ec))
-    if (e.path().filename().string().rfind(stale_prefix, 0) == 0) clearStaging(e.path(), dir);
-  const fs::path staging = parent / (stale_prefix + std::to_string(::getpid()));
-  if (::mkdir(staging.c_str(), 0755) != 0) {
+    if (isStaging(e, prefix)) clearStaging(e.path(), dir, names, false);
+  const fs::path staging = makeStaging(dir);
+  if (staging.empty()) {
     if (io_error != nullptr) *io_error = true;
-    const std::string e = osError("cannot create", staging.string(), errno);
+    const std::string e = osError("cannot create", (parent / (prefix + "XXXXXX")).string(), errno);
+    if (lock != nullptr) lock->release();
     removeCreatedIfEmpty(dir_text, created);
     return e;
   }
@@ -299,6 +325,7 @@ std::string StagedResultSet::begin(const std::string& dir_text, const std::strin
   created_ = created;
   staging_ = staging.string();
   names_ = names;
+  lock_ = lock;
   return "";
 }
 
@@ -306,8 +333,9 @@ std::string StagedResultSet::path(const std::string& name) const { return (fs::p
 
 void StagedResultSet::abort() {
   if (staging_.empty()) return;
-  std::error_code ec;
-  fs::remove_all(staging_, ec);  // only the new files and links to kept ones
+  const fs::path dir = normalised(dir_);
+  clearStaging(staging_, dir, names_, false);  // the new files and the links to kept ones
+  if (lock_ != nullptr) lock_->release();    // its file, so that the chain we made can go
   removeCreatedIfEmpty(dir_, created_);
   staging_.clear();
 }
@@ -327,17 +355,14 @@ std::string StagedResultSet::publish(const std::vector<std::pair<std::string, st
     if (std::string e = writeSynced(staging / file, text); !e.empty()) return fail(e);
   // Carried over: the earlier directory's other files, as hard links (their data stays put).
   const bool have_dir = fs::is_directory(dir, ec);
-  std::vector<fs::path> carried_dirs;
   if (have_dir) {
     for (const auto& e : fs::directory_iterator(dir, ec)) {
       const std::string n = e.path().filename().string();
       if (std::find(names_.begin(), names_.end(), n) != names_.end()) continue;
-      if (e.symlink_status(ec).type() == fs::file_type::directory) {
-        carried_dirs.push_back(n);
-        continue;
-      }
+      if (e.symlink_status(ec).type() == fs::file_type::directory) continue;  // moved after the exchange
       if (::link(e.path().c_str(), (staging / n).c_str()) != 0) return fail(osError("cannot keep", e.path().string(), errno));
     }
+    if (ec) return fail("cannot list " + dir.string() + ": " + ec.message());
   }
   if (std::string e = syncDir(staging); !e.empty()) return fail(e);
 
@@ -349,9 +374,9 @@ std::string StagedResultSet::publish(const std::vector<std::pair<std::string, st
   } else {
     if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) != 0)
       return fail(osError("cannot publish into", dir.string(), errno));
-    // The earlier set's directories into the new one, then the earlier set's files away.
-    for (const fs::path& n : carried_dirs) fs::rename(staging / n, dir / n, ec);
-    clearStaging(staging, dir);
+    // The earlier set (now at the staging name): its result files away, its directories and any
+    // file made in it after the links were taken into the new set.
+    clearStaging(staging, dir, names_, true);
   }
   staging_.clear();
   (void)syncDir(parent);  // the rename made durable; the set is complete either way
@@ -359,11 +384,11 @@ std::string StagedResultSet::publish(const std::vector<std::pair<std::string, st
 }
 
 std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
-                           const std::string& created, bool* io_error) {
+                           const std::string& created, bool* io_error, OutputLock* lock) {
   std::vector<std::string> names;
   for (const auto& f : files) names.push_back(f.first);
   StagedResultSet set;
-  if (std::string e = set.begin(dir, created, names, io_error); !e.empty()) return e;
+  if (std::string e = set.begin(dir, created, names, io_error, lock); !e.empty()) return e;
   return set.publish(files, io_error);
 }
 
@@ -410,18 +435,22 @@ std::string CsvFileLog::close() {
   return error_ != 0 ? osError("cannot write", path_, error_) : "";
 }
 
-OutputLock::~OutputLock() {
-  if (fd_ >= 0) {
-    // Unlinked while still held, so the next writer creates a fresh one (acquire checks that the
-    // file it locked is still the one at the path).
-    ::unlink(path_.c_str());
-    ::close(fd_);  // closing the descriptor releases the flock
-  }
+OutputLock::~OutputLock() { release(); }
+
+void OutputLock::release() {
+  if (fd_ < 0) return;
+  // Unlinked while still held, so the next writer creates a fresh one (acquire checks that the
+  // file it locked is still the one at the path). Only the holder unlinks.
+  ::unlink(path_.c_str());
+  ::close(fd_);  // closing the descriptor releases the flock
+  fd_ = -1;
+  path_.clear();
 }
 
 std::string OutputLock::acquire(const std::string& dir) {
   const fs::path d = normalised(dir);
   const fs::path lock_path = (d.has_parent_path() ? d.parent_path() : fs::path(".")) / ("." + d.filename().string() + ".lock");
+  release();
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) return "cannot lock output directory '" + dir + "': " + osError("cannot open", lock_path.string(), errno);
@@ -437,10 +466,6 @@ std::string OutputLock::acquire(const std::string& dir) {
     struct stat held {}, at_path {};
     if (::fstat(fd, &held) == 0 && ::stat(lock_path.c_str(), &at_path) == 0 && held.st_ino == at_path.st_ino &&
         held.st_dev == at_path.st_dev) {
-      if (fd_ >= 0) {
-        ::unlink(path_.c_str());
-        ::close(fd_);
-      }
       fd_ = fd;
       path_ = lock_path.string();
       return "";
@@ -453,6 +478,11 @@ std::string OutputLock::acquire(const std::string& dir) {
 std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* lock) {
   std::error_code ec;
   const fs::path d = normalised(dir);
+  const std::string leaf = d.filename().string();
+  if (leaf.empty() || leaf == "." || leaf == "..")
+    return "output path '" + dir + "' must name a directory of its own (not '.' or '..')";
+  if (fs::symlink_status(d, ec).type() == fs::file_type::symlink)
+    return "output path '" + dir + "' is a symbolic link: give the directory it points to (a set replaces its directory)";
   const fs::path parent = d.has_parent_path() ? d.parent_path() : fs::path(".");
   fs::path created;  // the top-most directory this call creates (removed again on a refusal)
   if (fs::exists(d, ec) && !fs::is_directory(d, ec)) return "output path '" + dir + "' exists and is not a directory";
@@ -471,15 +501,19 @@ std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* loc
   // Locked before the emptiness check: two writers starting together see it empty at once.
   if (lock != nullptr)
     if (std::string e = lock->acquire(dir); !e.empty()) return e;
-  if (!force && fs::is_directory(d, ec) && !fs::is_empty(d, ec))
-    return "output directory '" + dir + "' is not empty (use --force to overwrite)";
-  // Writable? (where the set is staged, beside the directory)
-  const fs::path probe = parent / ("." + d.filename().string() + ".new." + std::to_string(::getpid()));
-  if (::mkdir(probe.c_str(), 0755) != 0) {
-    const int err = errno;
+  auto refuse = [&](const std::string& e) {
+    if (lock != nullptr) lock->release();
     if (!created.empty()) removeCreatedIfEmpty(parent.string(), created.string());  // nothing left on a refusal
-    return "output directory '" + dir + "' is not writable: " + osError("cannot create", probe.string(), err);
-  }
+    return e;
+  };
+  if (!force && fs::is_directory(d, ec) && !fs::is_empty(d, ec))
+    return refuse("output directory '" + dir + "' is not empty (use --force to overwrite)");
+  // Writable? (where the set is staged, beside the directory; a probe left by a kill is a stale
+  // staging directory, which the next writer clears)
+  const fs::path probe = makeStaging(d);
+  if (probe.empty())
+    return refuse("output directory '" + dir + "' is not writable: " +
+                  osError("cannot create", (parent / ("." + leaf + ".new.XXXXXX")).string(), errno));
   ::rmdir(probe.c_str());
   return "";
 }

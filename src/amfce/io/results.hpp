@@ -53,9 +53,11 @@ std::string writeFileAtomic(const std::string& path, const std::string& text);
 /// adds, for removing again), or empty.
 std::string firstMissingDir(const std::string& dir);
 
+class OutputLock;
+
 /// Publishes a result set: every (file name, text) into `dir`, all of them or none.
 ///
-/// The files are written and fsynced into a fresh sibling directory (`.NAME.new.PID` beside
+/// The files are written and fsynced into a fresh sibling directory (`.NAME.new.XXXXXX` beside
 /// `dir`), which then takes `dir`'s place in one rename: over a missing or empty `dir`, or, when
 /// `dir` holds an earlier set (`--force`), exchanged with it (renameat2 RENAME_EXCHANGE), so that a
 /// reader, a crash or `kill -9` at any instant finds either the complete earlier set or the complete
@@ -69,7 +71,7 @@ std::string firstMissingDir(const std::string& dir);
 /// success, else the reason with the OS error; `*io_error` (when given) tells an I/O failure (disk
 /// full, permissions, a removed directory) from an entry in the way of the set.
 std::string writeResultSet(const std::string& dir, const std::vector<std::pair<std::string, std::string>>& files,
-                           const std::string& created, bool* io_error = nullptr);
+                           const std::string& created, bool* io_error = nullptr, OutputLock* lock = nullptr);
 
 /// A result set whose files may be written while the run flies (log.csv, streamed): begin()
 /// makes the staging directory (the same as writeResultSet's), files are written into it under
@@ -83,9 +85,10 @@ class StagedResultSet {
   StagedResultSet(const StagedResultSet&) = delete;
   StagedResultSet& operator=(const StagedResultSet&) = delete;
   /// `names`: every file the set will hold (checked against entries in the way). The caller holds
-  /// the directory's OutputLock. Empty string on success, else the reason (and `*io_error`).
+  /// the directory's OutputLock (`lock`: released by a failure before the directories it made go).
+  /// Empty string on success, else the reason (and `*io_error`).
   std::string begin(const std::string& dir, const std::string& created, const std::vector<std::string>& names,
-                    bool* io_error = nullptr);
+                    bool* io_error = nullptr, OutputLock* lock = nullptr);
   /// Where to write the set's file `name` before publish().
   std::string path(const std::string& name) const;
   /// Writes `files` (the names not yet written) and publishes the set.
@@ -96,6 +99,7 @@ class StagedResultSet {
  private:
   std::string dir_, created_, staging_;
   std::vector<std::string> names_;
+  OutputLock* lock_ = nullptr;
 };
 
 /// log.csv streamed to a file as the rows come, in one buffer of about 1 MiB (memory independent
@@ -139,6 +143,8 @@ class OutputLock {
   OutputLock& operator=(const OutputLock&) = delete;
   /// Locks `dir` (whose parent exists); an empty string on success, else a one-line reason.
   std::string acquire(const std::string& dir);
+  /// Unlocks (and removes the lock file); nothing if not held.
+  void release();
 
  private:
   int fd_ = -1;

@@ -344,6 +344,55 @@ TEST(Engines, ExportedMjcfCompilesInMuJoCosOwnCompiler) {
   fs::remove_all(dir);
 }
 
+// The exported MJCF flies in a plain MuJoCo (as simulate would run it), on its own actuators: the
+// hover_thrust it lists holds the vehicle still for 2 s, and a yaw command through the rotors'
+// drag turns it as the native effectiveness (airframe.cpp) says.
+TEST(Engines, ExportedMjcfHoversOnItsOwnActuators) {
+  namespace fs = std::filesystem;
+  PlantParams p;
+  p.branch.present = false;
+  const fs::path xml = fs::temp_directory_path() / ("amfce_act_" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(xml) << mj::buildMjcf(p);
+  char err[512] = "";
+  mjModel* m = mj_loadXML(xml.c_str(), nullptr, err, sizeof err);
+  fs::remove(xml);
+  ASSERT_NE(m, nullptr) << err;
+  mjData* d = mj_makeData(m);
+  ASSERT_EQ(m->nu, 7);
+  const int hover = mj_name2id(m, mjOBJ_NUMERIC, "hover_thrust");
+  ASSERT_GE(hover, 0);
+  ASSERT_EQ(m->numeric_size[hover], 4);
+  double total = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const char* const names[4] = {"rotor1", "rotor2", "rotor3", "rotor4"};
+    const int a = mj_name2id(m, mjOBJ_ACTUATOR, names[k]);
+    ASSERT_EQ(a, k);
+    d->ctrl[a] = m->numeric_data[m->numeric_adr[hover] + k];
+    total += d->ctrl[a];
+  }
+  const int body = mj_name2id(m, mjOBJ_BODY, "amfce");
+  ASSERT_GE(body, 0);
+  EXPECT_NEAR(total, m->body_subtreemass[body] * -m->opt.gravity[2], 1e-9);
+  const double z0 = d->qpos[2];
+  const int steps = static_cast<int>(std::lround(2.0 / m->opt.timestep));
+  for (int i = 0; i < steps; ++i) mj_step(m, d);
+  EXPECT_NEAR(d->qpos[2], z0, 1e-6);  // m: held still
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(d->qvel[i], 0.0, 1e-6) << i;
+
+  // +1 N on rotors 1 and 3, -1 N on 2 and 4: no net thrust, a yaw torque of the rotors' drag.
+  for (int k = 0; k < 4; ++k) d->ctrl[k] += (k % 2 == 0 ? 1.0 : -1.0);
+  const Airframe af = makeAirframe(p);
+  const Mat<6, kRotors> E = effectivenessMatrix(af);
+  double tau_z = 0.0;  // N m about Z_B
+  for (int k = 0; k < 4; ++k) tau_z += E(5, k) / af.rotors[k].thrust_coefficient * (k % 2 == 0 ? 1.0 : -1.0);
+  mj_forward(m, d);
+  // qacc's angular part is in the body frame for a free joint: about Z_B, J_z w_dot = tau_z.
+  EXPECT_NEAR(d->qacc[5] * af.inertia_B(2, 2), tau_z, 1e-6 * std::fabs(tau_z) + 1e-9);
+  EXPECT_GT(std::fabs(tau_z), 0.05);
+  mj_deleteData(d);
+  mj_deleteModel(m);
+}
+
 // contact.contact_point rim in MuJoCo: the contact sphere follows the blade's rim point nearest the
 // branch, so a branch 2.5 cm beside the aim line (more than its 1.5 cm radius) is met on the first
 // creep as on the native engine, where the tip alone passes beside it and finds it only on the

@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <string>
 
+#include <Eigen/LU>
+
 #include "amfce/model/airframe.hpp"
 
 namespace amfce::mj {
@@ -53,8 +55,12 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x.reserve(8192);
   x += "<!-- AMFCE scene generated from the parameter tree by amfce export-mjcf; do not edit by hand.\n"
        "     World frame: x north, y west, z up (NED turned by pi about x). Vehicle body frame: FRD\n"
-       "     (the paper's B), origin at the CoM. Rotor, duct and saw wrenches are applied by the amfce\n"
-       "     engine through xfrc_applied; in a plain viewer the vehicle falls. -->\n";
+       "     (the paper's B), origin at the CoM. The amfce engine applies the rotor, duct and saw\n"
+       "     wrenches through xfrc_applied (its controls stay 0). For a plain viewer (MuJoCo's simulate)\n"
+       "     the actuators below do the same by hand: rotor1..4 and duct5..6 take the thrust in N\n"
+       "     (C_T w^2; the drag torque C_M / C_T per N comes with it), saw the motor torque in N m\n"
+       "     (its reaction on the vehicle). hover_thrust lists the four main rotors' thrusts that hold\n"
+       "     the vehicle still. -->\n";
   x += "<mujoco model=\"amfce\">\n";
   x += "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n";
   x += "  <option timestep=\"" + num(o.timestep) + "\" integrator=\"" + o.integrator + "\" gravity=\"0 0 " +
@@ -160,6 +166,7 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x += "      <geom name=\"" + std::string(kSawTipGeom) + "\" type=\"sphere\" size=\"" + num(0.5 * p.saw.kerf) +
        "\" pos=\"" + vec(af.saw_tip_B) + "\" material=\"steel\" condim=\"1\" solref=\"" + solref + "\"" + veh_contact + "/>\n";
   x += "      <site name=\"saw_tip\" pos=\"" + vec(af.saw_tip_B) + "\" size=\"0.01\"/>\n";
+  x += "      <site name=\"saw_hub\" pos=\"" + vec(af.saw_hub_B) + "\" size=\"0.01\"/>\n";
   // Landing gear: spheres whose lowest point is the gear point.
   constexpr double kGearRadius = 0.02;
   for (int k = 0; k < 4; ++k) {
@@ -171,6 +178,33 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   }
   x += "    </body>\n";
   x += "  </worldbody>\n";
+  // Actuators for a plain viewer: at each rotor's site (its frame is B) the thrust along its axis
+  // and the drag reaction -C_M s per C_T of thrust (airframe.cpp's effectiveness, per N); at the
+  // saw's hub the reaction of its motor's torque. The amfce engine never sets their controls.
+  x += "  <actuator>\n";
+  for (int k = 0; k < kRotors; ++k) {
+    const SpinningPart& r = af.rotors[k];
+    const Vec3 torque = -(r.drag_coefficient / r.thrust_coefficient) * r.spin_axis_B;  // N m per N
+    const double f_max = r.thrust_coefficient * af.speed_max[k] * af.speed_max[k];
+    std::string name = k < kMainRotors ? "rotor" : "duct";
+    name += std::to_string(k + 1);
+    x += "    <general name=\"" + name + "\" site=\"" + name + "\" gear=\"" + vec(r.thrust_dir_B) + " " + vec(torque) +
+         "\" ctrllimited=\"true\" ctrlrange=\"0 " + num(f_max) + "\"/>\n";
+  }
+  x += "    <general name=\"saw\" site=\"saw_hub\" gear=\"0 0 0 " + vec(-af.saw.spin_axis_B) +
+       "\" ctrllimited=\"true\" ctrlrange=\"0 " + num(p.saw.torque_max) + "\"/>\n";
+  x += "  </actuator>\n";
+  // The main rotors' thrusts (N) that hold the vehicle still (zero torque about the CoM), for
+  // simulate's control sliders.
+  {
+    const Mat<6, kRotors> E = effectivenessMatrix(af);
+    Mat<4, 4> A;
+    for (int k = 0; k < kMainRotors; ++k) A.col(k) = Vec<4>(E(2, k), E(3, k), E(4, k), E(5, k));
+    const Vec<4> w2 = A.fullPivLu().solve(Vec<4>(-af.mass * p.environment.gravity, 0.0, 0.0, 0.0));
+    x += "  <custom>\n    <numeric name=\"hover_thrust\" data=\"";
+    for (int k = 0; k < kMainRotors; ++k) x += (k ? " " : "") + num(af.rotors[k].thrust_coefficient * w2[k]);
+    x += "\"/>\n  </custom>\n";
+  }
   x += "  <equality>\n";
   if (br.present) {
     x += "    <weld name=\"" + std::string(kCrownPark) + "\" body1=\"" + kCrownBody + "\" active=\"true\"/>\n";

@@ -2,6 +2,10 @@
 // Each test names the equation or claim it checks (paper Section 3, errata N3-6).
 #include <gtest/gtest.h>
 
+#include <string_view>
+#include <utility>
+#include <vector>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -116,13 +120,36 @@ TEST(Gains, PaperGainsAreTable2AsPrinted) {
   }
 }
 
+/// Every field of a channel's gains, in visit order, and the channel it belongs to.
+std::pair<std::vector<double>, ControlChannel> fieldsOf(ChannelGains g) {
+  struct Collect {
+    std::vector<double> values;
+    void field(std::string_view, double& x, const FieldInfo& = {}) { values.push_back(x); }
+  } c;
+  g.visit(c);
+  return {c.values, g.channel};
+}
+
 TEST(Gains, DefaultsAreChannelSetDefaultsAndInClassValuesAreTheXChannel) {
   const ChannelSet d = defaultGains(), s{};
   const ChannelGains* a[] = {&d.roll, &d.pitch, &d.yaw, &d.x, &d.y, &d.z};
   const ChannelGains* b[] = {&s.roll, &s.pitch, &s.yaw, &s.x, &s.y, &s.z};
   const ChannelGains x = defaultChannelGains(ControlChannel::x), g{};
-  for (int c = 0; c < 6; ++c) EXPECT_EQ(std::memcmp(a[c], b[c], sizeof(ChannelGains)), 0) << kNames[c];
-  EXPECT_EQ(std::memcmp(&x, &g, sizeof(ChannelGains)), 0);
+  for (int c = 0; c < 6; ++c) {
+    EXPECT_EQ(fieldsOf(*a[c]), fieldsOf(*b[c])) << kNames[c];
+    EXPECT_EQ(a[c]->channel, kChannels[c]) << kNames[c];
+  }
+  EXPECT_EQ(fieldsOf(x), fieldsOf(g));
+}
+
+// amfce params names each gain's source truthfully: Table 2's printed value, the default
+// preset's change of it, or neither.
+TEST(Gains, SourcesSayWhetherAValueIsTable2s) {
+  EXPECT_STREQ(gainSource(ControlChannel::roll, 0, 150.0), "Table 2");
+  EXPECT_STREQ(gainSource(ControlChannel::roll, 0, 40.0), "default, changed from Table 2's 150.0 (docs/control.md, the default gains)");
+  EXPECT_STREQ(gainSource(ControlChannel::roll, 0, 41.0), "not Table 2 (150.0 there)");
+  EXPECT_STREQ(gainSource(ControlChannel::y, 3, 2.1), "Table 2");
+  EXPECT_STREQ(gainSource(ControlChannel::z, 1, 75.0), "Table 2's L (one bandwidth in the paper)");
 }
 
 // e1_max rule of gains.cpp: the largest multiple of 0.05 with eta k1 e1_max^(k1-1) <= 0.5.

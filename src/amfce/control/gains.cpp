@@ -1,5 +1,7 @@
 #include "amfce/control/gains.hpp"
 
+#include <array>
+#include <string>
 #include <utility>
 
 namespace amfce {
@@ -32,7 +34,15 @@ constexpr double kPaperE1Max = 1e3;
 
 }  // namespace
 
+ChannelGains paperColumn(ControlChannel c);
+
 ChannelGains paperChannelGains(ControlChannel c) {
+  ChannelGains g = paperColumn(c);
+  g.channel = c;
+  return g;
+}
+
+ChannelGains paperColumn(ControlChannel c) {
   //                               L    k1    k2    k3   k4   mu    eta  lambda Delta delta alpha
   switch (c) {
     case ControlChannel::roll:  return make(150, 20, 1.25, 5.0, 5.0, 0.15, 10.0, 0.1, 0.3, 0.1, 0.005, kPaperE1Max);
@@ -100,6 +110,42 @@ ChannelGains defaultChannelGains(ControlChannel c) {
       break;
   }
   return g;
+}
+
+namespace {
+
+std::array<double, 12> fieldValues(const ChannelGains& g) {
+  return {g.L, g.L_cut, g.k1, g.k2, g.k3, g.k4, g.mu, g.eta, g.lambda, g.Delta, g.delta, g.alpha};
+}
+
+}  // namespace
+
+const char* gainSource(ControlChannel channel, int field, double value) {
+  struct Labels {
+    std::array<double, 12> table2{}, tuned{};
+    std::array<std::string, 12> changed, other;
+  };
+  static const std::array<Labels, 6> labels = [] {
+    std::array<Labels, 6> all;
+    for (int c = 0; c < 6; ++c) {
+      const auto ch = static_cast<ControlChannel>(c);
+      Labels& l = all[static_cast<std::size_t>(c)];
+      l.table2 = fieldValues(paperColumn(ch));
+      l.tuned = fieldValues(defaultChannelGains(ch));
+      for (std::size_t f = 0; f < 12; ++f) {
+        const std::string printed = formatNumber(l.table2[f]);
+        l.changed[f] = "default, changed from Table 2's " + printed + " (docs/control.md, the default gains)";
+        l.other[f] = "not Table 2 (" + printed + " there)";
+      }
+    }
+    return all;
+  }();
+  if (field < 0 || field >= 12) return "";
+  const Labels& l = labels[static_cast<std::size_t>(channel)];
+  const auto f = static_cast<std::size_t>(field);
+  if (value == l.table2[f]) return f == 1 ? "Table 2's L (one bandwidth in the paper)" : f >= 9 ? "Table 2 (msat, errata N5)" : "Table 2";
+  if (value == l.tuned[f]) return l.changed[f].c_str();
+  return l.other[f].c_str();
 }
 
 void ChannelSet::check(ProblemList& p, const std::string& prefix) const {

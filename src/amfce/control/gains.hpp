@@ -11,6 +11,15 @@
 
 namespace amfce {
 
+/// The six controlled channels, in Table 2's column order (phi, theta, psi, x, y, z).
+enum class ControlChannel { roll, pitch, yaw, x, y, z };
+
+/// The source of gain `field` (0 L, 1 L_cut, 2 k1 ... 11 alpha, the order of ChannelGains::visit)
+/// of `channel` at `value`: "Table 2" (or Table 2's L for L_cut, the msat note for Delta, delta,
+/// alpha) when it is the printed value, "default, changed from Table 2's X (docs/control.md)"
+/// when it is the default preset's tuning, "not Table 2 (X there)" otherwise. Static strings.
+const char* gainSource(ControlChannel channel, int field, double value);
+
 /// One channel: observer bandwidth L, NFTSM surface/reaching gains, msat shape, error clamp.
 ///
 /// e1_max (not in the paper, errata N6): the law clamps e1 = q - q_ref to
@@ -34,29 +43,31 @@ struct ChannelGains {
   double alpha = 0.005;   // -, fal exponent between delta and Delta
   double e1_max = 0.75;   // u, error clamp inside the law
 
+  ControlChannel channel = ControlChannel::x;  // which Table 2 column the sources compare with (not a parameter)
+
   template <class V>
   void visit(V& v) {
-    v.field("L", L, {positive(), "1/s", "Table 2"});
-    v.field("L_cut", L_cut, {positive(), "1/s", "Table 2's L (one bandwidth in the paper)"});
-    v.field("k1", k1, {positive(), "-", "Table 2"});
-    v.field("k2", k2, {positive(), "-", "Table 2"});
-    v.field("k3", k3, {nonNegative(), "u/s^2", "Table 2"});
-    v.field("k4", k4, {nonNegative(), "u/s^2", "Table 2"});
-    v.field("mu", mu, {positive(), "u (s/u)^k2", "Table 2"});
-    v.field("eta", eta, {nonNegative(), "u^(1-k1)", "Table 2"});
-    v.field("lambda", lambda, {positive(), "-", "Table 2"});
-    v.field("Delta", Delta, {positive(), "u", "Table 2 (msat, errata N5)"});
-    v.field("delta", delta, {positive(), "u", "Table 2 (msat, errata N5)"});
-    v.field("alpha", alpha, {closed(0.0, 1.0), "-", "Table 2 (msat, errata N5)"});
+    // Each source says whether the value is Table 2's, the default preset's change of it, or
+    // another value (gainSource).
+    auto src = [this](int field, double value) { return gainSource(channel, field, value); };
+    v.field("L", L, {positive(), "1/s", src(0, L)});
+    v.field("L_cut", L_cut, {positive(), "1/s", src(1, L_cut)});
+    v.field("k1", k1, {positive(), "-", src(2, k1)});
+    v.field("k2", k2, {positive(), "-", src(3, k2)});
+    v.field("k3", k3, {nonNegative(), "u/s^2", src(4, k3)});
+    v.field("k4", k4, {nonNegative(), "u/s^2", src(5, k4)});
+    v.field("mu", mu, {positive(), "u (s/u)^k2", src(6, mu)});
+    v.field("eta", eta, {nonNegative(), "u^(1-k1)", src(7, eta)});
+    v.field("lambda", lambda, {positive(), "-", src(8, lambda)});
+    v.field("Delta", Delta, {positive(), "u", src(9, Delta)});
+    v.field("delta", delta, {positive(), "u", src(10, delta)});
+    v.field("alpha", alpha, {closed(0.0, 1.0), "-", src(11, alpha)});
     v.field("e1_max", e1_max, {positive(), "u", "assumption (errata N6)"});
   }
   /// No hard cross-field rule: the section-3 conditions (1 < k2 < 2, ...) are reported by
   /// gainConditionViolations() as warnings, so the paper preset still loads.
   void check(ProblemList&, const std::string&) const {}
 };
-
-/// The six controlled channels, in Table 2's column order (phi, theta, psi, x, y, z).
-enum class ControlChannel { roll, pitch, yaw, x, y, z };
 
 /// Table 2 column, exactly as printed (e1_max is not in the paper: see paperChannelGains).
 ChannelGains paperChannelGains(ControlChannel c);

@@ -43,12 +43,16 @@ struct RotorParams {
   double speed_min = 150.0;              // rad/s, idle
   double speed_max = 2400.0;             // rad/s
   double spin_inertia = 6.0e-5;          // kg m^2, J_R, rotor + motor bell
+  // Where the coefficients and the time constant come from (not parameters): Table 1 gives the
+  // main rotors' only.
+  const char* coefficient_source = "Table 1";
+  const char* time_constant_source = "Table 1";
 
   template <class V>
   void visit(V& v) {
-    v.field("thrust_coefficient", thrust_coefficient, {positive(), "N s^2/rad^2", "Table 1"});
-    v.field("drag_coefficient", drag_coefficient, {positive(), "N m s^2/rad^2", "Table 1"});
-    v.field("time_constant", time_constant, {positive(), "s", "Table 1"});
+    v.field("thrust_coefficient", thrust_coefficient, {positive(), "N s^2/rad^2", coefficient_source});
+    v.field("drag_coefficient", drag_coefficient, {positive(), "N m s^2/rad^2", coefficient_source});
+    v.field("time_constant", time_constant, {positive(), "s", time_constant_source});
     v.field("speed_min", speed_min, {nonNegative(), "rad/s", "assumption"});
     v.field("speed_max", speed_max, {positive(), "rad/s", "assumption"});
     v.field("spin_inertia", spin_inertia, {nonNegative(), "kg m^2", "assumption"});
@@ -68,6 +72,8 @@ inline RotorParams defaultDucts() {
   r.speed_min = 0.0;  // ducts may stop: free flight needs F_h = 0 (eq 47)
   r.speed_max = 2500.0;
   r.spin_inertia = 3.0e-5;
+  r.coefficient_source = "assumption: 25 N per duct at 2500 rad/s, 0.015 N m of drag per N of thrust as the main rotors (docs/model.md)";
+  r.time_constant_source = "assumption: Table 1's T_r of the main motors";
   return r;
 }
 

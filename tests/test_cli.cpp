@@ -384,6 +384,15 @@ TEST_F(CliTest, LargeFilesAndManyProblemsAreBounded) {
   ASSERT_EQ(m.err_lines.size(), 51u);
   EXPECT_EQ(m.err_lines[0], "error: many.yaml: key 'k1000000' = 1: unknown key 'k1000000'");
   EXPECT_EQ(m.err_lines[50], "error: 19950 more problems not shown (20000 in all; the first 50 above)");
+  // A flow list of 520 000 numbers under the size cap (yaml-cpp took 275 MB and 2 s for it) is
+  // refused before it is parsed.
+  std::string flow = "vehicle:\n  inertia: [1";
+  for (int i = 1; i < 520000; ++i) flow += ",1";
+  write("flow.yaml", flow + "]\n");
+  const RunResult f = amfce({"params", "--config", "flow.yaml"});
+  EXPECT_EQ(f.code, 2);
+  ASSERT_EQ(f.err_lines.size(), 1u) << f.err;
+  EXPECT_NE(f.err_lines[0].find("flow.yaml: has 520001 lines and commas; more than 100000"), std::string::npos) << f.err_lines[0];
 }
 
 // A rule across keys (detection.force_off < detection.force_on) names where the offending value

@@ -603,6 +603,16 @@ YAML::Node parseYamlText(const std::string& content, const std::string& path, st
   constexpr std::size_t kMaxBytes = std::size_t{1} << 20;
   if (content.size() > kMaxBytes)
     return fail("is " + std::to_string(content.size()) + " bytes; files larger than 1 MiB are refused");
+  // yaml-cpp holds every node (about 500 bytes each): a 1 MiB flow list of 520 000 numbers took
+  // 275 MB and 2 s before its error. Lines and commas bound the node count (a line holds at most a
+  // key, a value and a list dash): more than 100 000 of them is refused before parsing. The
+  // longest accepted mission, 10 000 segments of one line each, has 10 000 lines.
+  constexpr std::size_t kMaxSeparators = 100000;
+  const std::size_t separators = static_cast<std::size_t>(std::count(content.begin(), content.end(), '\n') +
+                                                          std::count(content.begin(), content.end(), ','));
+  if (separators > kMaxSeparators)
+    return fail("has " + std::to_string(separators) + " lines and commas; more than " + std::to_string(kMaxSeparators) +
+                " (values a parameter or scenario file may hold) are refused");
   const std::size_t bad = firstBinaryByte(content);
   if (bad != std::string::npos) {
     char hex[8];

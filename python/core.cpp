@@ -488,6 +488,8 @@ class PySimulation {
     check();
     return log_ ? py::object(logArray(*log_)) : py::object(py::none());
   }
+  /// The controller is a Python object (its steps need the GIL).
+  bool pythonController() const { return python_; }
   /// For run_mission, which owns this object alone.
   Simulation& sim() { return *sim_; }
   /// For the readers: refused while a step runs (another thread, or the controller calling back).
@@ -528,11 +530,10 @@ class PySimulation {
 py::dict runMission(const PyParams& params, const py::object& controller, const std::optional<std::string>& base,
                     const std::string& engine, const py::object& seed, bool log) {
   PySimulation s(params, controller, base, engine, seed, log);
-  const bool python = !py::isinstance<py::str>(controller);
   RunMetrics m;
   {
     std::optional<py::gil_scoped_release> release;
-    if (!python) release.emplace();
+    if (!s.pythonController()) release.emplace();  // a Python controller needs the GIL at every step
     m = s.sim().run();
   }
   py::dict out;

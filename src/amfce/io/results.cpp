@@ -183,22 +183,27 @@ std::string osError(const std::string& what, const std::string& path, int err) {
   return what + " " + path + ": " + std::strerror(err);
 }
 
+/// Writes all `size` bytes (retrying short writes and EINTR); 0, or the errno of the failure.
+int writeAll(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
 /// Writes and fsyncs one file (POSIX calls, so that a full disk reports its errno).
 std::string writeSynced(const fs::path& path, const std::string& text) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) return osError("cannot create", path.string(), errno);
-  const char* p = text.data();
-  std::size_t left = text.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      return osError("cannot write", path.string(), err);
-    }
-    p += n;
-    left -= static_cast<std::size_t>(n);
+  if (const int err = writeAll(fd, text.data(), text.size()); err != 0) {
+    ::close(fd);
+    return osError("cannot write", path.string(), err);
   }
   if (::fsync(fd) != 0) {
     const int err = errno;
@@ -407,15 +412,7 @@ std::string CsvFileLog::open(const std::string& path) {
 }
 
 void CsvFileLog::flush() {
-  std::size_t done = 0;
-  while (done < buf_.size() && error_ == 0) {
-    const ssize_t n = ::write(fd_, buf_.data() + done, buf_.size() - done);
-    if (n < 0) {
-      if (errno != EINTR) error_ = errno;
-      continue;
-    }
-    done += static_cast<std::size_t>(n);
-  }
+  if (error_ == 0) error_ = writeAll(fd_, buf_.data(), buf_.size());
   buf_.clear();
 }
 
@@ -484,14 +481,10 @@ std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* loc
   if (fs::symlink_status(d, ec).type() == fs::file_type::symlink)
     return "output path '" + dir + "' is a symbolic link: give the directory it points to (a set replaces its directory)";
   const fs::path parent = d.has_parent_path() ? d.parent_path() : fs::path(".");
-  fs::path created;  // the top-most directory this call creates (removed again on a refusal)
   if (fs::exists(d, ec) && !fs::is_directory(d, ec)) return "output path '" + dir + "' exists and is not a directory";
   // The parents only: the directory itself appears when its set is published (writeResultSet).
-  // Only paths known not to exist (not those we cannot look at) count as ours to remove.
-  for (fs::path p = parent; !p.empty() && fs::symlink_status(p, ec).type() == fs::file_type::not_found; p = p.parent_path()) {
-    created = p;
-    if (p == p.parent_path()) break;
-  }
+  // The top-most one this call creates is removed again on a refusal.
+  const fs::path created = firstMissingDir(parent.string());
   fs::create_directories(parent, ec);
   if (ec) {
     const std::string reason = ec.message();

@@ -86,6 +86,27 @@ if(AMFCE_WITH_MUJOCO)
   find_path(EGL_INCLUDE_DIR EGL/egl.h REQUIRED)
   amfce_layer(viz amfce_io PNG::PNG ${CMAKE_DL_LIBS})
   target_include_directories(amfce_viz PRIVATE ${EGL_INCLUDE_DIR})
+  # The replay page (amfce view): its template, script and style with three.js and dygraphs
+  # (Debian's libjs-three and libjs-dygraphs) bundled into one file at build time, linked into
+  # the library (viz/replay_bundle.cpp). docs/replay.md.
+  find_file(AMFCE_THREE_JS three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH REQUIRED)
+  find_file(AMFCE_ORBIT_JS OrbitControls.js PATHS /usr/share/javascript/three/examples/js/controls NO_DEFAULT_PATH REQUIRED)
+  find_file(AMFCE_DYGRAPH_JS dygraph.min.js PATHS /usr/share/javascript/dygraphs NO_DEFAULT_PATH REQUIRED)
+  find_file(AMFCE_DYGRAPH_CSS dygraph.min.css PATHS /usr/share/javascript/dygraphs NO_DEFAULT_PATH REQUIRED)
+  set(replay_src ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/viz/replay)
+  set(replay_bundle ${CMAKE_CURRENT_BINARY_DIR}/generated/replay.html)
+  add_custom_command(OUTPUT ${replay_bundle}
+    COMMAND ${CMAKE_COMMAND} -DTEMPLATE=${replay_src}/replay.html -DAPP_JS=${replay_src}/replay.js
+            -DAPP_CSS=${replay_src}/replay.css -DTHREE_JS=${AMFCE_THREE_JS} -DORBIT_JS=${AMFCE_ORBIT_JS}
+            -DDYGRAPH_JS=${AMFCE_DYGRAPH_JS} -DDYGRAPH_CSS=${AMFCE_DYGRAPH_CSS} -DOUT=${replay_bundle}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/bundle_replay.cmake
+    DEPENDS ${replay_src}/replay.html ${replay_src}/replay.js ${replay_src}/replay.css ${AMFCE_THREE_JS}
+            ${AMFCE_ORBIT_JS} ${AMFCE_DYGRAPH_JS} ${AMFCE_DYGRAPH_CSS} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/bundle_replay.cmake
+    COMMENT "Bundling the replay page")
+  add_custom_target(amfce_replay_bundle DEPENDS ${replay_bundle})
+  add_dependencies(amfce_viz amfce_replay_bundle)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/viz/replay_bundle.cpp PROPERTIES
+    COMPILE_DEFINITIONS "AMFCE_REPLAY_BUNDLE=\"${replay_bundle}\"" OBJECT_DEPENDS ${replay_bundle})
   set(amfce_viz amfce_viz)
 endif()
 
@@ -197,6 +218,12 @@ if(AMFCE_BUILD_TESTS)
                          "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:quarantine_size_mb=1")
     endif()
     set_tests_properties(Python.pytest PROPERTIES ENVIRONMENT "${py_env}")
+  endif()
+  if(AMFCE_WITH_MUJOCO)
+    # The replay page in a real headless browser (Debian's chromium; skipped, and shown so, without it).
+    add_test(NAME Replay.BrowserLoadsPageAndSliderMovesVehicle
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/replay_browser_test.py $<TARGET_FILE:amfce>)
+    set_tests_properties(Replay.BrowserLoadsPageAndSliderMovesVehicle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   endif()
   include(GoogleTest)
   if(AMFCE_SANITIZE)

@@ -323,6 +323,7 @@ int amfce::cliMain(int argc, char** argv) {
   cmp->add_flag("--force", cmp_opt.force, "overwrite a non-empty output directory");
   cmp->add_flag("--nominal", cmp_opt.nominal, "no sampled perturbation, wind or noise");
   cmp->add_flag("--quiet", cmp_opt.quiet, "no table");
+  cmp->add_flag("--logs", cmp_opt.logs, "also each controller's log (log_NAME.csv, metrics_NAME.json) and truth.yaml, for amfce view");
   cmp->add_option("--ranges", cmp_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   cmp->add_option("--range", cmp_opt.range_sets, "one sampling range: key=value (repeatable)");
 
@@ -356,6 +357,13 @@ int amfce::cliMain(int argc, char** argv) {
   CLI::Option* flt_out = flt->add_option("--out", flt_opt.out, "output directory (default results/faults_SCENARIO)");
   flt->add_flag("--force", flt_opt.force, "overwrite a non-empty output directory");
   flt->add_flag("--quiet", flt_opt.quiet, "no table");
+
+  ViewOptions view_opt;
+  CLI::App* view = app.add_subcommand("view", "write DIR/replay.html: the flight(s) in DIR in 3-D with plots, in a browser");
+  view->add_option("dir", view_opt.dir, "a run's directory (amfce run --out), or a directory of run directories")->required();
+  view->add_option("--out", view_opt.out, "the page to write (default DIR/replay.html)");
+  view->add_option("--max-rate", view_opt.max_rate, "log rows per second of flight kept in the page (default 100)");
+  view->add_flag("--quiet", view_opt.quiet, "no summary line");
 
   std::string bench_scenario = "cut";
   int bench_repeats = 20;
@@ -409,6 +417,7 @@ int amfce::cliMain(int argc, char** argv) {
       render_opt.to_given = render_to->count() > 0;
       return cmdRender(render_req, render_opt);
     }
+    if (view->parsed()) return cmdView(view_opt);
     if (flt->parsed()) {
       flt_opt.threads_given = flt_threads->count() > 0;
       flt_opt.out_given = flt_out->count() > 0;

@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "amfce/core/text.hpp"
 #include "amfce/io/campaign_io.hpp"
+#include "amfce/io/log_schema.hpp"
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "commands.hpp"
@@ -190,21 +192,58 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   const double duration = expectedMissionDuration(s.config, s.scenario.mission);
   const RunSample sample = opt.nominal ? nominalSample() : drawSample(ranges, seed, 0, duration);
   const bool cuts = missionCuts(s.config, s.scenario.mission);
+  // The set is staged beside the directory while the controllers fly: with --logs each flight's
+  // log streams into it as log_CONTROLLER.csv (io/results.hpp), then all of it is published in
+  // one rename.
+  std::vector<std::string> set_names{"compare.csv", "compare.md", "config.yaml"};
+  if (opt.logs) {
+    set_names.insert(set_names.end(), {"truth.yaml", "log.schema.json"});
+    for (const std::string& n : names) set_names.insert(set_names.end(), {"log_" + n + ".csv", "metrics_" + n + ".json"});
+  }
+  StagedResultSet set;
+  bool io_error = false;
+  if (const std::string e = set.begin(dir, created, set_names, &io_error, &out_lock); !e.empty())
+    return printWriteError(e, io_error);
+  std::vector<std::unique_ptr<CsvFileLog>> logs;
+  std::vector<LogSink*> sinks;
+  if (opt.logs)
+    for (const std::string& n : names) {
+      logs.push_back(std::make_unique<CsvFileLog>());
+      if (const std::string e = logs.back()->open(set.path("log_" + n + ".csv")); !e.empty()) return printWriteError(e, true);
+      sinks.push_back(logs.back().get());
+    }
   ProgressLine line("compare " + s.scenario.name, "controllers", opt.quiet);
   const std::vector<CompareRow> rows = compareControllers(s.config, s.scenario, names, makeController, sample,
                                                           engineFactory(opt.engine),
-                                                          [&line](long done, long total) { line.update(done, total); });
+                                                          [&line](long done, long total) { line.update(done, total); },
+                                                          sinks);
   line.finish();
+  for (auto& log : logs)
+    if (const std::string e = log->close(); !e.empty()) return printWriteError(e, true);
 
   const std::string title = s.scenario.name + (opt.engine == "native" ? "" : ", engine " + opt.engine);
-  const std::vector<std::pair<std::string, std::string>> files{
+  std::vector<std::pair<std::string, std::string>> files{
       {"compare.csv", compareCsv(rows)},
       {"compare.md", compareMarkdown(title, req.preset, seed, opt.nominal, s.config, rows, cuts) + "\nMade by " +
                          versionLine() + ".\n"},
       {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)}};
+  if (opt.logs && !rows.empty()) {
+    // The flown truth (the same for every controller) as a parameter tree: what `amfce view`
+    // draws. Its uncertainty is applied already.
+    Config flown = s.config;
+    flown.plant = rows.front().truth;
+    flown.uncertainty = UncertaintyParams{};
+    files.push_back({"truth.yaml", "# " + versionLine() + "; the truth every controller flew (sample of seed " +
+                                       std::to_string(seed) + ")\n" + dumpYaml(flown)});
+    files.push_back({"log.schema.json", logSchemaJson()});
+    for (const CompareRow& r : rows) {
+      const RunInfo info{s.scenario.name, r.controller, s.preset, opt.engine, seed, s.config.plant.sensing.profile,
+                         buildProvenance()};
+      files.push_back({"metrics_" + r.controller + ".json", metricsJson(info, r.metrics)});
+    }
+  }
   // All files or none.
-  bool io_error = false;
-  if (const std::string e = writeResultSet(dir, files, created, &io_error, &out_lock); !e.empty()) return printWriteError(e, io_error);
+  if (const std::string e = set.publish(files, &io_error); !e.empty()) return printWriteError(e, io_error);
   if (!opt.quiet) printTable(s.scenario.name, seed, rows, cuts, dir);
   for (const CompareRow& r : rows)
     if (r.metrics.status != RunStatus::Completed) return 1;

@@ -44,6 +44,12 @@
 //     Exit: 0 rendered, 1 the mission did not complete (its frames are written), 2 bad input
 //     (nothing written), 3 rendering unavailable on this machine (one line naming what is missing).
 //
+//   amfce view DIR [--out FILE.html] [--max-rate HZ] [--quiet]
+//     positional DIR         -> opt.dir (required): a run's directory, or one holding run directories
+//     --out FILE             -> opt.out (default DIR/replay.html)
+//     --max-rate HZ          -> opt.max_rate (log rows per second kept, default 100)
+//     Exit: 0 written, 2 bad input (nothing written), 3 no MuJoCo in this build, 4 write failed.
+//
 //   amfce faults [SCENARIO] [--controller a,b,...] [--threads T] [--out DIR] [--force] [--quiet]
 //     positional SCENARIO    -> req.scenario (default "cut")
 //     --controller LIST      -> opt.controllers (also --controllers; comma-separated, repeatable;
@@ -92,6 +98,7 @@ struct CompareOptions {
   bool force = false;
   bool nominal = false;
   bool quiet = false;
+  bool logs = false;  // also each controller's log.csv and metrics.json, for `amfce view`
   std::vector<std::string> range_files;
   std::vector<std::string> range_sets;
 };
@@ -129,6 +136,18 @@ struct FaultsOptions {
 /// `amfce render`: flies the mission with the chosen engine and renders it offscreen into
 /// DIR/frames/frame_NNNNN.png, DIR/frames.csv (frame index, time, phase) and DIR/video.mp4.
 int cmdRender(SetupRequest& req, RenderOptions& opt);
+
+struct ViewOptions {
+  std::string dir;          // a run's directory, or a directory of run directories
+  std::string out;          // the page; empty: DIR/replay.html
+  double max_rate = 100.0;  // Hz, log rows per second kept in the page
+  bool quiet = false;
+};
+
+/// `amfce view DIR`: DIR/replay.html, the interactive replay of the run in DIR or of the runs in
+/// its directories (docs/replay.md). Exit 0 written, 2 bad input (nothing written), 3 no MuJoCo
+/// in this build, 4 the page could not be written.
+int cmdView(const ViewOptions& opt);
 
 /// `amfce faults`: each fault of the catalogue (sim/fault_table.hpp) at a few severities for
 /// each controller; writes faults.csv, faults.md and config.yaml; prints the table.

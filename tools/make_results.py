@@ -93,6 +93,13 @@ def main():
             if png.endswith(".png"):
                 shutil.copy(os.path.join(d, png), os.path.join(FIGS, "%s_%s" % (sc, png)))
 
+    # The README's picture of the replay page: the cut at 33.5 s, half way through the branch.
+    cut_dir = runs[("cut", "default", "ndo_nftsm")][0]
+    run(["view", cut_dir, "--quiet"])
+    subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "replay_screenshot.py"),
+                    os.path.join(cut_dir, "replay.html"), os.path.join(FIGS, "replay.png"), "--at", "33.5"],
+                   cwd=ROOT, check=True, capture_output=True)
+
     cmp = {}
     for sc in ("cut", "cut_ideal"):
         cmp[sc] = os.path.join(WORK, "compare_" + sc)

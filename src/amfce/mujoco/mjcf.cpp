@@ -6,6 +6,11 @@
 #include <string>
 
 #include <Eigen/LU>
+#include <mujoco/mujoco.h>
+
+#include <cstring>
+#include <memory>
+#include <stdexcept>
 
 #include "amfce/model/airframe.hpp"
 
@@ -212,6 +217,21 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x += "  </equality>\n";
   x += "</mujoco>\n";
   return x;
+}
+
+mjModel* compileMjcf(const std::string& xml) {
+  auto vfs = std::make_unique<mjVFS>();  // large: kept off the stack
+  mj_defaultVFS(vfs.get());
+  const char* name = "amfce.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
+    throw std::runtime_error("MuJoCo: cannot hold the model text in memory");
+  const int i = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
+  char err[1024] = "";
+  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
+  mj_deleteVFS(vfs.get());
+  if (m == nullptr) throw std::runtime_error(std::string("MuJoCo could not compile the generated model: ") + err);
+  return m;
 }
 
 }  // namespace amfce::mj

@@ -17,6 +17,8 @@
 #include "amfce/model/params.hpp"
 #include "amfce/model/state.hpp"
 
+struct mjModel_;
+
 namespace amfce::mj {
 
 /// Names the engine and the renderer look up in the compiled model.
@@ -54,6 +56,11 @@ struct MjcfOptions {
 
 /// The MJCF text of the scene for `p` (a complete <mujoco> document).
 std::string buildMjcf(const PlantParams& p, const MjcfOptions& o = {});
+
+/// MuJoCo's model compiled from MJCF text (held in a virtual file, nothing on disk); the caller
+/// owns it (mj_deleteModel). Throws std::runtime_error with MuJoCo's message if it does not
+/// compile. MuJoCo's global error handler is left as the caller set it.
+mjModel_* compileMjcf(const std::string& xml);
 
 inline Vec3 toWorld(const Vec3& v_E) { return Vec3(v_E.x(), -v_E.y(), -v_E.z()); }
 inline Vec3 fromWorld(const Vec3& v_W) { return Vec3(v_W.x(), -v_W.y(), -v_W.z()); }

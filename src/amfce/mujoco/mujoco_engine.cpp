@@ -23,19 +23,7 @@ void installHandlers() {
 
 mjModel* compile(const std::string& xml) {
   installHandlers();
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* name = "amfce.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0) {
-    throw std::runtime_error("MuJoCo: cannot hold the model text in memory");
-  }
-  const int i = mj_findFileVFS(vfs.get(), name);
-  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
-  char err[1024] = "";
-  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
-  mj_deleteVFS(vfs.get());
-  if (m == nullptr) throw std::runtime_error(std::string("MuJoCo could not compile the generated model: ") + err);
-  return m;
+  return compileMjcf(xml);
 }
 
 int findId(const mjModel* m, int type, const char* name) {

@@ -162,6 +162,10 @@ inline constexpr LogColumn kLogTable[] = {
    [](log_detail::In i) { return i.detector.inContact() ? 1.0 : 0.0; }},
   {"feed_push", "N", "B", "the detector's push along -X_B (external force, baseline removed)", "",
    [](log_detail::In i) { return i.detector.push(); }},
+  {"fsaw_x", "N", "B", "the branch's force on the vehicle at the saw (bark or kerf reaction + cutting force F_x), X_B", "",
+   [](log_detail::In i) { return i.F.contact.force_B[0] + i.F.cutting.force_B[0]; }},
+  {"fsaw_y", "N", "B", "the same, Y_B", "", [](log_detail::In i) { return i.F.contact.force_B[1] + i.F.cutting.force_B[1]; }},
+  {"fsaw_z", "N", "B", "the same, Z_B", "", [](log_detail::In i) { return i.F.contact.force_B[2] + i.F.cutting.force_B[2]; }},
 };
 // clang-format on
 

@@ -184,7 +184,7 @@ bool runSucceeded(const RunMetrics& m, bool cuts) {
 }
 
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults, const EngineFactory& engine) {
+                          const std::vector<FaultSpec>& faults, const EngineFactory& engine, LogSink* log) {
   const PlantParams truth = applySample(cfg, mission, s);
   Simulation sim(cfg, truth, mission, controller, engine ? engine(truth) : nullptr);
   GustWrench gust(s, truth);
@@ -197,6 +197,7 @@ RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const R
   else
     sim.setSeed(s.noise_seed);
   sim.setFaults(faults, &gust);
+  if (log != nullptr) sim.setLogSink(log);
   return sim.run();
 }
 
@@ -363,7 +364,9 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
                                            const RunSample& sample, const EngineFactory& engine,
-                                           const TaskProgressFn& progress) {
+                                           const TaskProgressFn& progress, const std::vector<LogSink*>& logs) {
+  if (!logs.empty() && logs.size() != controllers.size())
+    throw std::invalid_argument("compareControllers: one log sink per controller, or none");
   std::vector<std::unique_ptr<Controller>> ctls;
   for (const std::string& name : controllers) {
     ctls.push_back(make ? make(name, cfg) : nullptr);
@@ -376,7 +379,8 @@ std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& sc
     r.controller = controllers[k];
     r.sample = sample;
     r.truth = applySample(cfg, scenario.mission, sample);
-    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults, engine);
+    r.metrics = simulateSample(cfg, scenario.mission, sample, *ctls[k], scenario.faults, engine,
+                               logs.empty() ? nullptr : logs[k]);
     r.success = runSucceeded(r.metrics, cuts);
     rows.push_back(std::move(r));
     if (progress) progress(static_cast<long>(k + 1), static_cast<long>(controllers.size()));

@@ -162,9 +162,11 @@ bool runSucceeded(const RunMetrics& m, bool cuts);
 
 /// Flies one run: truth from the sample, the gust wrench and the noisy estimator, fresh
 /// Simulation; `controller` is used as given (reset by the simulation). `faults` (a scenario's
-/// faults: section) act on top of the sampled perturbations.
+/// faults: section) act on top of the sampled perturbations. `log` (optional) receives the
+/// flight's log rows.
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults = {}, const EngineFactory& engine = {});
+                          const std::vector<FaultSpec>& faults = {}, const EngineFactory& engine = {},
+                          LogSink* log = nullptr);
 
 struct RunRow {
   long index = 0;
@@ -245,11 +247,12 @@ struct CompareRow {
 /// Progress of a batch of flights: `done` of `total` finished. Called on one thread at a time.
 using TaskProgressFn = std::function<void(long done, long total)>;
 
-/// `progress` (optional) is called after each controller's flight.
+/// `progress` (optional) is called after each controller's flight; `logs` (empty, or one sink per
+/// controller, null for none) receive each flight's log rows.
 std::vector<CompareRow> compareControllers(const Config& cfg, const Scenario& scenario,
                                            const std::vector<std::string>& controllers, const ControllerFactory& make,
                                            const RunSample& sample, const EngineFactory& engine = {},
-                                           const TaskProgressFn& progress = {});
+                                           const TaskProgressFn& progress = {}, const std::vector<LogSink*>& logs = {});
 
 
 }  // namespace amfce

@@ -27,21 +27,6 @@ class ErrorGuard {
   void (*prev_)(const char*);
 };
 
-mjModel* compile(const std::string& xml) {
-  auto vfs = std::make_unique<mjVFS>();  // large: kept off the stack
-  mj_defaultVFS(vfs.get());
-  const char* name = "amfce.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
-    throw std::runtime_error("MuJoCo: cannot hold the generated model in memory");
-  const int i = mj_findFileVFS(vfs.get(), name);
-  std::memcpy(vfs->filedata[i], xml.data(), xml.size());
-  char err[1000] = "";
-  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
-  mj_deleteVFS(vfs.get());
-  if (m == nullptr) throw std::runtime_error(std::string("MuJoCo: the generated model does not compile: ") + err);
-  return m;
-}
-
 /// Text about 1/24 of the frame height (readable in the strip's half-size tiles too).
 int fontScale(int height) {
   if (height >= 1000) return mjFONTSCALE_300;
@@ -154,7 +139,7 @@ SceneRenderer::SceneRenderer(const PlantParams& p, const RenderSettings& s, cons
     mj::MjcfOptions o;
     o.render_width = s.width;
     o.render_height = s.height;
-    I.own = compile(mj::buildMjcf(p, o));
+    I.own = mj::compileMjcf(mj::buildMjcf(p, o));
     I.draw = I.own;
     // Only the crown collides in the renderer's scene; the vehicle is posed, never integrated.
     const int vb = mj_name2id(I.own, mjOBJ_BODY, mj::kVehicleBody);

@@ -1,0 +1,32 @@
+# Bundles the replay page at build time (cmake -P): the template with three.js, its orbit
+# controls, dygraphs (Debian's libjs-three and libjs-dygraphs) and the page's own script and
+# style inlined, so that the page `amfce view` writes needs no network and no other file.
+# In: TEMPLATE, APP_JS, APP_CSS, THREE_JS, ORBIT_JS, DYGRAPH_JS, DYGRAPH_CSS, OUT.
+foreach(v TEMPLATE APP_JS APP_CSS THREE_JS ORBIT_JS DYGRAPH_JS DYGRAPH_CSS OUT)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "bundle_replay: ${v} is not set")
+  endif()
+endforeach()
+file(READ "${TEMPLATE}" page)
+foreach(part THREE_JS ORBIT_JS DYGRAPH_JS DYGRAPH_CSS APP_JS APP_CSS)
+  file(READ "${${part}}" text)
+  # A source map comment would name a file beside the library: dropped.
+  string(REGEX REPLACE "\n//# sourceMappingURL=[^\n]*" "\n" text "${text}")
+  string(REGEX REPLACE "/\\*# sourceMappingURL=[^*]*\\*/" "" text "${text}")
+  string(FIND "${text}" "</script" closes)
+  string(FIND "${text}" "</style" closes_style)
+  if(NOT closes EQUAL -1 OR NOT closes_style EQUAL -1)
+    message(FATAL_ERROR "bundle_replay: ${${part}} contains '</script' or '</style' and cannot be inlined")
+  endif()
+  string(FIND "${page}" "/*@${part}@*/" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "bundle_replay: the template has no /*@${part}@*/ mark")
+  endif()
+  string(REPLACE "/*@${part}@*/" "${text}" page "${page}")
+endforeach()
+string(FIND "${page}" "/*@DATA@*/" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "bundle_replay: the template has no /*@DATA@*/ mark")
+endif()
+file(WRITE "${OUT}.tmp" "${page}")
+file(RENAME "${OUT}.tmp" "${OUT}")

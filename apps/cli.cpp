@@ -341,6 +341,7 @@ int amfce::cliMain(int argc, char** argv) {
   render->add_option("--from", render_opt.from, "first frame time, s (default 0)");
   CLI::Option* render_to = render->add_option("--to", render_opt.to, "last frame time, s; the flight stops there");
   render->add_flag("--no-video", render_opt.no_video, "PNG frames only (no ffmpeg needed)");
+  render->add_option("--camera", render_opt.camera, "the frames' view: vehicle (default) | saw (close-up of blade and kerf)");
   render->add_option("--strip", render_opt.strip, "also write a PNG strip: approach, contact, cutting, release");
   render->add_flag("--force", render_opt.force, "overwrite a non-empty output directory");
   render->add_flag("--quiet", render_opt.quiet, "no summary");

@@ -50,6 +50,8 @@ std::vector<std::string> checkOptions(const RenderOptions& opt) {
     e.push_back("error: --out: key 'out' is required: the directory for frames/, frames.csv and video.mp4");
   else if (opt.out.empty())
     e.push_back("error: --out: key 'out' = \"\": must name a directory");
+  if (opt.camera != "vehicle" && opt.camera != "saw")
+    e.push_back("error: --camera: key 'camera' = " + opt.camera + ": must be vehicle or saw");
   if (!(opt.fps >= 1.0 && opt.fps <= 240.0))
     e.push_back("error: --fps: key 'fps' = " + num(opt.fps) + ": must be in [1, 240]");
   for (const auto& [key, v] : {std::pair<const char*, int>{"width", opt.width}, {"height", opt.height}})
@@ -79,9 +81,10 @@ std::vector<std::string> checkOptions(const RenderOptions& opt) {
 #if AMFCE_WITH_MUJOCO
 
 struct StripShot {
-  StripShot(const char* l, double at) : label(l), t(at) {}
+  StripShot(const char* l, double at, bool saw) : label(l), t(at), close_up(saw) {}
   const char* label;
   double t;  // s, first frame at or after it
+  bool close_up;  // the saw's close-up (contact and cutting), else the whole vehicle
   bool taken = false;
   viz::Image image;
 };
@@ -113,10 +116,12 @@ class RenderSink final : public LogSink {
     if (!in_window && !shot_due) return;
     const auto t0 = std::chrono::steady_clock::now();
     const PlantState& ps = sim_.engine().state();
+    r_.setCut(ps.cut);
     if (mj_engine_ != nullptr)
       r_.poseFrom(mj_engine_->data());
     else
       r_.pose(ps, t);
+    r_.setView(view_);
     const auto phase = static_cast<MissionPhase>(static_cast<int>(row[phase_col_]));
     for (auto& s : shots_) {
       if (s.taken || t < s.t - 1e-9) continue;
@@ -124,7 +129,9 @@ class RenderSink final : public LogSink {
       std::snprintf(value, sizeof(value), "t = %.2f s", t);
       s.image.width = r_.width();
       s.image.height = r_.height();
+      r_.setView(s.close_up ? viz::SceneRenderer::View::Saw : viz::SceneRenderer::View::Vehicle);
       r_.render(s.image.rgb, s.label, value);
+      r_.setView(view_);
       s.taken = true;
     }
     if (!in_window) return;
@@ -170,6 +177,7 @@ class RenderSink final : public LogSink {
   const mj::MujocoEngine* mj_engine_;
   viz::SceneRenderer& r_;
   const RenderOptions& opt_;
+  viz::SceneRenderer::View view_ = opt_.camera == "saw" ? viz::SceneRenderer::View::Saw : viz::SceneRenderer::View::Vehicle;
   fs::path frames_dir_;
   viz::VideoEncoder* video_;
   std::vector<StripShot>& shots_;
@@ -200,6 +208,7 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
   struct Moment {
     const char* label;
     double t;  // s
+    bool close_up;
   };
   std::vector<Moment> moments;
   if (!opt.strip.empty()) {
@@ -213,10 +222,11 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
     if (!c.branch_cut)
       return fail({"error: --strip: scenario '" + s.scenario.name + "' does not cut the branch through, so it has "
                    "no contact and release to show"});
-    moments = {{"approach", std::max(0.0, c.t_contact - 3.5)},
-               {"contact", c.t_contact + 0.2},
-               {"cutting", 0.5 * (c.t_contact + c.t_release)},
-               {"release", c.t_release + 1.2}};
+    // The contact and the cut half way through are seen close to the saw (blade and kerf).
+    moments = {{"approach", std::max(0.0, c.t_contact - 3.5), false},
+               {"contact", c.t_contact + 0.2, true},
+               {"cutting", 0.5 * (c.t_contact + c.t_release), true},
+               {"release", c.t_release + 1.2, false}};
     if (opt.to_given && opt.to < moments.back().t)
       return fail({"error: --to: key 'to' = " + num(opt.to) + ": --strip needs the mission up to " +
                    num(moments.back().t) + " s (release + 1.2 s)"});
@@ -247,7 +257,7 @@ int cmdRender(SetupRequest& req, RenderOptions& opt) {
               kUnavailable);
 #else
   std::vector<StripShot> shots;
-  for (const auto& m : moments) shots.emplace_back(m.label, m.t);
+  for (const auto& m : moments) shots.emplace_back(m.label, m.t, m.close_up);
   // What the machine must offer (checked after the output directory, so that bad input is
   // reported as such on any machine): ffmpeg (unless --no-video) and an OpenGL context.
   std::string ffmpeg;

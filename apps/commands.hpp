@@ -117,7 +117,8 @@ struct RenderOptions {
   double from = 0.0, to = 0.0;
   bool to_given = false;
   bool no_video = false;
-  std::string strip;  // PNG of four frames: approach, contact, cutting, release
+  std::string strip;  // PNG of four frames: approach, contact (saw close-up), cutting (close-up), release
+  std::string camera = "vehicle";  // the frames' view: vehicle | saw (a close-up of the saw)
   bool force = false;
   bool quiet = false;
 };

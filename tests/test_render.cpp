@@ -85,6 +85,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadRender{"unknown_engine", {"hover", "--engine", "bullet", "--out", "o"}, "key 'engine' = bullet"},
         BadRender{"missing_out", {"hover"}, "key 'out' is required"},
+        BadRender{"unknown_camera", {"hover", "--camera", "top", "--out", "o"}, "key 'camera' = top: must be vehicle or saw"},
         BadRender{"empty_out", {"hover", "--out", ""}, "key 'out' = \"\""},
         BadRender{"out_under_a_file", {"hover", "--out", "afile/frames", "--no-video"}, "error: --out: "},
         BadRender{"out_not_empty", {"hover", "--out", "full"}, "use --force"},
@@ -237,3 +238,66 @@ TEST_F(RenderCli, CutStripHasFourHalfSizeTilesOrSaysWhatIsMissing) {
 #endif  // AMFCE_WITH_MUJOCO
 
 }  // namespace
+
+#if AMFCE_WITH_MUJOCO
+#include "amfce/model/params.hpp"
+#include "amfce/viz/gl_context.hpp"
+#include "amfce/viz/scene_renderer.hpp"
+
+namespace {
+
+/// The renderer's decorations, drawn directly (no mission): the blade shows as a yellow disc in
+/// the saw's close-up, and a cut half way through darkens the bark at the kerf and nothing else.
+TEST(RenderScene, BladeShowsAndTheKerfDarkensOnlyTheBarkAroundTheBlade) {
+  std::string error;
+  auto gl = amfce::viz::GlContext::create(error);
+  if (!gl) GTEST_SKIP() << "no OpenGL context on this machine: " << error;
+  amfce::PlantParams p;  // the default vehicle and branch (diameter 3 cm at (6, 0))
+  amfce::viz::RenderSettings rs;
+  rs.width = 480;
+  rs.height = 270;
+  rs.shadow_size = 512;
+  amfce::viz::SceneRenderer r(p, rs);
+  // The vehicle hovering with its blade 1.5 cm into the branch, heading north (the feed).
+  const amfce::Airframe af = amfce::makeAirframe(p);
+  const double rho = 0.5 * p.branch.diameter, z = -2.0;
+  amfce::PlantState s;
+  s.body.q_EB = amfce::Quat::Identity();
+  s.body.p_EB_E = amfce::Vec3(p.branch.base.x() - rho + 0.015 - af.saw_tip_B.x(), p.branch.base.y() - af.saw_tip_B.y(),
+                              z - af.saw_tip_B.z());
+  amfce::CutState cut;
+  cut.phase = amfce::ContactPhase::InKerf;
+  cut.t_contact = 1.0;
+  cut.feed_dir_E = amfce::Vec3::UnitX();
+  cut.entry_point_E = amfce::Vec3(p.branch.base.x() - rho, p.branch.base.y(), z);
+  cut.z_cut = z;
+  r.setCut(cut);  // depth 0: no kerf yet
+  r.pose(s, 2.0);
+  r.setView(amfce::viz::SceneRenderer::View::Saw);
+  std::vector<unsigned char> before, after;
+  r.render(before);
+  cut.depth = 0.015;
+  r.setCut(cut);
+  r.render(after);
+  ASSERT_EQ(before.size(), after.size());
+  long yellow = 0, changed = 0, changed_darker = 0, changed_dark = 0;  // pixels
+  for (std::size_t i = 0; i < before.size(); i += 3) {
+    const int R = before[i], G = before[i + 1], B = before[i + 2];
+    if (R > 200 && G > 150 && B < 90) ++yellow;
+    if (std::abs(R - after[i]) + std::abs(G - after[i + 1]) + std::abs(B - after[i + 2]) > 30) {
+      ++changed;
+      // Darker than it was: the slot in the bark, its edges blended with the bark or the
+      // blade by the multisampling; most of it dark itself.
+      if (after[i] + after[i + 1] + after[i + 2] < R + G + B) ++changed_darker;
+      if (std::max({after[i], after[i + 1], after[i + 2]}) < 90) ++changed_dark;
+    }
+  }
+  EXPECT_GT(yellow, 2000) << "the blade's disc is not in the close-up";
+  EXPECT_GT(changed, 40) << "the kerf is not drawn";
+  EXPECT_EQ(changed_darker, changed) << "the kerf made pixels brighter";
+  EXPECT_GT(changed_dark, 0.8 * changed) << "the kerf is not dark";
+  EXPECT_LT(changed, 0.05 * rs.width * rs.height) << "the kerf changed more than the bark around the blade";
+}
+
+}  // namespace
+#endif

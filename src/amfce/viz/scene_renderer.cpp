@@ -49,7 +49,10 @@ struct SceneRenderer::Impl {
   mjvOption opt;
   mjrContext con;
   bool scene_made = false, context_made = false;
-  int body = -1, tip = -1, stem = -1, crown_body = -1, crown_geom = -1, park = -1;
+  int body = -1, tip = -1, stem = -1, crown_body = -1, crown_geom = -1, park = -1, blade = -1;
+  CutState cut{};  // the kerf drawn (setCut)
+  RenderSettings settings;
+  bool close_up = false;  // View::Saw
   int qpos_vehicle = -1, dof_vehicle = -1, qpos_crown = -1, dof_crown = -1;
   bool released = false;
   double t_crown = 0.0;  // s, time the crown's fall has been advanced to
@@ -69,6 +72,7 @@ struct SceneRenderer::Impl {
     crown_body = mj_name2id(draw, mjOBJ_BODY, mj::kCrownBody);
     crown_geom = mj_name2id(draw, mjOBJ_GEOM, mj::kCrownGeom);
     park = mj_name2id(draw, mjOBJ_EQUALITY, mj::kCrownPark);
+    blade = mj_name2id(draw, mjOBJ_GEOM, "blade");
     if (body < 0 || tip < 0) throw std::runtime_error("MuJoCo: the scene has no vehicle body or saw tip");
     qpos_vehicle = draw->jnt_qposadr[draw->body_jntadr[body]];
     dof_vehicle = draw->jnt_dofadr[draw->body_jntadr[body]];
@@ -122,8 +126,63 @@ struct SceneRenderer::Impl {
     }
   }
 
+  /// Decorations drawn over the model's geoms (they take no part in the physics):
+  /// - the blade, 2 mm thick in the model, as a 6 mm yellow disc of its radius with a dark hub,
+  ///   so that it shows in a frame of the whole vehicle;
+  /// - the kerf while the branch stands: the part of the cross-section the blade removed (from
+  ///   its entry point along the feed, as deep as the cut) a little proud of the bark, 12 mm high
+  ///   (the kerf itself is p.saw.kerf, 2 mm): a dark band in the bark around the drawn blade.
+  void addDecorations() {
+    auto add = [&](int type, const mjtNum size[3], const mjtNum pos[3], const mjtNum mat[9], const float rgba[4]) {
+      if (scn.ngeom >= scn.maxgeom) return;
+      mjvGeom* g = scn.geoms + scn.ngeom++;
+      mjv_initGeom(g, type, size, pos, mat, rgba);
+      g->category = mjCAT_DECOR;
+      g->objtype = mjOBJ_UNKNOWN;
+      g->objid = -1;
+      g->emission = 0.25f;  // lit from within a little: the thin disc's self-shadowing is softened
+    };
+    if (blade >= 0) {
+      const float yellow[4] = {1.0f, 0.82f, 0.1f, 1.0f}, dark[4] = {0.1f, 0.1f, 0.12f, 1.0f};
+      // mjv_initGeom takes a model geom's sizes: a cylinder's radius and half-length.
+      const mjtNum disc[3] = {p.saw.blade_radius, 0.003, 0.0};
+      const mjtNum hub[3] = {0.25 * p.saw.blade_radius, 0.005, 0.0};
+      add(mjGEOM_CYLINDER, disc, d->geom_xpos + 3 * blade, d->geom_xmat + 9 * blade, yellow);
+      add(mjGEOM_CYLINDER, hub, d->geom_xpos + 3 * blade, d->geom_xmat + 9 * blade, dark);
+    }
+    if (cut.depth > 0.0 && !cut.branch_cut && p.branch.present) {
+      // The removed segment of the cross-section in kSlices slices along the feed, each as wide
+      // as the bark's chord at its far side (a little proud of it): a dark band on the bark.
+      constexpr int kSlices = 10;
+      const double rho = 0.5 * p.branch.diameter, depth = std::min(cut.depth, 2.0 * rho);
+      const Vec3 f_W = mj::toWorld(cut.feed_dir_E).normalized();
+      const Vec3 up(0.0, 0.0, 1.0), across = up.cross(f_W);
+      const Vec3 entry_W = mj::toWorld(cut.entry_point_E);
+      const mjtNum mat[9] = {f_W.x(), across.x(), up.x(), f_W.y(), across.y(), up.y(), f_W.z(), across.z(), up.z()};
+      const float kerf[4] = {0.06f, 0.04f, 0.02f, 1.0f};
+      for (int k = 0; k < kSlices; ++k) {
+        const double u0 = depth * k / kSlices, u1 = depth * (k + 1) / kSlices;  // m, from the entry
+        const double u = u1 < rho ? u1 : (u0 > rho ? u0 : rho);  // the slice's widest place
+        const double half_chord = std::sqrt(std::max(0.0, rho * rho - (u - rho) * (u - rho)));
+        const Vec3 c_W = entry_W + 0.5 * (u0 + u1) * f_W;
+        const mjtNum size[3] = {0.5 * (u1 - u0), 1.1 * half_chord + 0.0015, 0.006};
+        const mjtNum pos[3] = {c_W.x(), c_W.y(), c_W.z()};
+        add(mjGEOM_BOX, size, pos, mat, kerf);
+      }
+    }
+  }
+
   void aimCamera() {
-    for (int k = 0; k < 3; ++k) cam.lookat[k] = 0.5 * (d->xpos[3 * body + k] + d->geom_xpos[3 * tip + k]);
+    for (int k = 0; k < 3; ++k)
+      cam.lookat[k] = close_up ? d->geom_xpos[3 * tip + k] : 0.5 * (d->xpos[3 * body + k] + d->geom_xpos[3 * tip + k]);
+    // The close-up: from the side, a little above the blade's plane, so that both the blade
+    // and the kerf's ends at the bark show.
+    cam.distance = close_up ? 0.35 : settings.distance;
+    cam.elevation = close_up ? -14.0 : settings.elevation;
+    // Across the feed once the blade has met the branch (the kerf's side faces the camera).
+    const Vec3 f_W = mj::toWorld(cut.feed_dir_E);
+    const double across_deg = std::atan2(f_W.y(), f_W.x()) * 180.0 / 3.14159265358979323846 + 90.0 + 15.0;
+    cam.azimuth = close_up ? (cut.t_contact >= 0.0 ? across_deg : settings.azimuth + 20.0) : settings.azimuth;
   }
 };
 
@@ -132,6 +191,7 @@ SceneRenderer::SceneRenderer(const PlantParams& p, const RenderSettings& s, cons
   ErrorGuard guard;
   Impl& I = *impl_;
   I.p = p;
+  I.settings = s;
   if (engine_model != nullptr) {
     I.own = mj_copyModel(nullptr, engine_model);
     I.draw = engine_model;
@@ -202,6 +262,13 @@ void SceneRenderer::pose(const PlantState& s, double t) {
   I.aimCamera();
 }
 
+void SceneRenderer::setCut(const CutState& c) { impl_->cut = c; }
+
+void SceneRenderer::setView(View v) {
+  impl_->close_up = v == View::Saw;
+  impl_->aimCamera();
+}
+
 void SceneRenderer::poseFrom(const mjData* src) {
   ErrorGuard guard;
   Impl& I = *impl_;
@@ -215,6 +282,7 @@ void SceneRenderer::render(std::vector<unsigned char>& rgb, const std::string& l
   const int w = settings_.width, h = settings_.height;
   const mjrRect vp{0, 0, w, h};
   mjv_updateScene(I.draw, I.d, &I.opt, nullptr, &I.cam, mjCAT_ALL, &I.scn);
+  I.addDecorations();
   mjr_setBuffer(mjFB_OFFSCREEN, &I.con);
   mjr_render(vp, &I.scn, &I.con);
   if (!left.empty() || !right.empty())

@@ -45,6 +45,15 @@ class SceneRenderer {
   /// MuJoCo engine: its data as it is (copied; the engine's model must be the one given above).
   void poseFrom(const mjData_* d);
 
+  /// Where the camera looks: the whole vehicle (RenderSettings' distance and angles, at the
+  /// midpoint of CoM and saw tip), or a close-up of the saw (0.35 m from its tip, from the side; across the feed once
+  /// the blade has met the branch).
+  enum class View { Vehicle, Saw };
+  void setView(View v);
+
+  /// The cut as it stands (either engine): the kerf is drawn from it. Not needed before contact.
+  void setCut(const CutState& c);
+
   /// Renders the current pose; `rgb` gets width*height*3 bytes, rows top to bottom. The two
   /// texts are drawn at the top left (labels, values); empty: none.
   void render(std::vector<unsigned char>& rgb, const std::string& left = "", const std::string& right = "");

@@ -56,47 +56,43 @@ Sample flyOnce(const Setup& s, const std::string& engine, bool log) {
 
 }  // namespace
 
-/// One engine's figures: median steps/s over `repeats` missions (and the logging overhead).
-static bool benchEngine(const Setup& s, const std::string& scenario, const std::string& engine, int repeats, bool with_log,
-                 std::vector<double>& rates) {
-  (void)flyOnce(s, engine, false);  // warm-up: caches, page faults, lazy library initialisation
-  // The first logged run of a process also faults in the row buffer (what one `amfce run`
-  // pays); the later one is the steady-state cost of logging.
-  Sample first_logged;
-  if (with_log) first_logged = flyOnce(s, engine, true);
-  std::vector<double> wall, rate;
-  Sample last;
+/// One configuration measured: a sensing profile's setup flown by one engine.
+struct BenchConfig {
+  const Setup* setup;
+  std::string engine;
+  Sample first_logged, logged, last;
+  std::vector<double> wall, rate;  // per repeat (logging off)
   bool all_completed = true;
-  for (int i = 0; i < repeats; ++i) {
-    last = flyOnce(s, engine, false);
-    all_completed = all_completed && last.status == RunStatus::Completed;
-    wall.push_back(last.wall_s);
-    rate.push_back(last.wall_s > 0.0 ? last.steps / last.wall_s : 0.0);
-  }
-  Sample logged;
-  if (with_log) {
-    logged = flyOnce(s, engine, true);  // once, with the CsvLog sink `amfce run` uses
-    all_completed = all_completed && logged.status == RunStatus::Completed;
-  }
+};
 
-  const double wall_med = median(wall);
+/// Prints one configuration's figures: median steps/s over its repeats, the logging overhead.
+static void printConfig(const BenchConfig& c, const std::string& scenario, int repeats, bool with_log) {
+  const double wall_med = median(c.wall);
   std::printf("bench %s, engine %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", scenario.c_str(),
-              engine.c_str(), last.steps, last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(last.status));
+              c.engine.c_str(), c.last.steps, c.last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(c.last.status));
   std::printf("  logging off: %12.0f steps/s (median), %8.3f ms per mission (median, min %.3f), real-time x%.0f\n",
-              median(rate), 1e3 * wall_med, 1e3 * *std::min_element(wall.begin(), wall.end()),
-              wall_med > 0.0 ? last.sim_s / wall_med : 0.0);
-  if (with_log) {
-    std::printf("  logging on:  %12.0f steps/s (one run),  %8.3f ms per mission, real-time x%.0f\n",
-                logged.wall_s > 0.0 ? logged.steps / logged.wall_s : 0.0, 1e3 * logged.wall_s,
-                logged.wall_s > 0.0 ? logged.sim_s / logged.wall_s : 0.0);
-    auto pct = [&](double w) { return wall_med > 0.0 ? 100.0 * (w / wall_med - 1.0) : 0.0; };
-    std::printf("  logging overhead: %+.1f %% of the median (CsvLog rows at simulation.log_rate, in memory); "
-                "%+.1f %% in the first logged run of the process (row buffer faulted in)\n",
-                pct(logged.wall_s), pct(first_logged.wall_s));
-    std::printf("  formatting the rows as CSV text (CsvLog::text, after the run): %.3f ms\n", 1e3 * logged.format_s);
-  }
-  rates.push_back(median(rate));
-  return all_completed;
+              median(c.rate), 1e3 * wall_med, 1e3 * *std::min_element(c.wall.begin(), c.wall.end()),
+              wall_med > 0.0 ? c.last.sim_s / wall_med : 0.0);
+  if (!with_log) return;
+  const Sample& l = c.logged;
+  std::printf("  logging on:  %12.0f steps/s (one run),  %8.3f ms per mission, real-time x%.0f\n",
+              l.wall_s > 0.0 ? l.steps / l.wall_s : 0.0, 1e3 * l.wall_s, l.wall_s > 0.0 ? l.sim_s / l.wall_s : 0.0);
+  auto pct = [&](double w) { return wall_med > 0.0 ? 100.0 * (w / wall_med - 1.0) : 0.0; };
+  std::printf("  logging overhead: %+.1f %% of the median (CsvLog rows at simulation.log_rate, in memory); "
+              "%+.1f %% in the first logged run of the process (row buffer faulted in)\n",
+              pct(l.wall_s), pct(c.first_logged.wall_s));
+  std::printf("  formatting the rows as CSV text (CsvLog::text, after the run): %.3f ms\n", 1e3 * l.format_s);
+}
+
+/// The ratio of two configurations' speeds, b / a: the median of the ratios of the missions flown
+/// side by side in each round (so that the machine's drift cancels), with their range.
+static void printPairedRatio(const char* what, const BenchConfig& a, const BenchConfig& b) {
+  std::vector<double> r;
+  for (std::size_t i = 0; i < a.rate.size() && i < b.rate.size(); ++i)
+    if (a.rate[i] > 0.0) r.push_back(b.rate[i] / a.rate[i]);
+  if (r.empty()) return;
+  std::printf("  %s steps per second: %.3f (median of %zu side-by-side pairs, range %.3f to %.3f)\n", what, median(r),
+              r.size(), *std::min_element(r.begin(), r.end()), *std::max_element(r.begin(), r.end()));
 }
 
 int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines,
@@ -129,21 +125,46 @@ int runBenchCommand(const std::string& scenario, int repeats, bool with_log, con
   }
   for (const auto& w : setups[0].warnings) std::cerr << w << "\n";
 
+  // Every configuration (profile x engine) is warmed up, then the repeats are flown in rounds of
+  // one mission of each configuration, so that a shared machine's drift (another job starting,
+  // the clock changing) falls on all of them alike; the ratios below pair the missions of a round.
+  std::vector<BenchConfig> configs;  // [profile][engine], row-major
+  for (const Setup& s : setups)
+    for (const std::string& engine : engines) configs.push_back(BenchConfig{&s, engine, {}, {}, {}, {}, {}, true});
+  for (BenchConfig& c : configs) {
+    (void)flyOnce(*c.setup, c.engine, false);  // warm-up: caches, page faults, lazy library initialisation
+    // The first logged run of a process also faults in the row buffer (what one `amfce run`
+    // pays); the later one is the steady-state cost of logging.
+    if (with_log) c.first_logged = flyOnce(*c.setup, c.engine, true);
+  }
+  for (int i = 0; i < repeats; ++i)
+    for (BenchConfig& c : configs) {
+      c.last = flyOnce(*c.setup, c.engine, false);
+      c.all_completed = c.all_completed && c.last.status == RunStatus::Completed;
+      c.wall.push_back(c.last.wall_s);
+      c.rate.push_back(c.last.wall_s > 0.0 ? c.last.steps / c.last.wall_s : 0.0);
+    }
   bool ok = true;
-  std::vector<double> rates;  // [profile][engine], row-major
-  for (const Setup& s : setups) {
-    std::printf("sensing %s\n", s.config.plant.sensing.profile.c_str());
-    for (const std::string& engine : engines) ok = benchEngine(s, req.scenario, engine, repeats, with_log, rates) && ok;
+  for (BenchConfig& c : configs) {
+    if (with_log) {
+      c.logged = flyOnce(*c.setup, c.engine, true);  // once, with the CsvLog sink `amfce run` uses
+      c.all_completed = c.all_completed && c.logged.status == RunStatus::Completed;
+    }
+    ok = ok && c.all_completed;
   }
   const std::size_t ne = engines.size();
+  for (std::size_t k = 0; k < setups.size(); ++k) {
+    std::printf("sensing %s\n", setups[k].config.plant.sensing.profile.c_str());
+    for (std::size_t i = 0; i < ne; ++i) printConfig(configs[k * ne + i], req.scenario, repeats, with_log);
+  }
   for (std::size_t i = 1; i < ne; ++i)
-    std::printf("  %s / %s steps per second: %.3f\n", engines[i].c_str(), engines[0].c_str(),
-                rates[0] > 0.0 ? rates[i] / rates[0] : 0.0);
+    printPairedRatio((engines[i] + " / " + engines[0]).c_str(), configs[0], configs[i]);
   for (std::size_t k = 1; k < setups.size(); ++k)
-    for (std::size_t i = 0; i < ne; ++i)
-      std::printf("  sensing %s / %s steps per second (engine %s): %.3f\n",
-                  setups[k].config.plant.sensing.profile.c_str(), setups[0].config.plant.sensing.profile.c_str(),
-                  engines[i].c_str(), rates[i] > 0.0 ? rates[k * ne + i] / rates[i] : 0.0);
+    for (std::size_t i = 0; i < ne; ++i) {
+      std::string what = "sensing " + setups[k].config.plant.sensing.profile;
+      what += " / " + setups[0].config.plant.sensing.profile + " (engine " + engines[i] + ")";
+      printPairedRatio(what.c_str(), configs[i], configs[k * ne + i]);
+    }
   std::printf("  (figures compare only between runs on the same machine)\n");
   return ok ? 0 : 1;
 }

@@ -5,6 +5,8 @@
 // scenario file (takeoff 1 s, hold 0.5 s, land 1 s) to keep the whole file fast.
 #include <gtest/gtest.h>
 
+#include <regex>
+
 #include <yaml-cpp/yaml.h>
 
 #include <sys/wait.h>
@@ -811,6 +813,23 @@ TEST_F(CliTest, VersionNamesTheCommitAndEveryOutputRecordsIt) {
   ASSERT_EQ(f.code, 0) << f.err;
   EXPECT_NE(readAll(work_ / "f" / "faults.md").find("Made by " + line + "."), std::string::npos);
   EXPECT_EQ(lines(readAll(work_ / "f" / "config.yaml")).at(0), "# " + line);
+}
+
+// `amfce bench` with two sensing profiles flies their missions in alternation and reports the
+// ratio of each side-by-side pair's speeds as a median with its range: the line make results
+// reads (tools/make_results.py), with as many pairs as repeats.
+TEST_F(CliTest, BenchPairsTheProfilesMissionsAndReportsTheMedianRatio) {
+  const RunResult b = amfce({"bench", "short.yaml", "--sensing", "ideal,rtk", "--repeats", "3", "--no-log"});
+  ASSERT_EQ(b.code, 0) << b.err;
+  const std::regex line(R"(sensing rtk / ideal \(engine native\) steps per second: ([0-9.]+) \(median of 3 side-by-side pairs, range ([0-9.]+) to ([0-9.]+)\))");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(b.out, m, line)) << b.out;
+  const double med = std::stod(m[1]), lo = std::stod(m[2]), hi = std::stod(m[3]);
+  EXPECT_GT(med, 0.0);
+  EXPECT_LE(lo, med);
+  EXPECT_LE(med, hi);
+  EXPECT_NE(b.out.find("sensing ideal\nbench short.yaml, engine native"), std::string::npos) << b.out;
+  EXPECT_NE(b.out.find("sensing rtk\nbench short.yaml, engine native"), std::string::npos) << b.out;
 }
 
 }  // namespace

@@ -112,8 +112,10 @@ def main():
         run(["montecarlo", sc, "--runs", str(n), "--threads", str(a.threads), "--out", mc_dir, "--quiet"])
         with open(os.path.join(mc_dir, "summary.json")) as f:
             mc[key] = (n, json.load(f))
+    # Both sensing profiles of the cut in one bench: their missions are flown in alternation, so
+    # that the ratio pairs missions flown side by side (the machine's drift cancels).
     bench = {sc: run(["bench"] + sc.split(" ") + ["--repeats", "10"]).stdout
-             for sc in ("cut", "cut --sensing ideal", "cut_ideal")}
+             for sc in ("cut --sensing ideal,rtk", "cut_ideal")}
 
     L = []
     L.append("# Results\n")
@@ -196,15 +198,16 @@ def main():
         L.append(json.dumps(summ, indent=2))
         L.append("```\n")
     import re
-    rate = {}
-    for sc, out in bench.items():
-        m_ = re.search(r"logging off:\s+(\d+) steps/s", out)
-        rate[sc] = float(m_.group(1)) if m_ else float("nan")
+    m_ = re.search(r"sensing rtk / ideal \(engine native\) steps per second: ([0-9.]+) \(median of (\d+) "
+                   r"side-by-side pairs, range ([0-9.]+) to ([0-9.]+)\)", bench["cut --sensing ideal,rtk"])
+    if not m_:
+        sys.exit("make_results: no rtk / ideal ratio in the bench's output")
     L.append("## Speed\n")
-    L.append("The cut with rtk sensing (EKF, sensors, contact detector) runs at %.2f x the speed of the same" %
-             (rate["cut"] / rate["cut --sensing ideal"]))
-    L.append("mission with `--sensing ideal` (goal >= 0.7; logging off, medians of 10).\n")
-    for sc in ("cut", "cut --sensing ideal", "cut_ideal"):
+    L.append("The cut with rtk sensing (EKF, sensors, contact detector) runs at %s x the speed of the same" % m_.group(1))
+    L.append("mission with `--sensing ideal` (goal >= 0.7): the median of %s ratios of missions flown side by side"
+             % m_.group(2))
+    L.append("(range %s to %s), logging off.\n" % (m_.group(3), m_.group(4)))
+    for sc in ("cut --sensing ideal,rtk", "cut_ideal"):
         L.append("### `amfce bench %s`\n" % sc)
         L.append("```")
         L.append(bench[sc].strip())

@@ -750,6 +750,33 @@ TEST_F(CliTest, PlotScriptFailsWithOneLine) {
   EXPECT_NE(err.find("log.csv"), std::string::npos) << err;
 }
 
+// tools/plot_campaign.py draws a Monte Carlo directory and a compare directory; elsewhere, and
+// without numpy, one line and exit 2.
+TEST_F(CliTest, CampaignPlotsDrawMonteCarloAndCompareOrSayWhyNot) {
+  ASSERT_EQ(amfce({"montecarlo", "short.yaml", "--runs", "6", "--threads", "2", "--out", "mc", "--quiet"}).code, 0);
+  ASSERT_EQ(amfce({"compare", "short.yaml", "--controllers", "pid,ndo_nftsm", "--out", "cmp", "--quiet"}).code, 0);
+  const std::string script = quote(std::string(AMFCE_SOURCE_DIR) + "/tools/plot_campaign.py");
+  auto runPy = [&](const std::string& flags, const std::string& dir) {
+    const std::string cmd = "cd " + quote(work_.string()) + " && /usr/bin/python3 " + flags + " " + script + " " +
+                            quote(dir) + " < /dev/null > /dev/null 2> " + quote((cap_ / "stderr").string());
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  ASSERT_EQ(runPy("", "mc"), 0) << readAll(cap_ / "stderr");
+  for (const char* f : {"campaign_metrics.png", "campaign_outcomes.png", "campaign_sensitivity.png"})
+    EXPECT_GT(fs::file_size(work_ / "mc" / f), 10000u) << f;
+  ASSERT_EQ(runPy("", "cmp"), 0) << readAll(cap_ / "stderr");
+  EXPECT_GT(fs::file_size(work_ / "cmp" / "compare_metrics.png"), 10000u);
+  EXPECT_EQ(runPy("", "."), 2);  // neither runs.csv nor compare.csv
+  std::string err = readAll(cap_ / "stderr");
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  EXPECT_NE(err.find("neither runs.csv"), std::string::npos) << err;
+  EXPECT_EQ(runPy("-S", "mc"), 2);
+  err = readAll(cap_ / "stderr");
+  EXPECT_EQ(lines(err).size(), 1u) << err;
+  EXPECT_NE(err.find("lacks numpy"), std::string::npos) << err;
+}
+
 }  // namespace
 
 namespace {

@@ -7,6 +7,7 @@ Runs, with the binary in build/:
   - the cut with the nominal vehicle (no saw payload), and the hover scenario (default preset),
   - the controller comparison on both cuts (`amfce compare cut`, `compare cut_ideal`),
   - Monte Carlo campaigns of both cuts and of the lap with the saw running (false contacts),
+    the cut's campaign and comparison drawn by tools/plot_campaign.py,
   - the speed of both cuts (`amfce bench`),
 then draws the figures with tools/plot_results.py and writes the tables.
 
@@ -112,6 +113,14 @@ def main():
         run(["montecarlo", sc, "--runs", str(n), "--threads", str(a.threads), "--out", mc_dir, "--quiet"])
         with open(os.path.join(mc_dir, "summary.json")) as f:
             mc[key] = (n, json.load(f))
+    # The campaign figures of the real-world cut and of its comparison (tools/plot_campaign.py).
+    for d, names, prefix in [(os.path.join(WORK, "montecarlo_cut"),
+                              ("campaign_metrics.png", "campaign_outcomes.png", "campaign_sensitivity.png"), "cut_"),
+                             (cmp["cut"], ("compare_metrics.png",), "cut_")]:
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "plot_campaign.py"), d], cwd=ROOT, check=True,
+                       capture_output=True)
+        for name in names:
+            shutil.copy(os.path.join(d, name), os.path.join(FIGS, prefix + name))
     # Both sensing profiles of the cut in one bench: their missions are flown in alternation, so
     # that the ratio pairs missions flown side by side (the machine's drift cancels).
     bench = {sc: run(["bench"] + sc.split(" ") + ["--repeats", "10"]).stdout
@@ -172,6 +181,11 @@ def main():
     L.append("The recovery time runs from the true release until the position error stays within the band")
     L.append("max(2 cm, p99 of the same run's free-flight error), while the reference rests after the cut")
     L.append("(until the mission's next action: the reference moving again, or the saw switched).\n")
+    L.append("The campaign drawn by `tools/plot_campaign.py` (histograms with p50, p95 and the goal; how the runs")
+    L.append("ended; the cut's attitude deviation against six sampled quantities):\n")
+    L.append("![Monte Carlo cut: metrics](figures/cut_campaign_metrics.png)\n")
+    L.append("![Monte Carlo cut: outcomes](figures/cut_campaign_outcomes.png)\n")
+    L.append("![Monte Carlo cut: sensitivity](figures/cut_campaign_sensitivity.png)\n")
     # The single runs and the comparison against their goals (seed 0).
     mp = runs[("cut", "default", "ndo_nftsm")][1]["cut"]
     mn = runs[("cut nominal vehicle", "default", "ndo_nftsm")][1]["cut"]
@@ -190,6 +204,7 @@ def main():
         fmt(float(nd["cut_roll_pitch_dev_deg"])), fmt(float(pd["cut_roll_pitch_dev_deg"]))))
     L.append("| `amfce compare cut`: ndo_nftsm saturation | %.2f %% | < 5 %% |" % (100.0 * float(nd["saturation_fraction"])))
     L.append("")
+    L.append("![compare cut](figures/cut_compare_metrics.png)\n")
     for key, title in [("cut", "amfce montecarlo cut --runs %d"), ("circle_saw", "amfce montecarlo scenarios/circle_saw.yaml --runs %d"),
                        ("cut_ideal", "amfce montecarlo cut_ideal --runs %d")]:
         n, summ = mc[key]

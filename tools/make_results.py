@@ -71,7 +71,8 @@ def main():
     runs = {}
     nominal = ["--set", "uncertainty.mass_scale=1", "--set", "uncertainty.inertia_scale=[1,1,1]",
                "--set", "uncertainty.com_shift=[0,0,0]"]
-    for sc, preset, ctl, extra in [("hover", "default", "ndo_nftsm", []), ("circle", "default", "ndo_nftsm", []),
+    for sc, preset, ctl, extra in [("hover", "default", "ndo_nftsm", []), ("hover", "paper", "ndo_nftsm", []),
+                                   ("circle", "default", "ndo_nftsm", []),
                                    ("cut", "default", "ndo_nftsm", []), ("cut", "default", "pid", []),
                                    ("cut nominal vehicle", "default", "ndo_nftsm", nominal),
                                    ("circle", "paper", "ndo_nftsm", []), ("cut", "paper", "ndo_nftsm", []),
@@ -121,10 +122,46 @@ def main():
                        capture_output=True)
         for name in names:
             shutil.copy(os.path.join(d, name), os.path.join(FIGS, prefix + name))
+    # `amfce run cut` as a user sees it (its printed summary).
+    printed = run(["run", "cut", "--out", os.path.join(WORK, "run_cut_printed")]).stdout
+    # Both engines, the kerf models and the baselines: single runs (seed 0).
+    engines = {}
+    for sc in ("hover", "circle_ideal", "cut_ideal", "cut"):
+        for eng in ("native", "mujoco"):
+            d = os.path.join(WORK, "engine_%s_%s" % (sc, eng))
+            run(["run", sc, "--engine", eng, "--out", d, "--quiet"], ok_codes=(0, 1))
+            engines[(sc, eng)] = metrics(d)
+    kerfs = {}
+    for kerf in ("universal_joint", "physical"):
+        for eng in ("native", "mujoco"):
+            for vehicle, extra in (("saw payload", []), ("nominal vehicle", nominal)):
+                d = os.path.join(WORK, "kerf_%s_%s_%s" % (kerf, eng, vehicle.split(" ")[0]))
+                run(["run", "cut_ideal", "--engine", eng, "--set", "contact.kerf_model=" + kerf, "--out", d,
+                     "--quiet"] + extra, ok_codes=(0, 1))
+                kerfs[(kerf, eng, vehicle)] = metrics(d)
+    baselines = {}
+    for sc, extra in (("circle_ideal", []), ("cut_ideal", []), ("cut_ideal nominal vehicle", nominal)):
+        for ctl in ("ndo_nftsm", "nftsm", "pid", "smc"):
+            d = os.path.join(WORK, "baseline_%s_%s" % (sc.replace(" ", "_"), ctl))
+            run(["run", sc.split(" ")[0], "--controller", ctl, "--out", d, "--quiet"] + extra, ok_codes=(0, 1))
+            baselines[(sc, ctl)] = metrics(d)
+    # Fault survival: every controller on both cuts, the default one on the MuJoCo engine too.
+    faults = {}
+    for key, args in (("cut_ideal", ["faults", "cut_ideal"]), ("cut", ["faults", "cut"]),
+                      ("cut, engine mujoco, ndo_nftsm", ["faults", "cut", "--engine", "mujoco", "--controller",
+                                                         "ndo_nftsm"])):
+        d = os.path.join(WORK, "faults_" + key.replace(", ", "_").replace(" ", "_"))
+        run(args + ["--threads", str(a.threads), "--out", d, "--quiet"])
+        table = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "fault_table.py"), d], cwd=ROOT,
+                               check=True, capture_output=True, text=True).stdout
+        faults[key] = (" ".join(["amfce"] + args), table)
+    # The README's strip of the cut (the saw's close-up at contact and half way through).
+    run(["render", "cut_ideal", "--width", "1280", "--height", "720", "--from", "48.5", "--no-video", "--out",
+         os.path.join(WORK, "render_strip"), "--strip", os.path.join(FIGS, "cut_strip.png"), "--quiet"])
     # Both sensing profiles of the cut in one bench: their missions are flown in alternation, so
     # that the ratio pairs missions flown side by side (the machine's drift cancels).
     bench = {sc: run(["bench"] + sc.split(" ") + ["--repeats", "10"]).stdout
-             for sc in ("cut --sensing ideal,rtk", "cut_ideal")}
+             for sc in ("cut --sensing ideal,rtk", "cut_ideal --engines native,mujoco")}
 
     L = []
     L.append("# Results\n")
@@ -205,6 +242,51 @@ def main():
     L.append("| `amfce compare cut`: ndo_nftsm saturation | %.2f %% | < 5 %% |" % (100.0 * float(nd["saturation_fraction"])))
     L.append("")
     L.append("![compare cut](figures/cut_compare_metrics.png)\n")
+    def status_text(m):
+        return m["status"] + (" (" + m["reason"] + ")" if m["reason"] else "")
+
+    def single_row(m):
+        c, ph = m["cut"], m["phases"]
+        ff = ph["free_flight"] or {}
+        return [status_text(m), fmt(ff.get("pos_rms_m"), 4), fmt(c["max_roll_pitch_dev_deg"]), fmt(c["duration_s"], 2),
+                fmt(m["recovery_time_s"], 2), fmt(c["t_contact_s"], 3), fmt(m["saturation_fraction"])]
+
+    head = "| free-flight pos rms m | cut roll/pitch dev deg | cut s | recovery s | contact at s | saturation |"
+    L.append("## `amfce run cut`, as printed\n")
+    L.append("```")
+    L.append(printed.strip())
+    L.append("```\n")
+    L.append("## Both engines\n")
+    L.append("Seed 0, default preset, ndo_nftsm; `amfce run SCENARIO --engine native|mujoco` (docs/engines.md).\n")
+    L.append("| scenario | engine | status " + head)
+    L.append("|---|---|---" + "|---" * 6 + "|")
+    for (sc, eng), m in engines.items():
+        L.append("| %s | %s | %s |" % (sc, eng, " | ".join(single_row(m))))
+    L.append("")
+    L.append("## Kerf models\n")
+    L.append("`amfce run cut_ideal --set contact.kerf_model=universal_joint|physical --engine native|mujoco`, with the")
+    L.append("saw payload (the scenario's) and the nominal vehicle (docs/engines.md, docs/model.md).\n")
+    L.append("| kerf model | engine | vehicle | status " + head)
+    L.append("|---|---|---|---" + "|---" * 6 + "|")
+    for (kerf, eng, vehicle), m in kerfs.items():
+        L.append("| %s | %s | %s | %s |" % (kerf, eng, vehicle, " | ".join(single_row(m))))
+    L.append("")
+    L.append("## Baselines\n")
+    L.append("The idealised missions flown by every controller (`amfce run SCENARIO --controller NAME`, seed 0;")
+    L.append("docs/baselines.md).\n")
+    L.append("| scenario | controller | status " + head)
+    L.append("|---|---|---" + "|---" * 6 + "|")
+    for (sc, ctl), m in baselines.items():
+        L.append("| %s | %s | %s |" % (sc, ctl, " | ".join(single_row(m))))
+    L.append("")
+    L.append("## Fault survival\n")
+    L.append("Each fault of the catalogue at a few severities (docs/reliability.md); per controller: ok (survived,")
+    L.append("the branch off) or the outcome, then the worst attitude error (deg) / position error (m) from the")
+    L.append("fault's start (tools/fault_table.py of the command's faults.csv).\n")
+    for key, (cmd, table) in faults.items():
+        L.append("### `%s`\n" % cmd)
+        L.append(table.strip())
+        L.append("")
     for key, title in [("cut", "amfce montecarlo cut --runs %d"), ("circle_saw", "amfce montecarlo scenarios/circle_saw.yaml --runs %d"),
                        ("cut_ideal", "amfce montecarlo cut_ideal --runs %d")]:
         n, summ = mc[key]
@@ -222,7 +304,7 @@ def main():
     L.append("mission with `--sensing ideal` (goal >= 0.7): the median of %s ratios of missions flown side by side"
              % m_.group(2))
     L.append("(range %s to %s), logging off.\n" % (m_.group(3), m_.group(4)))
-    for sc in ("cut --sensing ideal,rtk", "cut_ideal"):
+    for sc in ("cut --sensing ideal,rtk", "cut_ideal --engines native,mujoco"):
         L.append("### `amfce bench %s`\n" % sc)
         L.append("```")
         L.append(bench[sc].strip())

@@ -123,7 +123,8 @@ def main():
         for name in names:
             shutil.copy(os.path.join(d, name), os.path.join(FIGS, prefix + name))
     # `amfce run cut` as a user sees it (its printed summary).
-    printed = run(["run", "cut", "--out", os.path.join(WORK, "run_cut_printed")]).stdout
+    # (named relative to the repository, which is the command's working directory: the output names it)
+    printed = run(["run", "cut", "--out", os.path.relpath(os.path.join(WORK, "run_cut_printed"), ROOT)]).stdout
     # Both engines, the kerf models and the baselines: single runs (seed 0).
     engines = {}
     for sc in ("hover", "circle_ideal", "cut_ideal", "cut"):

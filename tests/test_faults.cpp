@@ -529,10 +529,10 @@ TEST(FaultSurvival, DefaultControllerInCutMatchesTheDocumentedTable) {
 // the blade in its slot), front duct 5 stopped for 1 s or for good (the ducts carry the yaw while
 // cutting, and the main rotors take over what a stopped duct cannot give), saw jams and the 10 ms
 // estimate delay; a rotor loss that keeps the force residual from vanishing ends in the lurch rule
-// (an advance past the branch is a cut through). Measured failures: the 10 m/s side gust (the
-// lateral loop, holding the vehicle against 30 N with the blade free to slide in its plane, rolls
-// the blade out of the branch sideways; the mission completes without the cut) and the 50 % loss
-// of rotor 1 (yaw lost, as in cut_ideal).
+// (an advance past the branch is a cut through). It survives the 10 m/s side gust: across the feed
+// the cutting mode answers the live estimate's change beyond the kerf's friction (before, the
+// estimate held from the contact let the gust slide the blade 8 cm along the slot and off the
+// branch). Measured failure: the 50 % loss of rotor 1 (yaw lost, as in cut_ideal).
 TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactsDuctStopsAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
@@ -541,10 +541,9 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactsDuctStopsAndTheEstima
   const std::vector<FaultCase> cases = faultCatalogue(true, 0.0);
   const std::vector<FaultRow> rows = runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2);
   auto fails = [](const FaultRow& r) {
-    return (r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4) ||
-           (r.fault.fault == "gust" && r.fault.specs[0].speed > 8.0);
+    return r.fault.fault == "rotor_loss" && r.fault.specs[0].loss > 0.4;
   };
-  int contact_loss = 0, delay10 = 0, duct_stopped = 0;
+  int contact_loss = 0, delay10 = 0, duct_stopped = 0, side_gust = 0;
   checkFaultRows(rows, fails, [&](const FaultRow& r, const std::string& what) {
     EXPECT_TRUE(r.success) << what;
     EXPECT_TRUE(r.metrics.cut.completed) << what;
@@ -552,17 +551,19 @@ TEST(FaultSurvival, DefaultRealWorldCutSurvivesLostContactsDuctStopsAndTheEstima
     if (r.fault.fault == "contact_loss") ++contact_loss;
     if (r.fault.fault == "estimate_delay" && r.fault.specs[0].delay > 0.009) ++delay10;
     if (r.fault.fault == "rotor_stuck") ++duct_stopped;
+    if (r.fault.fault == "gust" && r.fault.specs[0].speed > 8.0) ++side_gust;
     EXPECT_LT(r.worst_att_deg, 15.0) << what;
   });
   EXPECT_EQ(contact_loss, 3);
   EXPECT_EQ(delay10, 1);
   EXPECT_EQ(duct_stopped, 3);
+  EXPECT_EQ(side_gust, 1);
 }
 
 #ifdef AMFCE_WITH_MUJOCO
 // The same cut on MuJoCo (docs/reliability.md, "On MuJoCo"): the two demands on both
-// engines, the lost contact of every length and the 10 ms estimate delay, each completed with the
-// branch cut through and the attitude within 15 deg.
+// engines, the lost contact of every length and the 10 ms estimate delay, and the 10 m/s side
+// gust, each completed with the branch cut through and the attitude within 15 deg.
 TEST(FaultSurvival, RealWorldCutOnMujocoSurvivesEveryLostContactAndTheEstimateDelay) {
   SetupRequest req;
   req.scenario = "cut";
@@ -572,12 +573,14 @@ TEST(FaultSurvival, RealWorldCutOnMujocoSurvivesEveryLostContactAndTheEstimateDe
   for (const FaultCase& c : faultCatalogue(true, 0.0)) {
     if (c.specs.empty()) continue;
     const FaultSpec& f = c.specs[0];
-    if (f.type == FaultType::ContactLoss || (f.type == FaultType::EstimateDelay && f.delay > 0.009)) cases.push_back(c);
+    if (f.type == FaultType::ContactLoss || (f.type == FaultType::EstimateDelay && f.delay > 0.009) ||
+        (f.type == FaultType::Gust && f.speed > 8.0))
+      cases.push_back(c);
   }
-  ASSERT_EQ(cases.size(), 4u);
+  ASSERT_EQ(cases.size(), 5u);
   const std::vector<FaultRow> rows =
       runFaultTable(s.config, s.scenario, cases, {"ndo_nftsm"}, makeController, 2, engineFactory("mujoco"));
-  ASSERT_EQ(rows.size(), 4u);
+  ASSERT_EQ(rows.size(), 5u);
   for (const FaultRow& r : rows) {
     const std::string what = r.fault.fault + ", " + r.fault.severity + ": " + runStatusName(r.metrics.status) + " " +
                              r.metrics.reason;

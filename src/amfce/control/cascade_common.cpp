@@ -60,7 +60,10 @@ CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& no
   // so roll (the tip 0.1 m below the CoM moves across the slot) and yaw (along the slot) turn
   // about the CoM with its own inertia and no gravity moment (docs/control.md).
   bool physical = false;
-  if (nominal.contact.kerfModelKind(physical) && physical) pivot_axes = Vec3(0.0, 1.0, 0.0);
+  if (nominal.contact.kerfModelKind(physical) && physical) {
+    pivot_axes = Vec3(0.0, 1.0, 0.0);
+    kerf_slides_sideways = true;
+  }
   J_cut = pivot_axes.cwiseProduct(J_pivot) + (Vec3::Ones() - pivot_axes).cwiseProduct(J_free);
   allocator.setContactPoint(r_C_B, pivot_axes);
 }

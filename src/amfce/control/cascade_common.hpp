@@ -66,6 +66,10 @@ struct CascadeModel {
   bool force_feed = false;     // controller.feed_control == "force"
   bool cut_hold = true;        // controller.cut_hold
   bool cut_pitch_hold = false; // controller.cut_pitch == "hold"
+  // The physical kerf holds the blade only out of its plane: across the feed, in the blade's
+  // plane, only friction (1-4 N) holds it, so the lateral translation is not constrained while
+  // cutting (false with the universal-joint kerf, which holds the tip in every direction).
+  bool kerf_slides_sideways = false;
 
   /// Gravity acts at the CoM, r = -r_C from O_C: moment (-r_C) x F_g (B frame), N m, on the
   /// pivot axes (0 on the others).

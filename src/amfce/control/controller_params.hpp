@@ -222,6 +222,7 @@ struct ControllerParams {
   double attitude_demand_filter = 0.0;  // rad/s, first-order low-pass in front of the prefilter (0 = off)
   double observer_filter = 50.0;      // rad/s, first-order low-pass of the NDO's inputs v, G, T in free flight (0 = off: eq 36 as printed, the paper preset)
   double observer_filter_cut = 0.0;   // rad/s, the same while cutting (0 = off)
+  double side_force_deadband = 5.0;   // N, physical kerf with live loops: across the feed the cut uses the live estimate's change beyond this
   ChannelSet gains{};                 // Table 2 layout
   PidParams pid{};                    // the `pid` baseline (docs/baselines.md)
   SmcParams smc{};                    // the `smc` baseline (docs/baselines.md)
@@ -249,6 +250,7 @@ struct ControllerParams {
     v.field("attitude_demand_filter", attitude_demand_filter, {closed(0.0, 1000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
     v.field("observer_filter", observer_filter, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off (paper preset); docs/control.md"});
     v.field("observer_filter_cut", observer_filter_cut, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
+    v.field("side_force_deadband", side_force_deadband, {closed(0.0, 1000.0), "N", "assumption: above the kerf's side friction; docs/control.md"});
     v.group("gains", gains);
     v.group("pid", pid);
     v.group("smc", smc);

@@ -27,6 +27,8 @@ NdoNftsmController::NdoNftsmController(const ControllerParams& params, const Pla
   obs_b_free_ = params_.observer_filter > 0.0 ? -std::expm1(-params_.observer_filter * dt_) : 1.0;
   obs_b_cut_ = params_.observer_filter_cut > 0.0 ? -std::expm1(-params_.observer_filter_cut * dt_) : 1.0;
   obs_b_ = obs_b_free_;
+  side_live_ = params_.observer && !model_.cut_hold && model_.kerf_slides_sideways;
+  side_ndo_.configure(base_L_[kY], dt_, disc_);
 }
 
 void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
@@ -42,6 +44,9 @@ void NdoNftsmController::reset(const RigidBodyState& s, const RotorVec& w) {
     v_f_[kX + i] = s.v_EB_E[i];
   }
   obs_filter_reset_ = true;
+  side_v_f_ = -std::sin(e.psi) * s.v_EB_E.x() + std::cos(e.psi) * s.v_EB_E.y();
+  side_ndo_.reset(model_.mass, side_v_f_);
+  side_filter_reset_ = true;
   const AllocationInput now = model_.allocator.wrenchOf(w.cwiseProduct(w), AllocationMode::FreeFlight);
   outer_.reset(e, now, model_.outer_every);
   out_ = ControlOutput{};
@@ -60,10 +65,46 @@ double NdoNftsmController::cuttingBandwidth(int i) const {
   return std::min(cut_L_[i], kCutObserverGain * cut_L_[i] * model_.J_free[i] / model_.J_pivot[i]);
 }
 
-double NdoNftsmController::translationalEstimate(int axis) const {
+double NdoNftsmController::translationalEstimate(int axis, double psi) const {
   if (!params_.observer) return 0.0;
-  if (mode_.cutting()) return saved_dhat_[kX + axis];  // held while cutting
-  return ndo_[kX + axis].estimate(model_.mass, v_f_[kX + axis]);
+  if (!mode_.cutting()) return ndo_[kX + axis].estimate(model_.mass, v_f_[kX + axis]);
+  if (!side_live_ || axis == 2) return saved_dhat_[kX + axis];  // held while cutting
+  // Horizontal, physical kerf: the estimate held from the contact plus, across the heading (Y_K
+  // in E: (-s(psi), c(psi))), cutAcrossExcess.
+  const double excess = cutAcrossExcess(psi);
+  return saved_dhat_[kX + axis] + excess * (axis == 0 ? -std::sin(psi) : std::cos(psi));
+}
+
+double NdoNftsmController::cutAcrossExcess(double psi) const {
+  // The live across-feed estimate's change from the held one beyond side_force_deadband (N).
+  // Within the band the kerf's friction holds the blade (kerf_friction 0.35 of the 5-15 N its
+  // walls carry) and the held estimate with the position law is enough: the full live estimate
+  // there pushed the blade sideways through that friction towards a position estimate with
+  // centimetres of error (kerf side force up to 4.9 N, roll 1.8 deg off; `amfce run cut`
+  // roll/pitch deviation 1.42 deg instead of 0.88). A side force beyond it slides the blade
+  // along the slot, and the estimate's change beyond the band is what the roll must answer.
+  const double held = -std::sin(psi) * saved_dhat_[kX] + std::cos(psi) * saved_dhat_[kY];
+  const double band = params_.side_force_deadband;
+  const double change = side_ndo_.estimate(model_.mass, side_v_f_) - held;
+  return change > band ? change - band : (change < -band ? change + band : 0.0);
+}
+
+void NdoNftsmController::updateSideObserver(const ControlOutput& out, const Euler& e, const Vec3& rate) {
+  const double m = model_.mass, cp = std::cos(e.psi), sp = std::sin(e.psi);
+  const ChannelModel& cx = out.channel[kX];
+  const ChannelModel& cy = out.channel[kY];
+  // m v_dot = -G + T + d across the heading; K turns at psi_dot, so G = m psi_dot v_along.
+  const double T = -sp * cx.T + cp * cy.T;
+  const double G = m * rate[2] * (cp * cx.v + sp * cy.v);
+  if (side_filter_reset_) {
+    side_G_f_ = G;
+    side_T_f_ = T;
+    side_filter_reset_ = false;
+  } else {
+    side_G_f_ = lowPass(side_G_f_, G, obs_b_free_);
+    side_T_f_ = lowPass(side_T_f_, T, obs_b_free_);
+  }
+  side_ndo_.update(m, side_v_f_, side_G_f_, side_T_f_, dt_);
 }
 
 void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
@@ -79,9 +120,9 @@ void NdoNftsmController::outerLoop(const RigidBodyState& s, const Euler& e, cons
   a.a_ref_x = ref.a_E.x();
   a.a_ref_y = ref.a_E.y();
   a.a_z = ref.a_E.z() + tz.e2_ddot_cmd;
-  a.d_z = translationalEstimate(2);
-  a.a_x = ref.a_E.x() + tx.e2_ddot_cmd - translationalEstimate(0) / m;
-  a.a_y = ref.a_E.y() + ty.e2_ddot_cmd - translationalEstimate(1) / m;
+  a.d_z = translationalEstimate(2, e.psi);
+  a.a_x = ref.a_E.x() + tx.e2_ddot_cmd - translationalEstimate(0, e.psi) / m;
+  a.a_y = ref.a_E.y() + ty.e2_ddot_cmd - translationalEstimate(1, e.psi) / m;
   outer_.update(e, a, mode_.cutting(), model_, params_);
 }
 
@@ -98,6 +139,11 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     v_f_[i] = lowPass(v_f_[i], rate[i], obs_b_);
     v_f_[kX + i] = lowPass(v_f_[kX + i], s.v_EB_E[i], obs_b_);
   }
+  if (side_live_) {
+    const double v_side = -std::sin(e.psi) * s.v_EB_E.x() + std::cos(e.psi) * s.v_EB_E.y();  // m/s, Y_K
+    side_v_f_ = lowPass(side_v_f_, v_side, obs_b_free_);
+    if (landed_) side_ndo_.setEstimate(0.0, model_.mass, side_v_f_);
+  }
   if (landed_) {
     // On the ground the observers would read the ground's reaction as the disturbance and wind
     // up against it (control/land_detector.hpp): held at zero until lift-off.
@@ -112,6 +158,13 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     // observers change to the new mode's bandwidth and input filter; the filtered velocity
     // restarts from the measured one (the estimates are set below, so they stay bumpless).
     obs_b_ = cutting ? obs_b_cut_ : obs_b_free_;
+    if (!cutting && side_live_) {
+      // Released: the free-flight estimates restart from the ones the cutting mode used (held,
+      // plus cutAcrossExcess across the heading): a side gust still blowing stays compensated.
+      const double excess = cutAcrossExcess(e.psi);
+      saved_dhat_[kX] -= excess * std::sin(e.psi);
+      saved_dhat_[kY] += excess * std::cos(e.psi);
+    }
     for (int i = 0; i < 3; ++i) {
       if (cutting) {  // the estimates from before the contact (SwitchHistory)
         saved_dhat_[i] = history_.dHat()[i];
@@ -184,7 +237,9 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
   }
   if (landed_) {
     obs_filter_reset_ = true;  // the observers restart from the inputs of the first airborne step
+    side_filter_reset_ = true;
   } else if (params_.observer) {
+    if (side_live_) updateSideObserver(out_, e, rate);
     // While cutting, the translational estimates keep tracking the contact forces (logged), but
     // the position law uses the values held from the contact instant: the kerf constrains the
     // translation, and a law that integrated the contact force would fight the constraint (the

@@ -36,8 +36,14 @@ class NdoNftsmController final : public Controller {
 
  private:
   void outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref);
-  /// Observer estimate of a translational channel (N, E axes); held while cutting.
-  double translationalEstimate(int axis) const;
+  /// Observer estimate of a translational channel (N, E axes); held while cutting, except across
+  /// the feed with a kerf that lets the blade slide sideways (side_live_).
+  double translationalEstimate(int axis, double psi) const;
+  /// While cutting with side_live_: what the position law adds to the held estimate across the
+  /// feed (N, along Y_K).
+  double cutAcrossExcess(double psi) const;
+  /// One step of the across-feed observer (side_ndo_), after the allocation (N, K frame).
+  void updateSideObserver(const ControlOutput& out, const Euler& e, const Vec3& rate);
   /// Observer bandwidth of attitude channel i while cutting (1/s).
   double cuttingBandwidth(int i) const;
 
@@ -63,6 +69,19 @@ class NdoNftsmController final : public Controller {
   double obs_b_free_ = 1.0, obs_b_cut_ = 1.0;
   ChannelVec v_f_{}, G_f_{}, T_f_{};
   bool obs_filter_reset_ = true;  // set G_f, T_f to the next inputs (start, mode switch)
+  // Across the feed (Y_K, the horizontal axis normal to the heading) a physical kerf holds the
+  // blade by friction alone (CascadeModel::kerf_slides_sideways): a side gust pushes the vehicle
+  // along the slot, and an estimate held from before the contact leaves only the slow position
+  // law against it (a 10 m/s gust slid the blade 8 cm sideways off the branch). This observer
+  // runs in free flight and in the cut alike, with the free-flight bandwidth gains.y.L and input
+  // filter (observer_filter): channel m v_dot = -G + T + d with v = -s(psi) v_x + c(psi) v_y
+  // (m/s), T the applied force across the heading (N) and G = m psi_dot v_along, the rotation of
+  // K. While cutting its estimate replaces the held one across the feed; along the feed the
+  // held estimate stays (the kerf's bottom resists there).
+  bool side_live_ = false;
+  Ndo side_ndo_;
+  double side_v_f_ = 0.0, side_G_f_ = 0.0, side_T_f_ = 0.0;  // m/s, N, N (filtered inputs)
+  bool side_filter_reset_ = true;
   bool landed_ = false;           // on the ground (land detector): observers held at zero
   ControlOutput out_{};
 };

@@ -89,8 +89,8 @@ double NdoNftsmController::cutAcrossExcess(double psi) const {
   return change > band ? change - band : (change < -band ? change + band : 0.0);
 }
 
-void NdoNftsmController::updateSideObserver(const ControlOutput& out, const Euler& e, const Vec3& rate) {
-  const double m = model_.mass, cp = std::cos(e.psi), sp = std::sin(e.psi);
+void NdoNftsmController::updateSideObserver(const ControlOutput& out, const Vec3& rate) {
+  const double m = model_.mass, cp = side_cp_, sp = side_sp_;
   const ChannelModel& cx = out.channel[kX];
   const ChannelModel& cy = out.channel[kY];
   // m v_dot = -G + T + d across the heading; K turns at psi_dot, so G = m psi_dot v_along.
@@ -140,7 +140,12 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     v_f_[kX + i] = lowPass(v_f_[kX + i], s.v_EB_E[i], obs_b_);
   }
   if (side_live_) {
-    const double v_side = -std::sin(e.psi) * s.v_EB_E.x() + std::cos(e.psi) * s.v_EB_E.y();  // m/s, Y_K
+    // c(psi), s(psi): the heading X_K is the horizontal projection of X_B (Z-Y-X angles,
+    // |theta| < 90 deg), which costs one square root instead of a sine and a cosine.
+    const double hx = f.R_EB(0, 0), hy = f.R_EB(1, 0), inv = 1.0 / std::sqrt(hx * hx + hy * hy);
+    side_cp_ = hx * inv;
+    side_sp_ = hy * inv;
+    const double v_side = -side_sp_ * s.v_EB_E.x() + side_cp_ * s.v_EB_E.y();  // m/s, Y_K
     side_v_f_ = lowPass(side_v_f_, v_side, obs_b_free_);
     if (landed_) side_ndo_.setEstimate(0.0, model_.mass, side_v_f_);
   }
@@ -239,7 +244,7 @@ const ControlOutput& NdoNftsmController::update(const RigidBodyState& s, const R
     obs_filter_reset_ = true;  // the observers restart from the inputs of the first airborne step
     side_filter_reset_ = true;
   } else if (params_.observer) {
-    if (side_live_) updateSideObserver(out_, e, rate);
+    if (side_live_) updateSideObserver(out_, rate);
     // While cutting, the translational estimates keep tracking the contact forces (logged), but
     // the position law uses the values held from the contact instant: the kerf constrains the
     // translation, and a law that integrated the contact force would fight the constraint (the

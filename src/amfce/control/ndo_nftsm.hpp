@@ -43,7 +43,7 @@ class NdoNftsmController final : public Controller {
   /// feed (N, along Y_K).
   double cutAcrossExcess(double psi) const;
   /// One step of the across-feed observer (side_ndo_), after the allocation (N, K frame).
-  void updateSideObserver(const ControlOutput& out, const Euler& e, const Vec3& rate);
+  void updateSideObserver(const ControlOutput& out, const Vec3& rate);
   /// Observer bandwidth of attitude channel i while cutting (1/s).
   double cuttingBandwidth(int i) const;
 
@@ -81,6 +81,7 @@ class NdoNftsmController final : public Controller {
   bool side_live_ = false;
   Ndo side_ndo_;
   double side_v_f_ = 0.0, side_G_f_ = 0.0, side_T_f_ = 0.0;  // m/s, N, N (filtered inputs)
+  double side_cp_ = 1.0, side_sp_ = 0.0;  // -, c(psi), s(psi) of this step's estimate (heading)
   bool side_filter_reset_ = true;
   bool landed_ = false;           // on the ground (land detector): observers held at zero
   ControlOutput out_{};

@@ -56,6 +56,8 @@ Sample flyOnce(const Setup& s, const std::string& engine, bool log) {
 
 }  // namespace
 
+namespace {
+
 /// One configuration measured: a sensing profile's setup flown by one engine.
 struct BenchConfig {
   const Setup* setup;
@@ -66,7 +68,7 @@ struct BenchConfig {
 };
 
 /// Prints one configuration's figures: median steps/s over its repeats, the logging overhead.
-static void printConfig(const BenchConfig& c, const std::string& scenario, int repeats, bool with_log) {
+void printConfig(const BenchConfig& c, const std::string& scenario, int repeats, bool with_log) {
   const double wall_med = median(c.wall);
   std::printf("bench %s, engine %s: %ld control steps, sim %.2f s, %d repeat%s, status %s\n", scenario.c_str(),
               c.engine.c_str(), c.last.steps, c.last.sim_s, repeats, repeats == 1 ? "" : "s", runStatusName(c.last.status));
@@ -86,14 +88,19 @@ static void printConfig(const BenchConfig& c, const std::string& scenario, int r
 
 /// The ratio of two configurations' speeds, b / a: the median of the ratios of the missions flown
 /// side by side in each round (so that the machine's drift cancels), with their range.
-static void printPairedRatio(const char* what, const BenchConfig& a, const BenchConfig& b) {
+void printPairedRatio(const char* what, const BenchConfig& a, const BenchConfig& b) {
   std::vector<double> r;
   for (std::size_t i = 0; i < a.rate.size() && i < b.rate.size(); ++i)
     if (a.rate[i] > 0.0) r.push_back(b.rate[i] / a.rate[i]);
-  if (r.empty()) return;
+  if (r.empty()) {
+    std::printf("  %s steps per second: n/a (no pair of missions with a speed)\n", what);
+    return;
+  }
   std::printf("  %s steps per second: %.3f (median of %zu side-by-side pairs, range %.3f to %.3f)\n", what, median(r),
               r.size(), *std::min_element(r.begin(), r.end()), *std::max_element(r.begin(), r.end()));
 }
+
+}  // namespace
 
 int runBenchCommand(const std::string& scenario, int repeats, bool with_log, const std::vector<std::string>& engines,
                     const std::vector<std::string>& sensing) {

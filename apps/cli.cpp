@@ -176,8 +176,9 @@ int cmdRun(SetupRequest& req, RunOptions& opt) {
     // published in one rename (io/results.hpp).
     StagedResultSet set;
     bool io_error = false;
-    if (const std::string e = set.begin(dir, created, {"config.yaml", "log.csv", "log.schema.json", "metrics.json"}, &io_error,
-                                         &out_lock);
+    // replay.html (amfce view) shows the earlier flight: named in the set, it is dropped, not kept.
+    if (const std::string e = set.begin(dir, created, {"config.yaml", "log.csv", "log.schema.json", "metrics.json", "replay.html"},
+                                         &io_error, &out_lock);
         !e.empty())
       return printWriteError(e, io_error);
     CsvFileLog log;

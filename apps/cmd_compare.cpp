@@ -1,4 +1,5 @@
 // `amfce compare`: every controller on the identical scenario (truth, gust and noise of one draw).
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -199,6 +200,19 @@ int cmdCompare(SetupRequest& req, CompareOptions& opt) {
   if (opt.logs) {
     set_names.insert(set_names.end(), {"truth.yaml", "log.schema.json"});
     for (const std::string& n : names) set_names.insert(set_names.end(), {"log_" + n + ".csv", "metrics_" + n + ".json"});
+  }
+  // An earlier set's logs, metrics and replay page (of other controllers, or of a run with --logs)
+  // do not describe this one: named in the set, they are dropped when it is published, not
+  // carried over as a user's own files are.
+  {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string n = e.path().filename().string();
+      const bool ours = n == "truth.yaml" || n == "log.schema.json" || n == "replay.html" ||
+                        (n.rfind("log_", 0) == 0 && n.size() > 8 && n.compare(n.size() - 4, 4, ".csv") == 0) ||
+                        (n.rfind("metrics_", 0) == 0 && n.size() > 13 && n.compare(n.size() - 5, 5, ".json") == 0);
+      if (ours && std::find(set_names.begin(), set_names.end(), n) == set_names.end()) set_names.push_back(n);
+    }
   }
   StagedResultSet set;
   bool io_error = false;

@@ -6,14 +6,15 @@ pages, loads each in chromium with the page's self-test in the address
 (#selftest=T1,T2,T3: the page moves its time slider to each time as a user would, reports where
 it then draws the vehicle, reads its own canvas back and lists every console error), and checks:
 no console error, a canvas that is not blank, every plot holding every log row, and the vehicle
-drawn where log.csv says at the three times (read and interpolated here, independently of the
-page). Also: the page references no file or address outside itself.
+drawn where log.csv says at the three times, position and attitude (read and interpolated
+here, independently of the page). Also: the page references no file or address outside itself.
 
 Usage: replay_browser_test.py AMFCE_BINARY
 Exit 0 passed, 1 failed, 77 skipped (no chromium: the test says so; ctest shows it as skipped).
 """
 import csv
 import json
+import math
 import os
 import re
 import shutil
@@ -39,7 +40,8 @@ def chromium():
 
 
 def load(browser, page, fragment, tmp):
-    """The page's DOM after its scripts ran, and chromium's console lines."""
+    """The page's DOM after its scripts ran, and chromium's console lines (any level: the page
+    writes nothing to the console when it works, so any line is a failure to look at)."""
     url = "file://" + os.path.abspath(page) + "#" + fragment
     cmd = [browser, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
            "--window-size=1280,800", "--virtual-time-budget=6000", "--enable-logging=stderr", "--v=0",
@@ -69,6 +71,28 @@ def at(col, t, times):
             a = (t - times[i - 1]) / (times[i] - times[i - 1])
             return col[i - 1] + a * (col[i] - col[i - 1])
     return col[-1]
+
+
+def at_angle(col, t, times):
+    """An angle at t, interpolated along the shorter way (as the page does)."""
+    if t <= times[0]:
+        return col[0]
+    for i in range(1, len(times)):
+        if times[i] >= t:
+            a = (t - times[i - 1]) / (times[i] - times[i - 1])
+            d = math.atan2(math.sin(col[i] - col[i - 1]), math.cos(col[i] - col[i - 1]))
+            return col[i - 1] + a * d
+    return col[-1]
+
+
+def r_wb(phi, theta, psi):
+    """T R_EB, T = diag(1, -1, -1), R_EB = Rz(psi) Ry(theta) Rx(phi): the body's attitude in
+    MuJoCo's world (x north, y west, z up)."""
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    R = [[cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+         [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+         [-st, ct * sf, ct * cf]]
+    return [R[0], [-x for x in R[1]], [-x for x in R[2]]]
 
 
 def check_page(browser, page, logs, fragment, tmp, expect_plots):
@@ -108,6 +132,12 @@ def check_page(browser, page, logs, fragment, tmp, expect_plots):
         err = max(abs(a - b) for a, b in zip(s["p_W"], want))
         if err > 2e-5:
             fail("%s: at t = %.3f s the vehicle is drawn at %s, the log says %s (%.2e m off)" % (page, t, s["p_W"], want, err))
+        angles = [at_angle(log[c], t, log["t"]) for c in ("phi", "theta", "psi")]
+        R = r_wb(*angles)
+        r_err = max(abs(R[i][j] - s["R_WB"][i][j]) for i in range(3) for j in range(3))
+        if r_err > 1e-5:
+            fail("%s: at t = %.3f s the vehicle is drawn turned by %s, the log's attitude %s gives %s"
+                 % (page, t, s["R_WB"], angles, R))
         seen.append(want)
     moved = max(max(abs(a - b) for a, b in zip(seen[0], p)) for p in seen[1:])
     if moved < 0.5:

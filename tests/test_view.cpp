@@ -68,7 +68,7 @@ TEST_F(ViewCli, PageHoldsEveryLogRowAndTheModelsGeometryAndNothingFromOutside) {
   ASSERT_EQ(d["runs"].size(), 1u);
   const YAML::Node run = d["runs"][0];
   EXPECT_EQ(run["name"].as<std::string>(), "r");
-  EXPECT_EQ(run["metrics"]["status"].as<std::string>(), "completed");
+  EXPECT_EQ(YAML::Load(run["metrics_text"].as<std::string>())["status"].as<std::string>(), "completed");
   const auto rows = csvRows(readAll(s.work / "r" / "log.csv"));
   ASSERT_GT(rows.size(), 300u);
   ASSERT_EQ(run["columns"].size(), rows[0].size());
@@ -129,6 +129,39 @@ TEST_F(ViewCli, CompareLogsOpenAsOneRunPerControllerOnTheirTruth) {
   EXPECT_EQ(d["runs"][1]["name"].as<std::string>(), "ndo_nftsm");
 }
 
+// Names and metrics reach the page as data only: the data element holds no '<' (so no
+// "</script>" or "<!--" can end it or change how the page is parsed), and the name reads back.
+TEST_F(ViewCli, NoTextOfARunCanEndThePagesDataElement) {
+  writeScenario();
+  const std::string name = "a<!--<script>x</script>&b";
+  ASSERT_EQ(runAmfce(s, {"run", "short.yaml", "--out", "set/" + name, "--quiet"}).code, 0);
+  std::string metrics = readAll(s.work / "set" / name / "metrics.json");
+  metrics.insert(metrics.find('{') + 1, "\"note\": \"</script><script>alert(1)</script>\", ");
+  std::ofstream(s.work / "set" / name / "metrics.json", std::ios::trunc) << metrics;
+  ASSERT_EQ(runAmfce(s, {"view", "set", "--quiet"}).code, 0);
+  const std::string html = readAll(s.work / "set" / "replay.html");
+  const std::string open = "<script type=\"application/json\" id=\"amfce-data\">";
+  const std::size_t a = html.find(open) + open.size(), b = html.find("</script>", a);
+  EXPECT_EQ(html.substr(a, b - a).find_first_of("<>&"), std::string::npos);
+  const YAML::Node d = pageData(html);
+  EXPECT_EQ(d["runs"][0]["name"].as<std::string>(), name);
+  EXPECT_NE(d["runs"][0]["metrics_text"].as<std::string>().find("alert(1)"), std::string::npos);
+}
+
+// A compare written again without --logs (or for other controllers) drops the earlier logs,
+// metrics, truth and page instead of keeping them beside tables they no longer match.
+TEST_F(ViewCli, ACompareWrittenAgainDropsTheEarlierLogs) {
+  writeScenario();
+  ASSERT_EQ(runAmfce(s, {"compare", "short.yaml", "--controllers", "pid,smc", "--logs", "--out", "c", "--quiet"}).code, 0);
+  ASSERT_EQ(runAmfce(s, {"view", "c", "--quiet"}).code, 0);
+  std::ofstream(s.work / "c" / "notes.txt") << "mine\n";
+  ASSERT_EQ(runAmfce(s, {"compare", "short.yaml", "--controllers", "pid", "--out", "c", "--force", "--quiet"}).code, 0);
+  for (const char* f : {"log_pid.csv", "log_smc.csv", "metrics_smc.json", "truth.yaml", "replay.html"})
+    EXPECT_FALSE(fs::exists(s.work / "c" / f)) << f;
+  EXPECT_TRUE(fs::exists(s.work / "c" / "notes.txt"));  // a user's own file stays
+  EXPECT_TRUE(fs::exists(s.work / "c" / "compare.csv"));
+}
+
 TEST_F(ViewCli, DirectoryOfRunsOpensEachSortedByName) {
   writeScenario();
   ASSERT_EQ(runAmfce(s, {"run", "short.yaml", "--out", "set/b", "--quiet"}).code, 0);
@@ -143,7 +176,7 @@ TEST_F(ViewCli, DirectoryOfRunsOpensEachSortedByName) {
 struct BadView {
   const char* what;
   std::vector<std::string> args;
-  std::string prepare;  // "badnum", "nocol", "badmetrics", "noconfig" or ""
+  std::string prepare;  // "badnum", "nocol", "headeronly", "onerow", "badmetrics", "noconfig" or ""
   std::string expect;   // in the one line
 };
 
@@ -167,6 +200,12 @@ TEST_P(ViewBadInput, ExitsTwoWithOneLineAndWritesNothing) {
     }
     std::ofstream(log, std::ios::binary | std::ios::trunc) << text;
   }
+  if (b.prepare == "headeronly" || b.prepare == "onerow") {
+    const std::string text = readAll(log);
+    const std::size_t first = text.find('\n') + 1;
+    std::ofstream(log, std::ios::binary | std::ios::trunc)
+        << (b.prepare == "headeronly" ? text.substr(0, first) : text.substr(0, text.find('\n', first) + 1));
+  }
   if (b.prepare == "badmetrics") std::ofstream(s.work / "r" / "metrics.json", std::ios::trunc) << "[1, 2";
   if (b.prepare == "noconfig") fs::remove(s.work / "r" / "config.yaml");
   fs::create_directories(s.work / "empty");
@@ -189,6 +228,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadView{"max rate", {"view", "r", "--max-rate", "0"}, "", "key 'max_rate' = 0.0: must be in [1, 10000] Hz"},
         BadView{"not a number", {"view", "r"}, "badnum", "line 4, column 't' = \"1.5x\": must be a number"},
         BadView{"missing column", {"view", "r"}, "nocol", "column 'psi' is missing"},
+        BadView{"header only", {"view", "r"}, "headeronly", "log.csv: has 0 rows: the replay needs at least 2"},
+        BadView{"one row", {"view", "r"}, "onerow", "log.csv: has 1 rows: the replay needs at least 2"},
         BadView{"bad metrics", {"view", "r"}, "badmetrics", "metrics.json: is not a JSON object"},
         BadView{"no config", {"view", "r"}, "noconfig", "config.yaml: is missing"}),
     [](const ::testing::TestParamInfo<BadView>& i) {

@@ -207,7 +207,10 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
     for (int k = 0; k < kMainRotors; ++k) A.col(k) = Vec<4>(E(2, k), E(3, k), E(4, k), E(5, k));
     const Vec<4> w2 = A.fullPivLu().solve(Vec<4>(-af.mass * p.environment.gravity, 0.0, 0.0, 0.0));
     x += "  <custom>\n    <numeric name=\"hover_thrust\" data=\"";
-    for (int k = 0; k < kMainRotors; ++k) x += (k ? " " : "") + num(af.rotors[k].thrust_coefficient * w2[k]);
+    for (int k = 0; k < kMainRotors; ++k) {
+      if (k) x += ' ';
+      x += num(af.rotors[k].thrust_coefficient * w2[k]);
+    }
     x += "\"/>\n  </custom>\n";
   }
   x += "  <equality>\n";
@@ -219,7 +222,28 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   return x;
 }
 
+namespace {
+[[noreturn]] void throwCompileError(const char* msg) { throw std::runtime_error(std::string("MuJoCo: ") + msg); }
+void ignoreCompileWarning(const char*) {}
+}  // namespace
+
 mjModel* compileMjcf(const std::string& xml) {
+  // MuJoCo's default handlers print, append to MUJOCO_LOG.TXT and exit on an error: while
+  // compiling, an error throws and a warning is dropped; the caller's handlers come back after.
+  struct Handlers {
+    void (*error)(const char*) = mju_user_error;
+    void (*warning)(const char*) = mju_user_warning;
+    Handlers() {
+      mju_user_error = throwCompileError;
+      mju_user_warning = ignoreCompileWarning;
+    }
+    ~Handlers() {
+      mju_user_error = error;
+      mju_user_warning = warning;
+    }
+    Handlers(const Handlers&) = delete;
+    Handlers& operator=(const Handlers&) = delete;
+  } handlers;
   auto vfs = std::make_unique<mjVFS>();  // large: kept off the stack
   mj_defaultVFS(vfs.get());
   const char* name = "amfce.xml";

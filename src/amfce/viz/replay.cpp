@@ -76,6 +76,8 @@ bool parseLog(const ReplayRun& run, double max_rate, Columns& c, std::string& er
       return false;
     }
   }
+  const std::size_t t_col =
+      static_cast<std::size_t>(std::find(c.names.begin(), c.names.end(), "t") - c.names.begin());
   c.values.assign(c.names.size(), {});
   double t_last = -HUGE_VAL;
   std::vector<double> row(c.names.size());
@@ -93,22 +95,24 @@ bool parseLog(const ReplayRun& run, double max_rate, Columns& c, std::string& er
                 std::string(fields[k].substr(0, 40)) + "\": must be a number";
         return false;
       }
-    if (!std::isfinite(row[0]) || row[0] < t_last - 1e-12) {
-      error = "error: " + run.source + ": line " + std::to_string(line_no) + ", column 't' = " + jsonNumber(row[0]) +
+    if (!std::isfinite(row[t_col]) || row[t_col] < t_last - 1e-12) {
+      error = "error: " + run.source + ": line " + std::to_string(line_no) + ", column 't' = " + jsonNumber(row[t_col]) +
               ": times must be finite and increasing";
       return false;
     }
-    t_last = row[0];
+    t_last = row[t_col];
     for (std::size_t k = 0; k < row.size(); ++k) c.values[k].push_back(row[k]);
   }
-  // A log denser than max_rate keeps every n-th row (n from its median period) and its last.
-  const std::vector<double>& t = c.values[0];
+  // A log denser than max_rate keeps every n-th row (n from its median period, so that at most
+  // max_rate rows per second are kept) and its last.
+  const std::vector<double>& t = c.values[t_col];
   if (t.size() > 2) {
     std::vector<double> dt(t.size() - 1);
     for (std::size_t i = 1; i < t.size(); ++i) dt[i - 1] = t[i] - t[i - 1];
     std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
     const double period = dt[dt.size() / 2];
-    const long stride = period > 0.0 ? std::max(1L, std::lround(1.0 / (max_rate * period))) : 1L;
+    const long stride =
+        period > 0.0 ? std::max(1L, static_cast<long>(std::ceil(1.0 / (max_rate * period) - 1e-9))) : 1L;
     if (stride > 1)
       for (auto& col : c.values) {
         std::size_t kept = 0;
@@ -117,8 +121,8 @@ bool parseLog(const ReplayRun& run, double max_rate, Columns& c, std::string& er
         col.resize(kept);
       }
   }
-  if (c.values[0].size() < 2) {
-    error = "error: " + run.source + ": has " + std::to_string(c.values[0].size()) +
+  if (c.values[t_col].size() < 2) {
+    error = "error: " + run.source + ": has " + std::to_string(c.values[t_col].size()) +
             " rows: the replay needs at least 2";
     return false;
   }
@@ -229,17 +233,20 @@ std::string schemaJson(const std::vector<std::string>& names) {
   return s + "]";
 }
 
-/// The text safe inside <script type="application/json">: "</" written as "<\/" (JSON allows
-/// escaping the slash), so that no "</script>" in a name or metric can end the element.
+/// The text safe inside <script type="application/json">: every '<', '>' and '&' written as a JSON
+/// escape (\u003c ...; they occur only inside strings), so that no "</script>" or "<!--" in a
+/// name or a metric can end the element or change how the HTML parser reads it.
 void appendScriptSafe(std::string& out, const std::string& json) {
   out.reserve(out.size() + json.size());
-  for (std::size_t i = 0; i < json.size(); ++i) {
-    if (json[i] == '<' && i + 1 < json.size() && json[i + 1] == '/') {
-      out += "<\\/";
-      ++i;
-    } else {
-      out += json[i];
-    }
+  for (const char c : json) {
+    if (c == '<')
+      out += "\\u003c";
+    else if (c == '>')
+      out += "\\u003e";
+    else if (c == '&')
+      out += "\\u0026";
+    else
+      out += c;
   }
 }
 
@@ -276,8 +283,10 @@ std::string buildReplayHtml(const std::vector<ReplayRun>& runs, const ReplayOpti
       return {};
     }
     if (r) data += ',';
-    data += "{\"name\":" + jsonString(run.name) + ",\"metrics\":" + (run.metrics_json.empty() ? "null" : run.metrics_json) +
-            "," + geometry + ",\"columns\":[";
+    // metrics.json as a string: the page parses it (and says so if it cannot), so that a file
+    // that is not JSON cannot break the page's own data.
+    data += "{\"name\":" + jsonString(run.name) + ",\"metrics_text\":" + jsonString(run.metrics_json) + "," +
+            geometry + ",\"columns\":[";
     for (std::size_t k = 0; k < c.names.size(); ++k) {
       if (k) data += ',';
       data += jsonString(c.names[k]);
@@ -286,9 +295,10 @@ std::string buildReplayHtml(const std::vector<ReplayRun>& runs, const ReplayOpti
     for (std::size_t k = 0; k < c.values.size(); ++k) {
       if (k) data += ',';
       data += '[';
+      const int digits = c.names[k] == "t" ? 10 : 7;  // times to 0.1 ms over a day
       for (std::size_t i = 0; i < c.values[k].size(); ++i) {
         if (i) data += ',';
-        data += jsonNumber(c.values[k][i], 7);
+        data += jsonNumber(c.values[k][i], digits);
       }
       data += ']';
     }

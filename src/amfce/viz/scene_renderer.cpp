@@ -155,7 +155,10 @@ struct SceneRenderer::Impl {
       // as the bark's chord at its far side (a little proud of it): a dark band on the bark.
       constexpr int kSlices = 10;
       const double rho = 0.5 * p.branch.diameter, depth = std::min(cut.depth, 2.0 * rho);
-      const Vec3 f_W = mj::toWorld(cut.feed_dir_E).normalized();
+      Vec3 f_W = mj::toWorld(cut.feed_dir_E);
+      f_W.z() = 0.0;  // the feed is horizontal (CutState); kept so if it were not
+      if (f_W.norm() < 1e-9) return;
+      f_W.normalize();
       const Vec3 up(0.0, 0.0, 1.0), across = up.cross(f_W);
       const Vec3 entry_W = mj::toWorld(cut.entry_point_E);
       const mjtNum mat[9] = {f_W.x(), across.x(), up.x(), f_W.y(), across.y(), up.y(), f_W.z(), across.z(), up.z()};

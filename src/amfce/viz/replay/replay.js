@@ -16,7 +16,7 @@
     consoleError.apply(null, arguments);
   };
 
-  const D = JSON.parse(document.getElementById('amfce-data').textContent);
+  let D = null;  // the page's data (parsed in init)
   const $ = (id) => document.getElementById(id);
   const G = 9.80665;  // m/s^2, only for the drawn fall of the crown
   const DEG = 180 / Math.PI;
@@ -27,7 +27,7 @@
     r.col = {};
     r.schema = {};
     r.columns.forEach((name, i) => {
-      r.col[name] = Float64Array.from(r.data[i]);
+      r.col[name] = Float64Array.from(r.data[i], (v) => (v === null ? NaN : v));  // null: not a number in the log
       r.schema[name] = r.column_schema[i];
     });
     r.t = r.col.t;
@@ -55,6 +55,14 @@
           r.kerf = { row: i, t: r.t[i], origin: tip, psi: r.col.psi[i] };
           break;
         }
+      }
+    }
+    r.metrics = null;
+    if (r.metrics_text) {
+      try {
+        r.metrics = JSON.parse(r.metrics_text);
+      } catch (e) {
+        r.metrics_note = r.name + ': its metrics.json is not JSON (not shown)';
       }
     }
     const cut = r.metrics && r.metrics.cut;
@@ -358,7 +366,7 @@
       const row = [t];
       for (const r of runs) {
         const c = r.col[name];
-        const v = c && t <= r.t[r.n - 1] + 1e-9 ? c[r === longest ? i : rowAt(r, t + 1e-9)] : NaN;
+        const v = c && t <= r.t[r.n - 1] + 1e-9 && t >= r.t[0] - 1e-9 ? c[r === longest ? i : rowAt(r, t + 1e-9)] : NaN;
         row.push(Number.isFinite(v) ? v : null);
       }
       rows[i] = row;
@@ -418,7 +426,7 @@
         const t = longest.t[i];
         const row = [t];
         for (const r of D.runs) {
-          if (t > r.t[r.n - 1] + 1e-9) { row.push(null); continue; }
+          if (t > r.t[r.n - 1] + 1e-9 || t < r.t[0] - 1e-9) { row.push(null); continue; }
           const v = spec.per(r, rowAt(r, t + 1e-9));
           row.push(Number.isFinite(v) ? v : null);
         }
@@ -640,17 +648,19 @@
 
   // ---- start ---------------------------------------------------------------------------------
   function init() {
+    D = JSON.parse(document.getElementById('amfce-data').textContent);
     for (const r of D.runs) prepareRun(r);
     t0 = Math.min.apply(null, D.runs.map((r) => r.t[0]));
     t1 = Math.max.apply(null, D.runs.map((r) => r.t[r.n - 1]));
     $('title').textContent = 'amfce replay: ' + D.source;
     document.title = 'amfce replay: ' + D.source;
     $('foot').textContent = D.made_by + '. ' + D.runs.length + (D.runs.length === 1 ? ' run' : ' runs') +
-      '. The vehicle, rotors, saw and branch are the MuJoCo model of each run\'s parameters; the crown\'s fall after the release is drawn, not simulated.';
+      '. The vehicle, rotors, saw and branch are the MuJoCo model of each run\'s parameters; the crown\'s fall after the release is drawn, not simulated.' +
+      D.runs.filter((r) => r.metrics_note).map((r) => ' ' + r.metrics_note + '.').join('');
     const slider = $('slider');
     slider.min = t0;
     slider.max = t1;
-    slider.step = Math.max(1e-3, (D.runs[0].t[1] - D.runs[0].t[0]) || 0.01);
+    slider.step = 'any';  // every run's own times, and the last one, are reachable
     slider.addEventListener('input', () => { seek(Number(slider.value)); });
     $('play').addEventListener('click', () => setPlaying(!state.playing));
     $('speed').addEventListener('change', (e) => { state.speed = Number(e.target.value); });
@@ -668,6 +678,7 @@
     window.addEventListener('keydown', (e) => {
       if (e.target.tagName === 'SELECT' || e.target.tagName === 'INPUT' && e.target.type !== 'range') return;
       if (e.code === 'Space') { setPlaying(!state.playing); e.preventDefault(); }
+      if (e.target.type === 'range') return;  // the focused slider steps itself
       if (e.code === 'ArrowRight') seek(state.time + 0.1);
       if (e.code === 'ArrowLeft') seek(state.time - 0.1);
     });
@@ -678,7 +689,11 @@
     if (opts.camera && ['orbit', 'follow', 'saw', 'chase'].includes(opts.camera)) { state.camera = opts.camera; $('camera').value = opts.camera; }
     if (opts.layout === 'side' && D.runs.length > 1) { state.layout = 'side'; $('layout').value = 'side'; }
     if (opts.column) state.custom = opts.column;
-    if (opts.run && Number(opts.run) < D.runs.length) { state.run = Number(opts.run); runSel.value = state.run; }
+    const runIndex = Number(opts.run);
+    if (opts.run !== undefined && Number.isInteger(runIndex) && runIndex >= 0 && runIndex < D.runs.length) {
+      state.run = runIndex;
+      runSel.value = state.run;
+    }
     state.time = t0;
 
     try {
@@ -698,7 +713,7 @@
     buildPlots();
     draw();
     if (renderer) resetCamera();
-    seek(opts.t !== undefined ? Number(opts.t) : t0);
+    seek(opts.t !== undefined && Number.isFinite(Number(opts.t)) ? Number(opts.t) : t0);
     if (opts.selftest) selfTest(opts.selftest.split(',').map(Number));
     if (opts.play === '1') setPlaying(true);
     requestAnimationFrame(tick);
@@ -714,7 +729,9 @@
       slider.dispatchEvent(new Event('input'));
       const r = D.runs[state.run];
       const p = vehiclePosition(r);
-      out.samples.push({ t_requested: t, t: state.time, run: r.name, p_W: [p.x, p.y, p.z], clock: $('clock').textContent });
+      const el = r.vehicle.matrix.elements;  // column-major
+      const R_WB = [[el[0], el[4], el[8]], [el[1], el[5], el[9]], [el[2], el[6], el[10]]];
+      out.samples.push({ t_requested: t, t: state.time, run: r.name, p_W: [p.x, p.y, p.z], R_WB: R_WB, clock: $('clock').textContent });
     }
     if (renderer) {
       const gl = renderer.getContext();
@@ -740,6 +757,8 @@
   } catch (e) {
     errors.push('init: ' + (e && e.stack ? e.stack : e));
     $('selftest').textContent = JSON.stringify({ errors: errors });
+    $('scene-pane').insertAdjacentHTML('beforeend', '<p style="position:absolute;top:40%;width:100%;text-align:center">' +
+      'The page could not start: ' + String(e).replace(/</g, '&lt;') + '</p>');
     throw e;
   }
 })();

@@ -294,6 +294,10 @@ int amfce::cliMain(int argc, char** argv) {
       ->each([&run_opt](const std::string&) { run_opt.log_rate_given = true; });
   run->add_flag("--force", run_opt.force, "overwrite a non-empty output directory");
   run->add_flag("--quiet", run_opt.quiet, "no summary table");
+  FromCampaignOptions fc_opt;
+  CLI::Option* fc_dir = run->add_option("--from-campaign", fc_opt.dir,
+                                        "fly one run of a Monte Carlo campaign (its directory) with its draw; with --index");
+  CLI::Option* fc_index = run->add_option("--index", fc_opt.index, "the run index K of --from-campaign");
 
   SetupRequest mc_req, cmp_req;
   MonteCarloOptions mc_opt;
@@ -311,6 +315,14 @@ int amfce::cliMain(int argc, char** argv) {
   mc->add_flag("--quiet", mc_opt.quiet, "no progress line and no table");
   mc->add_option("--ranges", mc_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   mc->add_option("--range", mc_opt.range_sets, "one sampling range: key=value (repeatable)");
+  mc->add_option("--shard", mc_opt.shard, "I/N: fly only the runs k with k % N == I (0 <= I < N), merged with amfce merge");
+
+  MergeOptions merge_opt;
+  CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");
+  merge->add_option("out", merge_opt.out, "output directory")->required();
+  merge->add_option("dirs", merge_opt.dirs, "the shards' directories")->required();
+  merge->add_flag("--force", merge_opt.force, "overwrite a non-empty output directory");
+  merge->add_flag("--quiet", merge_opt.quiet, "no summary line");
 
   CLI::App* cmp = app.add_subcommand("compare", "every controller on identical disturbances");
   cmp->add_option("scenario", cmp_req.scenario, "built-in scenario or YAML file (default cut)");
@@ -391,6 +403,26 @@ int amfce::cliMain(int argc, char** argv) {
       return 0;
     }
     if (mjcf->parsed()) return cmdExportMjcf(mjcf_req);
+    if (run->parsed() && (fc_dir->count() > 0 || fc_index->count() > 0)) {
+      if (fc_dir->count() == 0)
+        return printErrors({"error: --index: key 'index' needs --from-campaign DIR (the campaign whose run K to fly)"});
+      fc_opt.index_given = fc_index->count() > 0;
+      fc_opt.out = run_opt.out;
+      fc_opt.out_given = out_opt->count() > 0;
+      fc_opt.force = run_opt.force;
+      fc_opt.quiet = run_opt.quiet;
+      if (!run_req.scenario.empty()) fc_opt.conflicting.push_back("scenario");
+      if (run_req.preset_given) fc_opt.conflicting.push_back("preset");
+      if (!run_req.config_files.empty()) fc_opt.conflicting.push_back("config");
+      if (!run_req.sets.empty()) fc_opt.conflicting.push_back("set");
+      if (!run_req.sensing.empty()) fc_opt.conflicting.push_back("sensing");
+      if (run_opt.controller_given) fc_opt.conflicting.push_back("controller");
+      if (run_opt.engine_given) fc_opt.conflicting.push_back("engine");
+      if (run_opt.seed_given) fc_opt.conflicting.push_back("seed");
+      if (run_opt.log_rate_given) fc_opt.conflicting.push_back("log_rate");
+      return cmdRunFromCampaign(fc_opt);
+    }
+    if (merge->parsed()) return cmdMerge(merge_opt);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);

@@ -8,6 +8,8 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <iostream>
 #include <limits>
 #include <thread>
@@ -181,12 +183,52 @@ void printPercentiles(const char* name, const Percentiles& p) {
 
 }  // namespace
 
+namespace {
+
+/// --shard I/N: whole numbers, 0 <= I < N <= runs.
+std::string parseShard(const std::string& t, long long runs, long& shard, long& shards) {
+  const std::string err = "error: --shard: key 'shard' = " + t + ": must be I/N, whole numbers with 0 <= I < N <= runs (" +
+                          std::to_string(runs) + ")";
+  const std::size_t slash = t.find('/');
+  if (slash == std::string::npos) return err;
+  long i = -1, n = -1;
+  const char* b = t.data();
+  const auto r1 = std::from_chars(b, b + slash, i);
+  const auto r2 = std::from_chars(b + slash + 1, b + t.size(), n);
+  if (slash == 0 || r1.ec != std::errc() || r1.ptr != b + slash || slash + 1 == t.size() || r2.ec != std::errc() ||
+      r2.ptr != b + t.size() || i < 0 || n < 1 || i >= n || n > runs)
+    return err;
+  shard = i;
+  shards = n;
+  return "";
+}
+
+std::string readText(const std::filesystem::path& p, bool& ok) {
+  std::ifstream f(p, std::ios::binary);
+  ok = static_cast<bool>(f);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+/// The files of a campaign in progress (beside DIR, as .NAME.partial/): campaign.yaml and
+/// runs.partial. Removed when the campaign completes.
+void removePartial(const std::filesystem::path& partial) {
+  std::error_code ec;
+  std::filesystem::remove(partial / "runs.partial", ec);
+  std::filesystem::remove(partial / "campaign.yaml", ec);
+  std::filesystem::remove(partial, ec);  // only when empty: nothing else of anyone's goes
+}
+
+}  // namespace
+
 int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   namespace fs = std::filesystem;
   req.default_scenario = "cut";
   if (opt.runs < 1 || opt.runs > 1000000)
     return printErrors({"error: --runs: key 'runs' = " + std::to_string(opt.runs) +
                         ": must be a whole number in [1, 1000000]"});
+  long shard = 0, shards = 1;
+  if (!opt.shard.empty())
+    if (const std::string e = parseShard(opt.shard, opt.runs, shard, shards); !e.empty()) return printErrors({e});
   long long threads = opt.threads;
   if (opt.threads_given) {
     if (threads < 1 || threads > 256)
@@ -208,35 +250,172 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
   if (const std::string e = cmd_detail::checkOneController(opt.controller, "montecarlo"); !e.empty())
     return printErrors({e});
-  const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
+  std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
+  if (opt.out.empty() && shards > 1) dir += "_shard" + std::to_string(shard) + "of" + std::to_string(shards);
+
+  // What makes this campaign itself: shards, resumed parts and merges are checked against it.
+  const std::string config_text = "# " + versionLine() + "\n" + dumpYaml(s.config);
+  const std::string ranges_text = dumpYaml(ranges);
+  CampaignInfo info;
+  info.scenario = s.scenario.name;
+  info.scenario_source = s.scenario_source;
+  info.controller = opt.controller;
+  info.preset = req.preset;
+  info.engine = opt.engine;
+  info.seed = seed;
+  info.runs = static_cast<long>(opt.runs);
+  info.shards = shards;
+  info.shard = shard;
+  info.mission_cuts = missionCuts(s.config, s.scenario.mission);
+  info.made_by = buildProvenance();
+  info.config_digest = digest64(withoutVersionLine(config_text));
+  info.ranges_digest = digest64(ranges_text);
+  const std::vector<long> indices = shardIndices(info.runs, shard, shards);
+
   const std::string created = firstMissingDir(dir);
   OutputLock out_lock;  // held until the results are written: a second writer is refused
-  if (const std::string e = prepareOutputDir(dir, opt.force, &out_lock); !e.empty()) return printErrors({"error: --out: " + e});
+  if (const std::string e = prepareOutputDir(dir, opt.force || opt.resume, &out_lock); !e.empty())
+    return printErrors({"error: --out: " + e});
+  const fs::path dpath = fs::path(dir).lexically_normal();
+  const fs::path leaf = dpath.has_filename() ? dpath : dpath.parent_path();
+  const fs::path partial = (leaf.has_parent_path() ? leaf.parent_path() : fs::path(".")) /
+                           ("." + leaf.filename().string() + ".partial");
+  std::error_code ec;
+  const bool have_partial = fs::exists(partial / "campaign.yaml", ec) || fs::exists(partial / "runs.partial", ec);
+
+  // The runs already flown (--resume): the published set's and the partial file's.
+  std::vector<RunRow> done_rows;
+  std::size_t keep_bytes = 0;
+  if (have_partial && !opt.resume && !opt.force) {
+    bool ok = false;
+    const long n = static_cast<long>(parseRunRecords(readText(partial / "runs.partial", ok)).rows.size());
+    return printErrors({"error: --out: '" + dir + "' has an unfinished campaign (" + std::to_string(n) + " runs recorded in " +
+                        partial.string() + "): add --resume to continue it, or --force to start over"});
+  }
+  if (have_partial && !opt.resume) removePartial(partial);
+  if (opt.resume) {
+    std::vector<char> have(static_cast<std::size_t>(info.runs), 0);
+    auto take = [&](std::vector<RunRow>& rows, const std::string& from) -> std::string {
+      for (RunRow& r : rows) {
+        if (r.index < 0 || r.index >= info.runs || r.index % shards != shard)
+          return "error: --resume: " + from + ": run " + std::to_string(r.index) + " is not a run of shard " +
+                 std::to_string(shard) + "/" + std::to_string(shards);
+        if (have[static_cast<std::size_t>(r.index)]) continue;
+        have[static_cast<std::size_t>(r.index)] = 1;
+        done_rows.push_back(std::move(r));
+      }
+      return "";
+    };
+    auto sameCampaign = [&](const fs::path& yaml) -> std::string {
+      bool ok = false;
+      const std::string text = readText(yaml, ok);
+      CampaignInfo other;
+      if (!ok) return "error: --resume: cannot read " + yaml.string();
+      if (std::string e = parseCampaignYaml(text, other); !e.empty()) return "error: --resume: " + yaml.string() + ": " + e;
+      const std::string d = campaignDifference(other, info);
+      if (!d.empty()) return "error: --resume: " + yaml.string() + " is another campaign than this command's: " + d;
+      if (other.shard != shard)
+        return "error: --resume: " + yaml.string() + " is shard " + std::to_string(other.shard) + ", not " + std::to_string(shard);
+      return "";
+    };
+    if (fs::is_directory(dpath, ec) && !fs::is_empty(dpath, ec)) {
+      if (!fs::exists(dpath / "campaign.yaml", ec))
+        return printErrors({"error: --resume: '" + dir + "' holds no campaign (no campaign.yaml); choose another --out"});
+      if (std::string e = sameCampaign(dpath / "campaign.yaml"); !e.empty()) return printErrors({e});
+      bool ok = false;
+      RunRecords rec = parseRunRecords(readText(dpath / "runs.records", ok));
+      if (!ok || rec.dropped_lines > 0)
+        return printErrors({"error: --resume: " + (dpath / "runs.records").string() + ": missing or damaged"});
+      if (std::string e = take(rec.rows, (dpath / "runs.records").string()); !e.empty()) return printErrors({e});
+    }
+    if (have_partial) {
+      if (std::string e = sameCampaign(partial / "campaign.yaml"); !e.empty()) return printErrors({e});
+      bool ok = false;
+      RunRecords rec = parseRunRecords(readText(partial / "runs.partial", ok));
+      keep_bytes = rec.valid_bytes;
+      if (rec.dropped_lines > 0)
+        std::cerr << "warning: " << (partial / "runs.partial").string() << ": " << rec.dropped_lines
+                  << " torn line(s) at the end dropped (the runs in flight when it stopped); they are flown again\n";
+      if (std::string e = take(rec.rows, (partial / "runs.partial").string()); !e.empty()) return printErrors({e});
+    }
+  }
+  std::vector<long> missing;
+  {
+    std::vector<char> have(static_cast<std::size_t>(info.runs), 0);
+    for (const RunRow& r : done_rows) have[static_cast<std::size_t>(r.index)] = 1;
+    for (long k : indices)
+      if (!have[static_cast<std::size_t>(k)]) missing.push_back(k);
+  }
+  if (opt.resume && missing.empty() && !have_partial && !done_rows.empty()) {
+    if (!opt.quiet) std::printf("montecarlo: '%s' is complete (%zu runs): nothing to resume\n", dir.c_str(), done_rows.size());
+    return 0;
+  }
   for (const auto& w : s.warnings) std::cerr << w << "\n";
 
+  // Every finished run is appended to runs.partial before it counts as done.
+  if (!fs::is_directory(partial, ec) && !fs::create_directory(partial, ec))
+    return printWriteError("cannot create " + partial.string() + ": " + ec.message(), true);
+  if (!fs::exists(partial / "campaign.yaml", ec))
+    if (std::string e = writeFileAtomic((partial / "campaign.yaml").string(), campaignYaml(info)); !e.empty())
+      return printWriteError(e, true);
+  RecordAppender appender;
+  if (std::string e = appender.open((partial / "runs.partial").string(), keep_bytes); !e.empty()) return printWriteError(e, true);
+  std::string record_error;
+  auto record = [&](const RunRow& row) {
+    if (!record_error.empty()) return;
+    record_error = appender.append(runRecordLine(row));
+    if (!record_error.empty()) g_stop.store(true);  // no run may finish unrecorded
+  };
+
+  const long already = static_cast<long>(done_rows.size());
+  long already_ok = 0;
+  for (const RunRow& row : done_rows) already_ok += row.success ? 1 : 0;
+  if (opt.resume)
+    std::cerr << "resume: " << already << " of " << indices.size() << " runs recorded, flying the " << missing.size()
+              << " missing\n";
   ProgressLine line(s.scenario.name + "/" + opt.controller, "runs", opt.quiet);
   auto progress = [&](const MonteCarloProgress& p) {
-    line.update(p.done, p.total, ", " + std::to_string(p.succeeded) + " succeeded", p.elapsed_s);
+    line.update(already + p.done, static_cast<long>(indices.size()),
+                ", " + std::to_string(already_ok + p.succeeded) + " succeeded", p.elapsed_s);
   };
 
   MonteCarloResult r;
   {
     StopSignalGuard guard;
-    r = runMonteCarlo(s.config, s.scenario, opt.controller, makeController, ranges, static_cast<long>(opt.runs),
-                      static_cast<int>(threads), seed, progress, &g_stop, engineFactory(opt.engine));
+    r = runMonteCarloIndices(s.config, s.scenario, opt.controller, makeController, ranges, info.runs, missing,
+                             static_cast<int>(threads), seed, progress, &g_stop, engineFactory(opt.engine), record);
   }
   line.finish();
+  appender.close();
+  if (!record_error.empty()) return printWriteError(record_error, true);
+  // The campaign's rows: those flown before and now, in run-index order.
+  for (RunRow& row : r.rows) done_rows.push_back(std::move(row));
+  std::sort(done_rows.begin(), done_rows.end(), [](const RunRow& a, const RunRow& b) { return a.index < b.index; });
+  r.rows = std::move(done_rows);
+  const long requested = static_cast<long>(indices.size());
+  r.summary = summarize(r.rows, requested, info.mission_cuts, static_cast<long>(r.rows.size()) < requested);
+  r.threads = static_cast<int>(std::min<long long>(threads, requested));  // as configured, however many were left
   if (r.summary.interrupted)
-    std::cerr << "interrupted: " << r.summary.finished << " of " << r.summary.requested << " runs finished, written\n";
+    std::cerr << "interrupted: " << r.summary.finished << " of " << r.summary.requested
+              << " runs finished, written (--resume continues it)\n";
 
+  CampaignInfo published = info;
+  published.threads = r.threads;
+  published.wall_time_s = r.wall_time_s;
+  published.host = hostName();
+  std::string records;
+  for (const RunRow& row : r.rows) records += runRecordLine(row);
   const std::vector<std::pair<std::string, std::string>> files{
       {"runs.csv", runsCsv(r.rows)},
       {"summary.json", summaryJson(r, ranges, req.preset, buildProvenance())},
-      {"config.yaml", "# " + versionLine() + "\n" + dumpYaml(s.config)},
-      {"ranges.yaml", dumpYaml(ranges)}};
+      {"config.yaml", config_text},
+      {"ranges.yaml", ranges_text},
+      {"campaign.yaml", campaignYaml(published)},
+      {"runs.records", records}};
   // All files or none.
   bool io_error = false;
   if (const std::string e = writeResultSet(dir, files, created, &io_error, &out_lock); !e.empty()) return printWriteError(e, io_error);
+  if (!r.summary.interrupted) removePartial(partial);  // complete: nothing left to resume
 
   if (!opt.quiet) {
     const MonteCarloSummary& S = r.summary;

@@ -58,6 +58,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/io/campaign_io.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/montecarlo.hpp"
@@ -77,11 +78,52 @@ struct MonteCarloOptions {
   bool quiet = false;
   std::vector<std::string> range_files;
   std::vector<std::string> range_sets;
+  std::string shard;    // --shard I/N: run only the indices k with k % N == I
+  bool resume = false;  // --resume: fly only the runs the campaign at --out lacks
 };
 
 /// `amfce montecarlo`: writes runs.csv (one row per run, run-index order), summary.json,
 /// config.yaml (the nominal configuration) and ranges.yaml; prints a summary table.
 int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt);
+
+/// A campaign directory as read back: campaign.yaml, config.yaml, ranges.yaml and runs.records.
+struct CampaignDir {
+  std::string dir;
+  CampaignInfo info;
+  std::string config_text, ranges_text;
+  std::vector<RunRow> rows;  // in file order
+};
+/// Reads `dir` (what `option` gave); empty on success, else the one-line error naming the file
+/// and what is wrong. `need_records`: runs.records must be there and read back whole.
+std::string readCampaignDir(const std::string& dir, const std::string& option, bool need_records, CampaignDir& out);
+/// This machine's host name (campaign.yaml's informational `host`).
+std::string hostName();
+
+/// `amfce merge OUT DIR...`: the shards of one campaign into the result one process gives.
+struct MergeOptions {
+  std::string out;
+  std::vector<std::string> dirs;
+  bool force = false;
+  bool quiet = false;
+};
+int cmdMerge(MergeOptions& opt);
+
+/// `amfce campaign status DIR`: the shards under DIR (or DIR itself), finished, running, failed.
+int cmdCampaignStatus(const std::string& dir);
+
+/// `amfce run --from-campaign DIR --index K`: flies run K of the campaign with its draw and
+/// writes the full log; row.csv holds the run's runs.csv line, checked against DIR's.
+struct FromCampaignOptions {
+  std::string dir;
+  long long index = -1;
+  bool index_given = false;
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool quiet = false;
+  std::vector<std::string> conflicting;  // options given that the campaign fixes
+};
+int cmdRunFromCampaign(FromCampaignOptions& opt);
 
 struct CompareOptions {
   std::vector<std::string> controllers;

@@ -1,6 +1,17 @@
 #include "amfce/io/campaign_io.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+
+#include <charconv>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 
 #include "amfce/core/reflect.hpp"
 #include "amfce/core/text.hpp"
@@ -40,6 +51,71 @@ std::string percentilesJson(const Percentiles& p) {
          ", \"p95\": " + jsonNumber(p.p95) + ", \"max\": " + jsonNumber(p.max) + "}";
 }
 
+void appendRunsCsvRow(std::string& s, const RunRow& r) {
+  auto put = [&s](double x) {
+    appendNumber(s, x);
+    s += ',';
+  };
+  auto phase = [&put](const PhaseMetrics& p) {
+    put(p.pos_rms_m);
+    put(p.pos_max_m);
+    put(p.att_rms_deg);
+    put(p.att_max_deg);
+  };
+  const RunSample& a = r.sample;
+  const RunMetrics& m = r.metrics;
+  s += std::to_string(r.index);
+  s += ',';
+  put(a.mass_scale);
+  for (int k = 0; k < 3; ++k) put(a.inertia_scale[k]);
+  for (int k = 0; k < 3; ++k) put(a.com_shift[k]);
+  put(a.branch_diameter);
+  put(a.branch_lateral);
+  put(a.branch_along);
+  put(a.wood_constant_scale);
+  put(a.cutting_power_scale);
+  put(a.wind_speed);
+  put(a.wind_direction);
+  put(a.gust_speed);
+  put(a.gust_start);
+  put(a.gust_duration);
+  put(a.position_noise);
+  put(a.attitude_noise);
+  put(a.rate_noise);
+  s += runStatusName(m.status);
+  s += r.success ? ",1," : ",0,";
+  put(m.sim_time_s);
+  phase(m.free_flight);
+  phase(m.cutting);
+  phase(m.recovery);
+  phase(m.overall);
+  s += m.cut.completed ? "1," : "0,";
+  put(m.cut.t_contact_s);
+  put(m.cut.t_release_s);
+  put(m.cut.duration_s);
+  put(m.cut.max_roll_pitch_dev_deg);
+  put(m.cut.max_yaw_dev_deg);
+  put(m.cut.max_pos_dev_m);
+  put(m.cut.max_rotor_speed_ratio);
+  put(m.recovery_time_s);
+  put(m.recovery_band_m);
+  put(m.saturation_fraction);
+  put(m.effort_rms);
+  put(m.max_rotor_speed);
+  s += std::to_string(m.control_steps);
+  s += ',';
+  // Delays: empty when the event did not happen.
+  if (m.detection.contact_delay_s >= 0.0) appendNumber(s, m.detection.contact_delay_s);
+  s += ',';
+  if (m.detection.release_delay_s >= 0.0) appendNumber(s, m.detection.release_delay_s);
+  s += ',';
+  s += std::to_string(m.detection.false_contacts);
+  s += ',';
+  s += std::to_string(m.detection.false_releases);
+  s += ',';
+  s += csvText(m.reason);
+}
+
 }  // namespace
 
 std::string runsCsv(const std::vector<RunRow>& rows) {
@@ -57,71 +133,16 @@ std::string runsCsv(const std::vector<RunRow>& rows) {
       "contact_delay_s,release_delay_s,false_contacts,false_releases,reason\n";
   std::string s = header;
   s.reserve(s.size() + rows.size() * 640);
-  auto put = [&s](double x) {
-    appendNumber(s, x);
-    s += ',';
-  };
-  auto phase = [&put](const PhaseMetrics& p) {
-    put(p.pos_rms_m);
-    put(p.pos_max_m);
-    put(p.att_rms_deg);
-    put(p.att_max_deg);
-  };
   for (const RunRow& r : rows) {
-    const RunSample& a = r.sample;
-    const RunMetrics& m = r.metrics;
-    s += std::to_string(r.index);
-    s += ',';
-    put(a.mass_scale);
-    for (int k = 0; k < 3; ++k) put(a.inertia_scale[k]);
-    for (int k = 0; k < 3; ++k) put(a.com_shift[k]);
-    put(a.branch_diameter);
-    put(a.branch_lateral);
-    put(a.branch_along);
-    put(a.wood_constant_scale);
-    put(a.cutting_power_scale);
-    put(a.wind_speed);
-    put(a.wind_direction);
-    put(a.gust_speed);
-    put(a.gust_start);
-    put(a.gust_duration);
-    put(a.position_noise);
-    put(a.attitude_noise);
-    put(a.rate_noise);
-    s += runStatusName(m.status);
-    s += r.success ? ",1," : ",0,";
-    put(m.sim_time_s);
-    phase(m.free_flight);
-    phase(m.cutting);
-    phase(m.recovery);
-    phase(m.overall);
-    s += m.cut.completed ? "1," : "0,";
-    put(m.cut.t_contact_s);
-    put(m.cut.t_release_s);
-    put(m.cut.duration_s);
-    put(m.cut.max_roll_pitch_dev_deg);
-    put(m.cut.max_yaw_dev_deg);
-    put(m.cut.max_pos_dev_m);
-    put(m.cut.max_rotor_speed_ratio);
-    put(m.recovery_time_s);
-    put(m.recovery_band_m);
-    put(m.saturation_fraction);
-    put(m.effort_rms);
-    put(m.max_rotor_speed);
-    s += std::to_string(m.control_steps);
-    s += ',';
-    // Delays: empty when the event did not happen.
-    if (m.detection.contact_delay_s >= 0.0) appendNumber(s, m.detection.contact_delay_s);
-    s += ',';
-    if (m.detection.release_delay_s >= 0.0) appendNumber(s, m.detection.release_delay_s);
-    s += ',';
-    s += std::to_string(m.detection.false_contacts);
-    s += ',';
-    s += std::to_string(m.detection.false_releases);
-    s += ',';
-    s += csvText(m.reason);
+    appendRunsCsvRow(s, r);
     s += '\n';
   }
+  return s;
+}
+
+std::string runsCsvRow(const RunRow& row) {
+  std::string s;
+  appendRunsCsvRow(s, row);
   return s;
 }
 
@@ -191,6 +212,339 @@ std::vector<std::string> resolveRanges(const std::vector<std::string>& files, co
   validate(ranges, problems);
   for (const Problem& p : problems) errors.push_back(formatProblem(p, "--range"));
   return errors;
+}
+
+}  // namespace amfce
+
+namespace amfce {
+
+std::string digest64(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : text) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string withoutVersionLine(const std::string& text) {
+  if (text.empty() || text[0] != '#') return text;
+  const std::size_t nl = text.find('\n');
+  return nl == std::string::npos ? std::string() : text.substr(nl + 1);
+}
+
+namespace {
+
+/// The fields of one runs.csv line (a quoted last field, the reason, unquoted).
+bool splitCsv(const std::string& line, std::vector<std::string>& f) {
+  f.clear();
+  std::size_t i = 0;
+  for (;;) {
+    std::string field;
+    if (i < line.size() && line[i] == '"') {
+      ++i;
+      for (;;) {
+        if (i >= line.size()) return false;
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            field += '"';
+            i += 2;
+            continue;
+          }
+          ++i;
+          break;
+        }
+        field += line[i++];
+      }
+      f.push_back(field);
+      if (i == line.size()) return true;
+      if (line[i] != ',') return false;
+      ++i;
+      continue;
+    }
+    const std::size_t c = line.find(',', i);
+    f.push_back(line.substr(i, c == std::string::npos ? std::string::npos : c - i));
+    if (c == std::string::npos) return true;
+    i = c + 1;
+  }
+}
+
+bool toDouble(const std::string& t, double& x) {
+  if (t == "nan") return x = std::nan(""), true;
+  if (t == "inf") return x = HUGE_VAL, true;
+  if (t == "-inf") return x = -HUGE_VAL, true;
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), x);
+  return !t.empty() && r.ec == std::errc() && r.ptr == t.data() + t.size();
+}
+
+template <class I>
+bool toInt(const std::string& t, I& x) {
+  const auto r = std::from_chars(t.data(), t.data() + t.size(), x);
+  return !t.empty() && r.ec == std::errc() && r.ptr == t.data() + t.size();
+}
+
+constexpr int kRecordCounts = 8;  // phase samples x4, contacts, true contacts, missed contact, recovered
+
+}  // namespace
+
+std::string runRecordLine(const RunRow& row) {
+  const RunMetrics& m = row.metrics;
+  std::string rest = std::to_string(m.overall.samples) + ' ' + std::to_string(m.free_flight.samples) + ' ' +
+                     std::to_string(m.cutting.samples) + ' ' + std::to_string(m.recovery.samples) + ' ' +
+                     std::to_string(m.detection.contacts) + ' ' + std::to_string(m.detection.true_contacts) + ' ' +
+                     (m.detection.missed_contact ? "1 " : "0 ") + (m.recovered ? "1 " : "0 ") + runsCsvRow(row);
+  return digest64(rest) + ' ' + rest + '\n';
+}
+
+std::string parseRunRecord(const std::string& line, RunRow& row) {
+  if (line.size() < 18 || line[16] != ' ') return "no checksum";
+  const std::string rest = line.substr(17);
+  if (digest64(rest) != line.substr(0, 16)) return "checksum mismatch";
+  std::size_t at = 0;
+  long counts[kRecordCounts];
+  for (long& c : counts) {
+    const std::size_t sp = rest.find(' ', at);
+    if (sp == std::string::npos || !toInt(rest.substr(at, sp - at), c)) return "bad counts";
+    at = sp + 1;
+  }
+  const std::string csv = rest.substr(at);
+  std::vector<std::string> f;
+  if (!splitCsv(csv, f) || f.size() != 59) return "not a runs.csv row (" + std::to_string(f.size()) + " fields)";
+  RunRow r;
+  RunSample& a = r.sample;
+  RunMetrics& m = r.metrics;
+  std::size_t k = 0;
+  bool ok = toInt(f[k++], r.index);
+  auto num = [&](double& x) { ok = ok && toDouble(f[k++], x); };
+  auto phase = [&](PhaseMetrics& p) {
+    num(p.pos_rms_m);
+    num(p.pos_max_m);
+    num(p.att_rms_deg);
+    num(p.att_max_deg);
+  };
+  num(a.mass_scale);
+  for (int i = 0; i < 3; ++i) num(a.inertia_scale[i]);
+  for (int i = 0; i < 3; ++i) num(a.com_shift[i]);
+  num(a.branch_diameter);
+  num(a.branch_lateral);
+  num(a.branch_along);
+  num(a.wood_constant_scale);
+  num(a.cutting_power_scale);
+  num(a.wind_speed);
+  num(a.wind_direction);
+  num(a.gust_speed);
+  num(a.gust_start);
+  num(a.gust_duration);
+  num(a.position_noise);
+  num(a.attitude_noise);
+  num(a.rate_noise);
+  const std::string& st = f[k++];
+  bool known = false;
+  for (RunStatus s : {RunStatus::Completed, RunStatus::Crashed, RunStatus::Diverged, RunStatus::Failed})
+    if (st == runStatusName(s)) m.status = s, known = true;
+  ok = ok && known && (f[k] == "0" || f[k] == "1");
+  r.success = f[k++] == "1";
+  num(m.sim_time_s);
+  phase(m.free_flight);
+  phase(m.cutting);
+  phase(m.recovery);
+  phase(m.overall);
+  ok = ok && (f[k] == "0" || f[k] == "1");
+  m.cut.completed = f[k++] == "1";
+  num(m.cut.t_contact_s);
+  num(m.cut.t_release_s);
+  num(m.cut.duration_s);
+  num(m.cut.max_roll_pitch_dev_deg);
+  num(m.cut.max_yaw_dev_deg);
+  num(m.cut.max_pos_dev_m);
+  num(m.cut.max_rotor_speed_ratio);
+  num(m.recovery_time_s);
+  num(m.recovery_band_m);
+  num(m.saturation_fraction);
+  num(m.effort_rms);
+  num(m.max_rotor_speed);
+  ok = ok && toInt(f[k++], m.control_steps);
+  if (f[k].empty()) ++k; else num(m.detection.contact_delay_s);
+  if (f[k].empty()) ++k; else num(m.detection.release_delay_s);
+  ok = ok && toInt(f[k++], m.detection.false_contacts);
+  ok = ok && toInt(f[k++], m.detection.false_releases);
+  m.reason = f[k++];
+  if (!ok) return "a field of the runs.csv row does not parse";
+  m.overall.samples = counts[0];
+  m.free_flight.samples = counts[1];
+  m.cutting.samples = counts[2];
+  m.recovery.samples = counts[3];
+  m.detection.contacts = static_cast<int>(counts[4]);
+  m.detection.true_contacts = static_cast<int>(counts[5]);
+  m.detection.missed_contact = counts[6] != 0;
+  m.recovered = counts[7] != 0;
+  if (runsCsvRow(r) != csv) return "its runs.csv row does not read back to the same text";
+  row = std::move(r);
+  return "";
+}
+
+RunRecords parseRunRecords(const std::string& text) {
+  RunRecords out;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t nl = text.find('\n', at);
+    RunRow row;
+    if (nl == std::string::npos || !parseRunRecord(text.substr(at, nl - at), row).empty()) break;
+    out.rows.push_back(std::move(row));
+    at = nl + 1;
+  }
+  out.valid_bytes = at;
+  for (std::size_t i = at; i < text.size(); i = text.find('\n', i) == std::string::npos ? text.size() : text.find('\n', i) + 1)
+    ++out.dropped_lines;
+  return out;
+}
+
+std::string campaignYaml(const CampaignInfo& c) {
+  std::string s = "# amfce campaign: what makes directories parts of one campaign (the first block) and which part\n";
+  s += "scenario: " + jsonString(c.scenario) + "\n";
+  s += "scenario_source: " + jsonString(c.scenario_source) + "\n";
+  s += "controller: " + jsonString(c.controller) + "\n";
+  s += "preset: " + jsonString(c.preset) + "\n";
+  s += "engine: " + jsonString(c.engine) + "\n";
+  s += "seed: " + std::to_string(c.seed) + "\n";
+  s += "runs: " + std::to_string(c.runs) + "\n";
+  s += "shards: " + std::to_string(c.shards) + "\n";
+  s += "mission_cuts: " + std::string(c.mission_cuts ? "true" : "false") + "\n";
+  s += "version: " + jsonString(c.made_by.version) + "\n";
+  s += "commit: " + jsonString(c.made_by.commit) + "\n";
+  s += "build_type: " + jsonString(c.made_by.build_type) + "\n";
+  s += "config_digest: " + jsonString(c.config_digest) + "\n";
+  s += "ranges_digest: " + jsonString(c.ranges_digest) + "\n";
+  s += "# this part\n";
+  s += "shard: " + std::to_string(c.shard) + "\n";
+  s += "# informational\n";
+  s += "threads: " + std::to_string(c.threads) + "\n";
+  s += "wall_time_s: " + jsonNumber(c.wall_time_s) + "\n";
+  s += "host: " + jsonString(c.host) + "\n";
+  s += "merged_shards: " + std::to_string(c.merged_shards) + "\n";
+  return s;
+}
+
+std::string parseCampaignYaml(const std::string& text, CampaignInfo& c) {
+  YAML::Node n;
+  try {
+    n = YAML::Load(text);
+  } catch (const std::exception& e) {
+    return std::string("not YAML: ") + e.what();
+  }
+  if (!n.IsMap()) return "not a map of keys";
+  std::string missing;
+  auto get = [&](const char* key, auto& v) {
+    if (!missing.empty()) return;
+    const YAML::Node x = n[key];
+    if (!x || !x.IsScalar()) {
+      missing = key;
+      return;
+    }
+    try {
+      v = x.as<std::remove_reference_t<decltype(v)>>();
+    } catch (const std::exception&) {
+      missing = key;
+    }
+  };
+  CampaignInfo r;
+  get("scenario", r.scenario);
+  get("scenario_source", r.scenario_source);
+  get("controller", r.controller);
+  get("preset", r.preset);
+  get("engine", r.engine);
+  get("seed", r.seed);
+  get("runs", r.runs);
+  get("shards", r.shards);
+  get("mission_cuts", r.mission_cuts);
+  get("version", r.made_by.version);
+  get("commit", r.made_by.commit);
+  get("build_type", r.made_by.build_type);
+  get("config_digest", r.config_digest);
+  get("ranges_digest", r.ranges_digest);
+  get("shard", r.shard);
+  get("threads", r.threads);
+  get("wall_time_s", r.wall_time_s);
+  get("host", r.host);
+  get("merged_shards", r.merged_shards);
+  if (!missing.empty()) return "key '" + missing + "' is missing or not a value of its kind";
+  if (r.runs < 1 || r.shards < 1 || r.shard < 0 || r.shard >= r.shards)
+    return "key 'shard' = " + std::to_string(r.shard) + "/" + std::to_string(r.shards) + " of " +
+           std::to_string(r.runs) + " runs: must be 0 <= shard < shards and runs >= 1";
+  c = r;
+  return "";
+}
+
+std::string campaignDifference(const CampaignInfo& a, const CampaignInfo& b) {
+  auto str = [](const char* k, const std::string& x, const std::string& y) {
+    return x == y ? std::string() : std::string(k) + " " + jsonString(x) + " vs " + jsonString(y);
+  };
+  auto num = [](const char* k, long long x, long long y) {
+    return x == y ? std::string() : std::string(k) + " " + std::to_string(x) + " vs " + std::to_string(y);
+  };
+  for (const std::string& d :
+       {str("scenario", a.scenario, b.scenario), str("scenario_source", a.scenario_source, b.scenario_source),
+        str("controller", a.controller, b.controller), str("preset", a.preset, b.preset),
+        str("engine", a.engine, b.engine),
+        a.seed == b.seed ? std::string() : "seed " + std::to_string(a.seed) + " vs " + std::to_string(b.seed),
+        num("runs", a.runs, b.runs), num("shards", a.shards, b.shards),
+        num("mission_cuts", a.mission_cuts, b.mission_cuts), str("version", a.made_by.version, b.made_by.version),
+        str("commit", a.made_by.commit, b.made_by.commit), str("build_type", a.made_by.build_type, b.made_by.build_type),
+        str("config.yaml (parameters)", a.config_digest, b.config_digest),
+        str("ranges.yaml (sampling ranges)", a.ranges_digest, b.ranges_digest)})
+    if (!d.empty()) return d;
+  return "";
+}
+
+RecordAppender::~RecordAppender() { close(); }
+
+void RecordAppender::close() {
+  if (fd_ >= 0) {
+    ::fdatasync(fd_);
+    ::close(fd_);
+  }
+  fd_ = -1;
+}
+
+std::string RecordAppender::open(const std::string& path, std::size_t keep_bytes) {
+  close();
+  path_ = path;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) return "cannot open " + path + ": " + std::strerror(errno);
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && static_cast<std::size_t>(st.st_size) > keep_bytes &&
+      ::ftruncate(fd, static_cast<off_t>(keep_bytes)) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return "cannot cut back " + path + ": " + std::strerror(err);
+  }
+  fd_ = fd;
+  return "";
+}
+
+std::string RecordAppender::append(const std::string& line) {
+  if (fd_ < 0) return "cannot write " + path_ + ": not open";
+  const char* p = line.data();
+  std::size_t n = line.size();
+  while (n > 0) {
+    const ssize_t w = ::write(fd_, p, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return "cannot write " + path_ + ": " + std::strerror(errno);
+    }
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  // Synced at most once a second: a kill loses nothing written (the kernel has it), a lost node
+  // at most the last second's runs, and a campaign of short missions is not bound by the disk.
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_sync_ >= std::chrono::seconds(1)) {
+    last_sync_ = now;
+    if (::fdatasync(fd_) != 0) return "cannot write " + path_ + ": " + std::strerror(errno);
+  }
+  return "";
 }
 
 }  // namespace amfce

@@ -184,9 +184,10 @@ bool runSucceeded(const RunMetrics& m, bool cuts) {
 }
 
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults, const EngineFactory& engine) {
+                          const std::vector<FaultSpec>& faults, const EngineFactory& engine, LogSink* log) {
   const PlantParams truth = applySample(cfg, mission, s);
   Simulation sim(cfg, truth, mission, controller, engine ? engine(truth) : nullptr);
+  if (log != nullptr) sim.setLogSink(log);
   GustWrench gust(s, truth);
   NoisyEstimator est(s);
   sim.engine().setExternalWrench(&gust);
@@ -258,22 +259,77 @@ MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, boo
   return S;
 }
 
+std::vector<long> shardIndices(long runs, long shard, long shards) {
+  std::vector<long> v;
+  if (shards < 1 || shard < 0 || shard >= shards) return v;
+  v.reserve(static_cast<std::size_t>(std::max(0L, runs / shards + 1)));
+  for (long k = shard; k < runs; k += shards) v.push_back(k);
+  return v;
+}
+
+namespace {
+
+/// One run as the campaign runner flies it: a failure of the flight (an exception) is a failed
+/// run with the exception's text as reason.
+RunRow flyRun(const Config& cfg, const Scenario& scenario, const std::string& controller, const ControllerFactory& make,
+              const MonteCarloRanges& ranges, std::uint64_t seed, long index, double duration, bool cuts,
+              const EngineFactory& engine, LogSink* log) {
+  RunRow row;
+  row.index = index;
+  row.sample = drawSample(ranges, seed, static_cast<std::uint64_t>(index), duration);
+  try {
+    auto ctl = make(controller, cfg);
+    row.metrics = simulateSample(cfg, scenario.mission, row.sample, *ctl, scenario.faults, engine, log);
+  } catch (const std::exception& e) {
+    row.metrics = RunMetrics{};
+    row.metrics.status = RunStatus::Failed;
+    row.metrics.reason = std::string("exception: ") + e.what();
+  }
+  row.metrics.wall_time_s = 0.0;
+  row.success = runSucceeded(row.metrics, cuts);
+  return row;
+}
+
+}  // namespace
+
+RunRow flyCampaignRun(const Config& cfg, const Scenario& scenario, const std::string& controller,
+                      const ControllerFactory& make, const MonteCarloRanges& ranges, std::uint64_t seed, long index,
+                      const EngineFactory& engine, LogSink* log) {
+  if (!make || !make(controller, cfg)) throw std::invalid_argument("unknown controller '" + controller + "'");
+  return flyRun(cfg, scenario, controller, make, ranges, seed, index, expectedMissionDuration(cfg, scenario.mission),
+                missionCuts(cfg, scenario.mission), engine, log);
+}
+
 MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, const std::string& controller,
                                const ControllerFactory& make, const MonteCarloRanges& ranges, long runs, int threads,
                                std::uint64_t seed, const MonteCarloProgressFn& progress, const std::atomic<bool>* stop,
                                const EngineFactory& engine) {
   if (runs < 1) throw std::invalid_argument("runs must be >= 1");
+  return runMonteCarloIndices(cfg, scenario, controller, make, ranges, runs, shardIndices(runs, 0, 1), threads, seed,
+                              progress, stop, engine);
+}
+
+MonteCarloResult runMonteCarloIndices(const Config& cfg, const Scenario& scenario, const std::string& controller,
+                                      const ControllerFactory& make, const MonteCarloRanges& ranges, long runs,
+                                      const std::vector<long>& indices, int threads, std::uint64_t seed,
+                                      const MonteCarloProgressFn& progress, const std::atomic<bool>* stop,
+                                      const EngineFactory& engine, const RunRowFn& on_row) {
+  if (runs < 1) throw std::invalid_argument("runs must be >= 1");
   if (threads < 1) throw std::invalid_argument("threads must be >= 1");
+  for (std::size_t j = 0; j < indices.size(); ++j)
+    if (indices[j] < 0 || indices[j] >= runs || (j > 0 && indices[j] <= indices[j - 1]))
+      throw std::invalid_argument("run indices must be ascending, distinct and in [0, runs)");
   if (!make || !make(controller, cfg)) throw std::invalid_argument("unknown controller '" + controller + "'");
   const auto wall0 = std::chrono::steady_clock::now();
   const MissionSpec& mission = scenario.mission;
   const double duration = expectedMissionDuration(cfg, mission);
   const bool cuts = missionCuts(cfg, mission);
+  const long count = static_cast<long>(indices.size());
 
-  std::vector<RunRow> slots(static_cast<std::size_t>(runs));
-  std::vector<char> filled(static_cast<std::size_t>(runs), 0);  // each slot written by one worker only
+  std::vector<RunRow> slots(indices.size());
+  std::vector<char> filled(indices.size(), 0);  // each slot written by one worker only
   std::atomic<long> next{0};
-  std::mutex mu;
+  std::mutex mu, record_mu;
   std::condition_variable cv;
   long done = 0, succeeded = 0;
   int active = 0;
@@ -283,26 +339,19 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
     for (;;) {
       if (abort_pool.load(std::memory_order_relaxed)) break;
       if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
-      const long i = next.fetch_add(1, std::memory_order_relaxed);
-      if (i >= runs) break;
-      RunRow row;
-      row.index = i;
-      row.sample = drawSample(ranges, seed, static_cast<std::uint64_t>(i), duration);
-      try {
-        auto ctl = make(controller, cfg);
-        row.metrics = simulateSample(cfg, mission, row.sample, *ctl, scenario.faults, engine);
-      } catch (const std::exception& e) {
-        row.metrics = RunMetrics{};
-        row.metrics.status = RunStatus::Failed;
-        row.metrics.reason = std::string("exception: ") + e.what();
-      }
-      row.metrics.wall_time_s = 0.0;
-      row.success = runSucceeded(row.metrics, cuts);
+      const long j = next.fetch_add(1, std::memory_order_relaxed);
+      if (j >= count) break;
+      RunRow row = flyRun(cfg, scenario, controller, make, ranges, seed, indices[static_cast<std::size_t>(j)], duration,
+                          cuts, engine, nullptr);
       const bool ok = row.success;
-      slots[static_cast<std::size_t>(i)] = std::move(row);
+      if (on_row) {
+        std::lock_guard<std::mutex> lock(record_mu);
+        on_row(row);
+      }
+      slots[static_cast<std::size_t>(j)] = std::move(row);
       {
         std::lock_guard<std::mutex> lock(mu);
-        filled[static_cast<std::size_t>(i)] = 1;
+        filled[static_cast<std::size_t>(j)] = 1;
         ++done;
         if (ok) ++succeeded;
       }
@@ -315,7 +364,7 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
     cv.notify_one();
   };
 
-  const int n_workers = static_cast<int>(std::min<long>(threads, runs));
+  const int n_workers = static_cast<int>(std::max<long>(1, std::min<long>(threads, count)));
   std::vector<std::thread> pool;
   pool.reserve(static_cast<std::size_t>(n_workers));
   active = n_workers;
@@ -336,7 +385,7 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
       const auto now = std::chrono::steady_clock::now();
       if (progress && active > 0 && now - last >= std::chrono::milliseconds(100)) {
         last = now;
-        const MonteCarloProgress p{done, runs, succeeded, elapsed()};
+        const MonteCarloProgress p{done, count, succeeded, elapsed()};
         lock.unlock();
         progress(p);
         lock.lock();
@@ -351,12 +400,12 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
   R.seed = seed;
   R.threads = n_workers;
   R.rows.reserve(static_cast<std::size_t>(done));
-  for (long i = 0; i < runs; ++i)
-    if (filled[static_cast<std::size_t>(i)]) R.rows.push_back(std::move(slots[static_cast<std::size_t>(i)]));
-  const bool interrupted = static_cast<long>(R.rows.size()) < runs;
-  R.summary = summarize(R.rows, runs, cuts, interrupted);
+  for (std::size_t j = 0; j < indices.size(); ++j)
+    if (filled[j]) R.rows.push_back(std::move(slots[j]));
+  const bool interrupted = static_cast<long>(R.rows.size()) < count;
+  R.summary = summarize(R.rows, count, cuts, interrupted);
   R.wall_time_s = elapsed();
-  if (progress) progress({done, runs, succeeded, R.wall_time_s});
+  if (progress) progress({done, count, succeeded, R.wall_time_s});
   return R;
 }
 

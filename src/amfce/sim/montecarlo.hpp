@@ -163,8 +163,10 @@ bool runSucceeded(const RunMetrics& m, bool cuts);
 /// Flies one run: truth from the sample, the gust wrench and the noisy estimator, fresh
 /// Simulation; `controller` is used as given (reset by the simulation). `faults` (a scenario's
 /// faults: section) act on top of the sampled perturbations.
+/// `log` (optional) receives the flight's log rows (the same flight with or without it).
 RunMetrics simulateSample(const Config& cfg, const MissionSpec& mission, const RunSample& s, Controller& controller,
-                          const std::vector<FaultSpec>& faults = {}, const EngineFactory& engine = {});
+                          const std::vector<FaultSpec>& faults = {}, const EngineFactory& engine = {},
+                          LogSink* log = nullptr);
 
 struct RunRow {
   long index = 0;
@@ -231,6 +233,30 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
                                const ControllerFactory& make, const MonteCarloRanges& ranges, long runs, int threads,
                                std::uint64_t seed, const MonteCarloProgressFn& progress = {},
                                const std::atomic<bool>* stop = nullptr, const EngineFactory& engine = {});
+
+/// The run indices of shard `shard` of `shards` in a campaign of `runs` runs: every index k in
+/// [0, runs) with k % shards == shard, ascending. A run's draw depends on (seed, k) only, so the
+/// shards of a campaign fly exactly the runs one process would.
+std::vector<long> shardIndices(long runs, long shard, long shards);
+
+/// Called once per finished run (any worker thread, one call at a time), before the run counts
+/// as done: where a campaign records its runs durably as they finish.
+using RunRowFn = std::function<void(const RunRow&)>;
+
+/// runMonteCarlo over the given run indices only (each in [0, runs), ascending, distinct):
+/// a shard, or the runs a resumed campaign still lacks. The summary counts `indices.size()` runs
+/// as requested. Throws std::invalid_argument on an index outside [0, runs) or out of order.
+MonteCarloResult runMonteCarloIndices(const Config& cfg, const Scenario& scenario, const std::string& controller,
+                                      const ControllerFactory& make, const MonteCarloRanges& ranges, long runs,
+                                      const std::vector<long>& indices, int threads, std::uint64_t seed,
+                                      const MonteCarloProgressFn& progress = {}, const std::atomic<bool>* stop = nullptr,
+                                      const EngineFactory& engine = {}, const RunRowFn& on_row = {});
+
+/// Flies run `index` of a campaign alone, as its runner does (fresh controller, the same draw;
+/// wall_time_s zeroed), its log rows into `log` when given: the row a campaign records for it.
+RunRow flyCampaignRun(const Config& cfg, const Scenario& scenario, const std::string& controller,
+                      const ControllerFactory& make, const MonteCarloRanges& ranges, std::uint64_t seed, long index,
+                      const EngineFactory& engine = {}, LogSink* log = nullptr);
 
 /// One row per controller, every controller flying the identical truth, gust and noise of
 /// `sample` (each with a fresh estimator and gust source). Throws std::invalid_argument on an

@@ -1,0 +1,174 @@
+// Campaigns beyond one process: shards and their merge, durable per-run records and --resume,
+// re-flying one run of a campaign. The CLI tests run the real binary on the cut mission.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <random>
+#include <thread>
+
+#include "amfce/io/campaign_io.hpp"
+#include "amfce/io/setup.hpp"
+#include "amfce/sim/montecarlo.hpp"
+#include "cli_support.hpp"
+
+using namespace amfce;
+using namespace amfce::testing_support;
+
+namespace {
+
+/// summary.json without its wall time (the one field that depends on the machine's load).
+std::string withoutWallTime(const std::string& json) {
+  std::string out;
+  for (const std::string& l : lines(json))
+    if (l.find("\"wall_time_s\"") == std::string::npos) out += l + "\n";
+  return out;
+}
+
+class Campaign : public ::testing::Test {
+ protected:
+  Campaign() : s_("amfce_campaign_") {}
+  RunResult amfce(const std::vector<std::string>& args) { return runAmfce(s_, args); }
+  std::string file(const std::string& rel) { return readAll(s_.work / rel); }
+  /// `montecarlo cut` of `runs` runs, seed 11, 2 threads, into `out`, plus `extra`.
+  RunResult mc(const std::string& out, long runs, std::vector<std::string> extra = {}) {
+    std::vector<std::string> a{"montecarlo", "cut", "--runs", std::to_string(runs), "--threads", "2", "--quiet", "--out", out};
+    if (std::find(extra.begin(), extra.end(), "--seed") == extra.end()) a.insert(a.end(), {"--seed", "11"});
+    a.insert(a.end(), extra.begin(), extra.end());
+    return amfce(a);
+  }
+  Scratch s_;
+};
+
+}  // namespace
+
+// The runner over a shard's indices flies exactly the rows one process gives for those runs.
+TEST(CampaignLibrary, ShardRowsAreTheSingleProcessRows) {
+  SetupRequest req;
+  req.scenario = "cut_ideal";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  const MonteCarloResult all = runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, {}, 7, 2, 3);
+  std::vector<RunRow> merged;
+  for (long i = 0; i < 3; ++i) {
+    const std::vector<long> idx = shardIndices(7, i, 3);
+    const MonteCarloResult r = runMonteCarloIndices(s.config, s.scenario, "ndo_nftsm", makeController, {}, 7, idx, 1, 3);
+    ASSERT_EQ(r.rows.size(), idx.size());
+    for (const RunRow& row : r.rows) merged.push_back(row);
+  }
+  std::sort(merged.begin(), merged.end(), [](const RunRow& a, const RunRow& b) { return a.index < b.index; });
+  EXPECT_EQ(runsCsv(merged), runsCsv(all.rows));
+  EXPECT_EQ(shardIndices(7, 1, 3), (std::vector<long>{1, 4}));
+  EXPECT_THROW(runMonteCarloIndices(s.config, s.scenario, "ndo_nftsm", makeController, {}, 7, {3, 2}, 1, 3),
+               std::invalid_argument);
+}
+
+// A record line reads back to the identical row (its runs.csv text and the counts the summary
+// needs); a torn or altered line ends the valid part of a file.
+TEST(CampaignLibrary, RecordsRoundTripAndATornLineIsDropped) {
+  SetupRequest req;
+  req.scenario = "cut_ideal";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  const MonteCarloResult r = runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, {}, 3, 2, 5);
+  std::string text;
+  for (const RunRow& row : r.rows) text += runRecordLine(row);
+  const RunRecords all = parseRunRecords(text);
+  ASSERT_EQ(all.rows.size(), 3u);
+  EXPECT_EQ(all.valid_bytes, text.size());
+  EXPECT_EQ(all.dropped_lines, 0);
+  EXPECT_EQ(runsCsv(all.rows), runsCsv(r.rows));
+  const MonteCarloSummary a = summarize(all.rows, 3, true, false), b = summarize(r.rows, 3, true, false);
+  EXPECT_EQ(a.runs_with_contact, b.runs_with_contact);
+  EXPECT_EQ(a.free_flight_pos_rms_m.n, b.free_flight_pos_rms_m.n);
+  EXPECT_EQ(a.free_flight_pos_rms_m.p50, b.free_flight_pos_rms_m.p50);
+  // Torn: the last line cut anywhere (no line break), or one character of it changed.
+  const std::size_t two = text.find('\n', text.find('\n') + 1) + 1;
+  for (std::size_t cut : {two + 1, two + 100, text.size() - 1}) {
+    const RunRecords t = parseRunRecords(text.substr(0, cut));
+    EXPECT_EQ(t.rows.size(), 2u) << cut;
+    EXPECT_EQ(t.valid_bytes, two) << cut;
+    EXPECT_EQ(t.dropped_lines, 1) << cut;
+  }
+  std::string altered = text;
+  altered[two + 40] = altered[two + 40] == '1' ? '2' : '1';
+  EXPECT_EQ(parseRunRecords(altered).rows.size(), 2u);
+  RunRow row;
+  EXPECT_FALSE(parseRunRecord(altered.substr(two, altered.size() - two - 1), row).empty());
+}
+
+// Four shards merged give the single process's runs.csv, runs.records, config.yaml and
+// ranges.yaml byte for byte, and its summary.json apart from the wall time.
+TEST_F(Campaign, FourShardsMergedAreTheSingleProcessCampaign) {
+  ASSERT_EQ(mc("single", 24).code, 0);
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(mc("s" + std::to_string(i), 24, {"--shard", std::to_string(i) + "/4"}).code, 0);
+  // A shard holds its share only: runs i, i+4, ...
+  const std::vector<std::string> s1 = lines(file("s1/runs.csv"));
+  ASSERT_EQ(s1.size(), 7u);
+  EXPECT_EQ(s1[1].substr(0, 2), "1,");
+  EXPECT_EQ(s1[2].substr(0, 2), "5,");
+  const RunResult m = amfce({"merge", "merged", "s2", "s0", "s3", "s1"});  // any order
+  ASSERT_EQ(m.code, 0) << m.err;
+  for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
+    EXPECT_EQ(file(std::string("merged/") + f), file(std::string("single/") + f)) << f;
+  const std::string a = file("single/summary.json"), b = file("merged/summary.json");
+  EXPECT_NE(a.find("\"runs_finished\": 24"), std::string::npos);
+  EXPECT_EQ(withoutWallTime(b), withoutWallTime(a));
+  EXPECT_NE(a, "");
+}
+
+// Merging refuses what is not one complete campaign: one line naming the difference, exit 2,
+// no output directory.
+TEST_F(Campaign, MergeRefusesShardsOfDifferentCampaignsAndGapsOrOverlaps) {
+  for (int i = 0; i < 2; ++i) ASSERT_EQ(mc("s" + std::to_string(i), 6, {"--shard", std::to_string(i) + "/2"}).code, 0);
+  ASSERT_EQ(mc("seed", 6, {"--shard", "1/2", "--seed", "12"}).code, 0);
+  ASSERT_EQ(mc("range", 6, {"--shard", "1/2", "--range", "wind_speed_max=1"}).code, 0);
+  ASSERT_EQ(mc("param", 6, {"--shard", "1/2", "--set", "vehicle.mass=19.5"}).code, 0);
+  ASSERT_EQ(mc("three", 6, {"--shard", "1/3"}).code, 0);
+  // Another build: its commit in campaign.yaml.
+  fs::copy(s_.work / "s1", s_.work / "build");
+  {
+    std::string y = file("build/campaign.yaml");
+    const std::size_t at = y.find("commit: \"") + 9;
+    y.insert(at, "0ther");
+    std::ofstream(s_.work / "build" / "campaign.yaml", std::ios::binary) << y;
+  }
+  // An incomplete shard: one record line gone.
+  fs::copy(s_.work / "s1", s_.work / "short");
+  {
+    const std::vector<std::string> rec = lines(file("short/runs.records"));
+    std::ofstream f(s_.work / "short" / "runs.records", std::ios::binary);
+    for (std::size_t k = 0; k + 1 < rec.size(); ++k) f << rec[k] << "\n";
+  }
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"s0", "seed"}, "are not shards of one campaign: seed 11 vs 12"},
+      {{"s0", "range"}, "are not shards of one campaign: ranges.yaml (sampling ranges)"},
+      {{"s0", "param"}, "are not shards of one campaign: config.yaml (parameters) "},
+      {{"s0", "three"}, "are not shards of one campaign: shards 2 vs 3"},
+      {{"s0", "build"}, "are not shards of one campaign: commit"},
+      {{"s0"}, "shard(s) 1 of 2 are missing"},
+      {{"s0", "s1", "s1"}, "shard 1/2 is given twice"},
+      {{"s0", "short"}, "(shard 1/2): incomplete, 2 of 3 runs"},
+      {{"s0", "nowhere"}, "'nowhere' is not a campaign directory"}};
+  for (const auto& [dirs, want] : cases) {
+    std::vector<std::string> a{"merge", "out"};
+    a.insert(a.end(), dirs.begin(), dirs.end());
+    const RunResult r = amfce(a);
+    EXPECT_EQ(r.code, 2) << want;
+    ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(s_.work / "out")) << want;
+  }
+  // The parameter that differs is named.
+  const RunResult p = amfce({"merge", "out", "s0", "param"});
+  EXPECT_NE(p.err.find("mass: 19.5"), std::string::npos) << p.err;
+  // A bad --shard: one line naming it.
+  const RunResult bad = mc("bad", 6, {"--shard", "2/2"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("error: --shard: key 'shard' = 2/2: must be I/N"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(s_.work / "bad"));
+}

@@ -316,6 +316,7 @@ int amfce::cliMain(int argc, char** argv) {
   mc->add_option("--ranges", mc_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   mc->add_option("--range", mc_opt.range_sets, "one sampling range: key=value (repeatable)");
   mc->add_option("--shard", mc_opt.shard, "I/N: fly only the runs k with k % N == I (0 <= I < N), merged with amfce merge");
+  mc->add_flag("--resume", mc_opt.resume, "continue the campaign at --out: fly only the runs it lacks");
 
   MergeOptions merge_opt;
   CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");

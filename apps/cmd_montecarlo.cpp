@@ -313,7 +313,8 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
       if (!ok) return "error: --resume: cannot read " + yaml.string();
       if (std::string e = parseCampaignYaml(text, other); !e.empty()) return "error: --resume: " + yaml.string() + ": " + e;
       const std::string d = campaignDifference(other, info);
-      if (!d.empty()) return "error: --resume: " + yaml.string() + " is another campaign than this command's: " + d;
+      if (!d.empty())
+        return "error: --resume: " + yaml.string() + " is another campaign than this command's: " + d + " (its value vs this command's)";
       if (other.shard != shard)
         return "error: --resume: " + yaml.string() + " is shard " + std::to_string(other.shard) + ", not " + std::to_string(shard);
       return "";
@@ -347,7 +348,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
       if (!have[static_cast<std::size_t>(k)]) missing.push_back(k);
   }
   if (opt.resume && missing.empty() && !have_partial && !done_rows.empty()) {
-    if (!opt.quiet) std::printf("montecarlo: '%s' is complete (%zu runs): nothing to resume\n", dir.c_str(), done_rows.size());
+    std::fprintf(stderr, "montecarlo: '%s' is complete (%zu runs): nothing to resume\n", dir.c_str(), done_rows.size());
     return 0;
   }
   for (const auto& w : s.warnings) std::cerr << w << "\n";

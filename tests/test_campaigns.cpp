@@ -172,3 +172,100 @@ TEST_F(Campaign, MergeRefusesShardsOfDifferentCampaignsAndGapsOrOverlaps) {
   EXPECT_NE(bad.err.find("error: --shard: key 'shard' = 2/2: must be I/N"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(s_.work / "bad"));
 }
+
+namespace {
+
+/// Starts `amfce ARGS` in the scratch directory in the background; its process id.
+pid_t spawnAmfce(const Scratch& s, const std::vector<std::string>& args) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::chdir(s.work.c_str()) != 0) ::_exit(127);
+    std::vector<char*> argv;
+    std::string bin = AMFCE_BINARY;
+    argv.push_back(bin.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::freopen("/dev/null", "r", stdin);
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execv(bin.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+long recordedRuns(const fs::path& partial) {
+  const RunRecords r = parseRunRecords(readAll(partial));
+  return static_cast<long>(r.rows.size());
+}
+
+}  // namespace
+
+// kill -9 at a random instant of a campaign (a crash, a lost node, a job's hard limit): every
+// finished run is in runs.partial; --resume flies only the others and the result is the
+// uninterrupted campaign's, byte for byte apart from the wall time.
+TEST_F(Campaign, KilledWithSigkillAndResumedIsTheUninterruptedCampaign) {
+  const long runs = 40;
+  ASSERT_EQ(mc("whole", runs).code, 0);
+  std::mt19937 rng(std::random_device{}());
+  const int delay_ms = std::uniform_int_distribution<int>(300, 1800)(rng);
+  const pid_t pid = spawnAmfce(s_, {"montecarlo", "cut", "--runs", std::to_string(runs), "--seed", "11", "--threads", "2",
+                                    "--quiet", "--out", "killed"});
+  ASSERT_GT(pid, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "killed after " << delay_ms << " ms";
+  const fs::path partial = s_.work / ".killed.partial" / "runs.partial";
+  ASSERT_TRUE(fs::exists(partial)) << delay_ms;
+  const long recorded = recordedRuns(partial);
+  EXPECT_LT(recorded, runs) << delay_ms;
+  EXPECT_FALSE(fs::exists(s_.work / "killed" / "runs.csv"));  // nothing published by the killed one
+  // Without --resume (and without --force) the unfinished campaign is not thrown away.
+  const RunResult again = mc("killed", runs);
+  EXPECT_EQ(again.code, 2);
+  EXPECT_NE(again.err.find("has an unfinished campaign"), std::string::npos) << again.err;
+  // A torn last line (a write cut short) is dropped and its run flown again.
+  { std::ofstream(partial, std::ios::binary | std::ios::app) << "0123456789abcdef 1 2 3"; }
+  const RunResult r = mc("killed", runs, {"--resume"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("resume: " + std::to_string(recorded) + " of 40 runs recorded, flying the " +
+                       std::to_string(runs - recorded) + " missing"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("1 torn line(s) at the end dropped"), std::string::npos) << r.err;
+  for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
+    EXPECT_EQ(file(std::string("killed/") + f), file(std::string("whole/") + f)) << f << ", killed after " << delay_ms;
+  EXPECT_EQ(withoutWallTime(file("killed/summary.json")), withoutWallTime(file("whole/summary.json")));
+  EXPECT_FALSE(fs::exists(s_.work / ".killed.partial"));  // complete: nothing left to resume
+  // Resuming a complete campaign flies nothing.
+  const RunResult done = mc("killed", runs, {"--resume"});
+  EXPECT_EQ(done.code, 0);
+  EXPECT_NE(done.err.find("is complete (40 runs): nothing to resume"), std::string::npos) << done.err;
+}
+
+// SIGTERM (a job's time limit): the interrupted set is published and --resume completes it; a
+// resume with other parameters is refused with one line naming the difference.
+TEST_F(Campaign, StoppedBySigtermResumesAndAResumeOfAnotherCampaignIsRefused) {
+  const long runs = 30;
+  ASSERT_EQ(mc("whole", runs, {"--shard", "1/2"}).code, 0);
+  const pid_t pid = spawnAmfce(s_, {"montecarlo", "cut", "--runs", std::to_string(runs), "--seed", "11", "--threads", "2",
+                                    "--quiet", "--out", "stopped", "--shard", "1/2"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 143);
+  EXPECT_NE(file("stopped/summary.json").find("\"interrupted\": true"), std::string::npos);
+  const RunResult other = mc("stopped", runs, {"--shard", "1/2", "--resume", "--seed", "12"});
+  EXPECT_EQ(other.code, 2);
+  ASSERT_EQ(other.err_lines.size(), 1u) << other.err;
+  EXPECT_NE(other.err.find("is another campaign than this command's: seed 11 vs 12 (its value vs this command's)"), std::string::npos) << other.err;
+  const RunResult r = mc("stopped", runs, {"--shard", "1/2", "--resume"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(file("stopped/runs.csv"), file("whole/runs.csv"));
+  EXPECT_EQ(withoutWallTime(file("stopped/summary.json")), withoutWallTime(file("whole/summary.json")));
+}

@@ -269,3 +269,58 @@ TEST_F(Campaign, StoppedBySigtermResumesAndAResumeOfAnotherCampaignIsRefused) {
   EXPECT_EQ(file("stopped/runs.csv"), file("whole/runs.csv"));
   EXPECT_EQ(withoutWallTime(file("stopped/summary.json")), withoutWallTime(file("whole/summary.json")));
 }
+
+// run --from-campaign DIR --index K flies run K with its draw and writes the full log; its row
+// (row.csv) is row K of the campaign's runs.csv, byte for byte, for 5 random K, from the
+// directory of one process and from a shard's. A recorded row the flight does not reproduce is
+// reported (exit 1).
+TEST_F(Campaign, FromCampaignReproducesRowKExactly) {
+  const long runs = 30;
+  ASSERT_EQ(mc("c", runs).code, 0);
+  ASSERT_EQ(mc("s1", runs, {"--shard", "1/3"}).code, 0);
+  const std::vector<std::string> rows = lines(file("c/runs.csv"));
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(runs + 1));
+  std::mt19937 rng(std::random_device{}());
+  std::vector<long> ks;
+  while (ks.size() < 5) {
+    const long k = std::uniform_int_distribution<long>(0, runs - 1)(rng);
+    if (std::find(ks.begin(), ks.end(), k) == ks.end()) ks.push_back(k);
+  }
+  for (long k : ks) {
+    const std::string out = "r" + std::to_string(k);
+    const RunResult r = amfce({"run", "--from-campaign", "c", "--index", std::to_string(k), "--out", out});
+    ASSERT_EQ(r.code, 0) << k << "\n" << r.err;
+    EXPECT_NE(r.out.find("reproduces row " + std::to_string(k) + " of the campaign's runs.csv exactly"), std::string::npos);
+    const std::vector<std::string> row = lines(file(out + "/row.csv"));
+    ASSERT_EQ(row.size(), 2u);
+    EXPECT_EQ(row[0], rows[0]);
+    EXPECT_EQ(row[1], rows[static_cast<std::size_t>(k + 1)]) << "run " << k;
+    // The full log of the flight: 100 rows a second of its simulated time.
+    const std::vector<std::string> log = lines(file(out + "/log.csv"));
+    EXPECT_GT(log.size(), 4000u) << k;
+    EXPECT_NE(file(out + "/metrics.json").find("\"status\": \"completed\""), std::string::npos) << k;
+  }
+  // From a shard's directory: its runs are rows of the whole campaign too.
+  const RunResult sh = amfce({"run", "--from-campaign", "s1", "--index", "4", "--out", "sh4", "--quiet"});
+  ASSERT_EQ(sh.code, 0) << sh.err;
+  EXPECT_EQ(lines(file("sh4/row.csv"))[1], rows[5]);
+  // A recorded row that the flight does not give.
+  {
+    RunRecords rec = parseRunRecords(file("c/runs.records"));
+    ASSERT_EQ(rec.rows.size(), static_cast<std::size_t>(runs));
+    rec.rows[3].metrics.effort_rms += 1e-9;
+    std::ofstream f(s_.work / "c" / "runs.records", std::ios::binary);
+    for (const RunRow& r : rec.rows) f << runRecordLine(r);
+  }
+  const RunResult bad = amfce({"run", "--from-campaign", "c", "--index", "3", "--out", "b3", "--quiet"});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("error: run 3 does not reproduce the campaign's row"), std::string::npos) << bad.err;
+  // Options the campaign fixes are refused.
+  const RunResult fixed = amfce({"run", "--from-campaign", "c", "--index", "3", "--controller", "pid", "--out", "x"});
+  EXPECT_EQ(fixed.code, 2);
+  EXPECT_NE(fixed.err.find("error: --from-campaign: key 'controller' is given"), std::string::npos) << fixed.err;
+  const RunResult range = amfce({"run", "--from-campaign", "c", "--index", "30", "--out", "x"});
+  EXPECT_EQ(range.code, 2);
+  EXPECT_NE(range.err.find("error: --index: key 'index' = 30: must be a run of the campaign, in [0, 29]"), std::string::npos);
+  EXPECT_FALSE(fs::exists(s_.work / "x"));
+}

@@ -317,6 +317,15 @@ int amfce::cliMain(int argc, char** argv) {
   mc->add_option("--range", mc_opt.range_sets, "one sampling range: key=value (repeatable)");
   mc->add_option("--shard", mc_opt.shard, "I/N: fly only the runs k with k % N == I (0 <= I < N), merged with amfce merge");
   mc->add_flag("--resume", mc_opt.resume, "continue the campaign at --out: fly only the runs it lacks");
+  mc->add_flag("--slurm", mc_opt.slurm, "write a Slurm job array (one task per shard) and a merge job into --out, submit them");
+  CLI::Option* mc_shards = mc->add_option("--shards", mc_opt.shards, "number of shards (array tasks) of --slurm");
+  mc->add_option("--slurm-arg", mc_opt.slurm_args, "an sbatch option for both jobs, e.g. --slurm-arg=--time=1:00:00 (repeatable)");
+
+  std::string status_dir;
+  CLI::App* campaign = app.add_subcommand("campaign", "a campaign's state");
+  CLI::App* campaign_status = campaign->add_subcommand("status", "finished, running, failed shards of a --slurm campaign");
+  campaign_status->add_option("dir", status_dir, "the campaign directory (--out of montecarlo --slurm)")->required();
+  campaign->require_subcommand(1);
 
   MergeOptions merge_opt;
   CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");
@@ -424,6 +433,7 @@ int amfce::cliMain(int argc, char** argv) {
       return cmdRunFromCampaign(fc_opt);
     }
     if (merge->parsed()) return cmdMerge(merge_opt);
+    if (campaign_status->parsed()) return cmdCampaignStatus(status_dir);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);
@@ -431,6 +441,7 @@ int amfce::cliMain(int argc, char** argv) {
     if (mc->parsed()) {
       mc_opt.threads_given = mc_threads->count() > 0;
       mc_opt.out_given = mc_out->count() > 0;
+      mc_opt.shards_given = mc_shards->count() > 0;
       return cmdMonteCarlo(mc_req, mc_opt);
     }
     if (cmp->parsed()) {

@@ -250,6 +250,19 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
   if (const std::string e = cmd_detail::checkOneController(opt.controller, "montecarlo"); !e.empty())
     return printErrors({e});
+  if (opt.slurm) {
+    if (!opt.shard.empty())
+      return printErrors({"error: --shard: key 'shard' = " + opt.shard + ": --slurm makes the shards itself (give --shards N)"});
+    if (!opt.shards_given)
+      return printErrors({"error: --shards: key 'shards' is missing: --slurm needs the number of shards (array tasks)"});
+    if (opt.shards < 1 || opt.shards > std::min<long long>(opt.runs, 10000))
+      return printErrors({"error: --shards: key 'shards' = " + std::to_string(opt.shards) +
+                          ": must be a whole number in [1, min(runs, 10000)] (runs " + std::to_string(opt.runs) + ")"});
+    return submitSlurmCampaign(req, opt, s);
+  }
+  if (opt.shards_given || !opt.slurm_args.empty())
+    return printErrors({std::string("error: ") + (opt.shards_given ? "--shards" : "--slurm-arg") + ": key '" +
+                        (opt.shards_given ? "shards" : "slurm_arg") + "' is given without --slurm (a shard of one process: --shard I/N)"});
   std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
   if (opt.out.empty() && shards > 1) dir += "_shard" + std::to_string(shard) + "of" + std::to_string(shards);
 

@@ -80,7 +80,17 @@ struct MonteCarloOptions {
   std::vector<std::string> range_sets;
   std::string shard;    // --shard I/N: run only the indices k with k % N == I
   bool resume = false;  // --resume: fly only the runs the campaign at --out lacks
+  bool slurm = false;   // --slurm: write (and submit) a Slurm job array instead of flying
+  long long shards = 0;  // --shards N of --slurm
+  bool shards_given = false;
+  std::vector<std::string> slurm_args;  // --slurm-arg ARG: #SBATCH lines of both jobs
 };
+
+/// `amfce montecarlo --slurm --shards N`: writes campaign.sbatch (a job array, one task per shard
+/// into DIR/shard_I, its log DIR/logs/shard_I.log) and merge.sbatch (into DIR/merged), and
+/// submits them with sbatch when it is on PATH (the merge afterok the array); prints the job ids.
+/// `s` is the resolved setup, `ranges` the resolved ranges (checked by the caller).
+int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s);
 
 /// `amfce montecarlo`: writes runs.csv (one row per run, run-index order), summary.json,
 /// config.yaml (the nominal configuration) and ranges.yaml; prints a summary table.

@@ -5,7 +5,8 @@ set -euo pipefail
 pkgs=(cmake make g++ pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev
       libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev libmujoco-samples
       libpng-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri ffmpeg
-      python3 python3-numpy python3-matplotlib python3-dev python3-pybind11 python3-pytest)
+      python3 python3-numpy python3-matplotlib python3-dev python3-pybind11 python3-pytest
+      slurm-wlm munge)  # slurm-wlm + munge: the one-node Slurm of scripts/slurm_local.sh (campaign tests)
 if [ "${1:-}" = "fuzz" ]; then pkgs+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${pkgs[@]}"; do

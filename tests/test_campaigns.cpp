@@ -324,3 +324,39 @@ TEST_F(Campaign, FromCampaignReproducesRowKExactly) {
   EXPECT_NE(range.err.find("error: --index: key 'index' = 30: must be a run of the campaign, in [0, 29]"), std::string::npos);
   EXPECT_FALSE(fs::exists(s_.work / "x"));
 }
+
+// montecarlo --slurm writes the job array (one task per shard, each into its own directory and
+// log, resuming) and the merge job; without sbatch on PATH it says how to submit them. Bad
+// combinations are refused with one line.
+TEST_F(Campaign, SlurmScriptsAreAJobArrayAndAMergeJob) {
+  const RunResult r = runAmfce(s_, {"montecarlo", "cut", "--runs", "10", "--seed", "4", "--slurm", "--shards", "3",
+                                    "--slurm-arg=--time=0:10:00", "--slurm-arg", "--partition=debug", "--out", "camp"},
+                               "PATH=/nonexistent");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("sbatch is not on PATH, submit them with"), std::string::npos) << r.out;
+  const std::string a = file("camp/campaign.sbatch"), m = file("camp/merge.sbatch");
+  for (const char* want : {"#SBATCH --array=0-2\n", "#SBATCH --time=0:10:00\n", "#SBATCH --partition=debug\n",
+                           "/logs/shard_%a.log\n", " --runs 10 --seed 4 --threads 1 ", " --resume --shard \"$i/3\" --out "})
+    EXPECT_NE(a.find(want), std::string::npos) << want << "\n" << a;
+  for (const char* want : {" merge --force ", "/merged ", "/shard_0 ", "/shard_2\n", "/logs/merge.log\n", "#SBATCH --time=0:10:00\n"})
+    EXPECT_NE(m.find(want), std::string::npos) << want << "\n" << m;
+  EXPECT_TRUE(fs::is_directory(s_.work / "camp" / "logs"));
+  const RunResult st = amfce({"campaign", "status", "camp"});
+  EXPECT_EQ(st.code, 1);
+  EXPECT_NE(st.out.find("3 shards: 0 finished, 0 running, 0 failed, 3 pending; not merged"), std::string::npos) << st.out;
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad{
+      {{"--slurm"}, "error: --shards: key 'shards' is missing"},
+      {{"--slurm", "--shards", "11"}, "error: --shards: key 'shards' = 11: must be a whole number in [1, min(runs, 10000)]"},
+      {{"--slurm", "--shards", "2", "--shard", "0/2"}, "error: --shard: key 'shard' = 0/2: --slurm makes the shards itself"},
+      {{"--shards", "2"}, "error: --shards: key 'shards' is given without --slurm"},
+      {{"--slurm", "--shards", "2", "--slurm-arg", "time=1"}, "error: --slurm-arg: key 'slurm_arg' = \"time=1\": must be one sbatch option"}};
+  for (const auto& [extra, want] : bad) {
+    std::vector<std::string> args{"montecarlo", "cut", "--runs", "10", "--out", "x"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const RunResult b = runAmfce(s_, args, "PATH=/nonexistent");
+    EXPECT_EQ(b.code, 2) << want;
+    ASSERT_EQ(b.err_lines.size(), 1u) << b.err;
+    EXPECT_NE(b.err.find(want), std::string::npos) << b.err;
+    EXPECT_FALSE(fs::exists(s_.work / "x")) << want;
+  }
+}

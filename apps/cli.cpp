@@ -327,6 +327,25 @@ int amfce::cliMain(int argc, char** argv) {
   campaign_status->add_option("dir", status_dir, "the campaign directory (--out of montecarlo --slurm)")->required();
   campaign->require_subcommand(1);
 
+  SetupRequest sw_req;
+  MonteCarloOptions sw_opt;
+  std::vector<std::string> sw_grid;
+  CLI::App* sw = app.add_subcommand("sweep", "a Monte Carlo campaign at every point of a parameter grid, and their table");
+  sw->add_option("scenario", sw_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(sw, sw_req);
+  sw->add_option("--grid", sw_grid, "KEY=V1,V2,...: a parameter key (as --set) and its values (repeatable: the product)");
+  sw->add_option("--runs", sw_opt.runs, "runs per grid point (1..1000000)")->required();
+  CLI::Option* sw_threads = sw->add_option("--threads", sw_opt.threads, "worker threads (default: all cores)");
+  sw->add_option("--seed", sw_opt.seed_text, "campaign seed of every point (default 0): the same draws at each point");
+  sw->add_option("--controller", sw_opt.controller, "controller (amfce list)");
+  sw->add_option("--engine", sw_opt.engine, "physics engine: native (default) | mujoco");
+  CLI::Option* sw_out = sw->add_option("--out", sw_opt.out, "output directory (default results/sweep_SCENARIO_CONTROLLER)");
+  sw->add_flag("--force", sw_opt.force, "fly every point anew into a non-empty output directory");
+  sw->add_flag("--resume", sw_opt.resume, "continue a stopped sweep (points already flown are kept)");
+  sw->add_flag("--quiet", sw_opt.quiet, "no table");
+  sw->add_option("--ranges", sw_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
+  sw->add_option("--range", sw_opt.range_sets, "one sampling range: key=value (repeatable)");
+
   MergeOptions merge_opt;
   CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");
   merge->add_option("out", merge_opt.out, "output directory")->required();
@@ -433,6 +452,11 @@ int amfce::cliMain(int argc, char** argv) {
       return cmdRunFromCampaign(fc_opt);
     }
     if (merge->parsed()) return cmdMerge(merge_opt);
+    if (sw->parsed()) {
+      sw_opt.threads_given = sw_threads->count() > 0;
+      sw_opt.out_given = sw_out->count() > 0;
+      return cmdSweep(sw_req, sw_opt, sw_grid);
+    }
     if (campaign_status->parsed()) return cmdCampaignStatus(status_dir);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;

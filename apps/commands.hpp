@@ -109,6 +109,12 @@ std::string readCampaignDir(const std::string& dir, const std::string& option, b
 /// This machine's host name (campaign.yaml's informational `host`).
 std::string hostName();
 
+/// `amfce sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] --runs N`: a campaign at every grid
+/// point (the cartesian product, last key fastest) into DIR/point_J, then DIR/sweep.csv and
+/// sweep.md: per point its values, success rate with its 95 % Wilson interval, p50/p95 of the
+/// cut's roll/pitch deviation and of the recovery time.
+int cmdSweep(SetupRequest& req, MonteCarloOptions& opt, const std::vector<std::string>& grid);
+
 /// `amfce merge OUT DIR...`: the shards of one campaign into the result one process gives.
 struct MergeOptions {
   std::string out;

@@ -360,3 +360,35 @@ TEST_F(Campaign, SlurmScriptsAreAJobArrayAndAMergeJob) {
     EXPECT_FALSE(fs::exists(s_.work / "x")) << want;
   }
 }
+
+// sweep: a campaign at every grid point (the product of the --grid axes, last fastest), each the
+// campaign `montecarlo --set KEY=V...` gives, and the table with the success rate's 95 % interval.
+TEST_F(Campaign, SweepIsACampaignAtEveryGridPoint) {
+  const RunResult r = amfce({"sweep", "cut", "--grid", "controller.gamma=0.3,0.5", "--grid", "controller.feed_force=5,6",
+                             "--runs", "3", "--seed", "11", "--threads", "2", "--quiet", "--out", "sw"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::string> table = lines(file("sw/sweep.csv"));
+  ASSERT_EQ(table.size(), 5u);
+  EXPECT_EQ(table[0].substr(0, 51), "point,controller.gamma,controller.feed_force,runs,s");
+  EXPECT_EQ(table[2].substr(0, 14), "1,0.3,6,3,3,1,");
+  EXPECT_EQ(table[3].substr(0, 8), "2,0.5,5,");
+  ASSERT_EQ(mc("one", 3, {"--set", "controller.gamma=0.3", "--set", "controller.feed_force=6"}).code, 0);
+  EXPECT_EQ(file("sw/point_1/runs.csv"), file("one/runs.csv"));
+  EXPECT_NE(file("sw/point_1/runs.csv"), file("sw/point_0/runs.csv"));
+  EXPECT_NE(file("sw/sweep.md").find("| 1 | 0.3 | 6 | 3 | 100.0 % (43.9-100.0) |"), std::string::npos) << file("sw/sweep.md");
+  // A second run of the same sweep (--resume) flies nothing and gives the same table.
+  const RunResult again = amfce({"sweep", "cut", "--grid", "controller.gamma=0.3,0.5", "--grid", "controller.feed_force=5,6",
+                                 "--runs", "3", "--seed", "11", "--threads", "2", "--quiet", "--out", "sw", "--resume"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(lines(file("sw/sweep.csv")), table);
+  for (const auto& [grid, want] : std::vector<std::pair<std::string, std::string>>{
+           {"controller.gamma", "error: --grid: key 'grid' = controller.gamma: must be KEY=V1,V2,..."},
+           {"controller.gama=1,2", "controller.gama"},
+           {"controller.gamma=0.3,abc", "controller.gamma"}}) {
+    const RunResult b = amfce({"sweep", "cut", "--grid", grid, "--runs", "2", "--out", "bad", "--quiet"});
+    EXPECT_EQ(b.code, 2) << grid;
+    ASSERT_FALSE(b.err_lines.empty()) << grid;
+    EXPECT_NE(b.err_lines[0].find(want), std::string::npos) << b.err;
+    EXPECT_FALSE(fs::exists(s_.work / "bad")) << grid;
+  }
+}

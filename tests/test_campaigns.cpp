@@ -195,6 +195,16 @@ pid_t spawnAmfce(const Scratch& s, const std::vector<std::string>& args) {
   return pid;
 }
 
+/// Waits (at most 60 s) until `partial` holds at least `n` whole record lines.
+void waitForRecords(const fs::path& partial, long n) {
+  for (int k = 0; k < 60000; ++k) {
+    const std::string t = readAll(partial);
+    if (std::count(t.begin(), t.end(), '\n') >= n) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ADD_FAILURE() << partial << " did not reach " << n << " records";
+}
+
 long recordedRuns(const fs::path& partial) {
   const RunRecords r = parseRunRecords(readAll(partial));
   return static_cast<long>(r.rows.size());
@@ -208,20 +218,22 @@ long recordedRuns(const fs::path& partial) {
 TEST_F(Campaign, KilledWithSigkillAndResumedIsTheUninterruptedCampaign) {
   const long runs = 40;
   ASSERT_EQ(mc("whole", runs).code, 0);
+  // A random instant: once a random number of runs (1..20 of 40) is recorded, whatever the
+  // machine's speed.
   std::mt19937 rng(std::random_device{}());
-  const int delay_ms = std::uniform_int_distribution<int>(300, 1800)(rng);
+  const long target = std::uniform_int_distribution<long>(1, 20)(rng);
   const pid_t pid = spawnAmfce(s_, {"montecarlo", "cut", "--runs", std::to_string(runs), "--seed", "11", "--threads", "2",
                                     "--quiet", "--out", "killed"});
   ASSERT_GT(pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  const fs::path partial = s_.work / ".killed.partial" / "runs.partial";
+  waitForRecords(partial, target);
   ASSERT_EQ(::kill(pid, SIGKILL), 0);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "killed after " << delay_ms << " ms";
-  const fs::path partial = s_.work / ".killed.partial" / "runs.partial";
-  ASSERT_TRUE(fs::exists(partial)) << delay_ms;
+  ASSERT_TRUE(WIFSIGNALED(status)) << "killed after " << target << " runs";
+  ASSERT_TRUE(fs::exists(partial)) << target;
   const long recorded = recordedRuns(partial);
-  EXPECT_LT(recorded, runs) << delay_ms;
+  EXPECT_LT(recorded, runs) << target;
   EXPECT_FALSE(fs::exists(s_.work / "killed" / "runs.csv"));  // nothing published by the killed one
   // Without --resume (and without --force) the unfinished campaign is not thrown away.
   const RunResult again = mc("killed", runs);
@@ -237,7 +249,7 @@ TEST_F(Campaign, KilledWithSigkillAndResumedIsTheUninterruptedCampaign) {
       << r.err;
   EXPECT_NE(r.err.find("1 torn line(s) at the end dropped"), std::string::npos) << r.err;
   for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
-    EXPECT_EQ(file(std::string("killed/") + f), file(std::string("whole/") + f)) << f << ", killed after " << delay_ms;
+    EXPECT_EQ(file(std::string("killed/") + f), file(std::string("whole/") + f)) << f << ", killed after " << target << " recorded runs";
   EXPECT_EQ(withoutWallTime(file("killed/summary.json")), withoutWallTime(file("whole/summary.json")));
   EXPECT_FALSE(fs::exists(s_.work / ".killed.partial"));  // complete: nothing left to resume
   // Resuming a complete campaign flies nothing.
@@ -249,11 +261,11 @@ TEST_F(Campaign, KilledWithSigkillAndResumedIsTheUninterruptedCampaign) {
 // SIGTERM (a job's time limit): the interrupted set is published and --resume completes it; a
 // resume with other parameters is refused with one line naming the difference.
 TEST_F(Campaign, StoppedBySigtermResumesAndAResumeOfAnotherCampaignIsRefused) {
-  const long runs = 30;
+  const long runs = 40;
   ASSERT_EQ(mc("whole", runs, {"--shard", "1/2"}).code, 0);
   const pid_t pid = spawnAmfce(s_, {"montecarlo", "cut", "--runs", std::to_string(runs), "--seed", "11", "--threads", "2",
                                     "--quiet", "--out", "stopped", "--shard", "1/2"});
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  waitForRecords(s_.work / ".stopped.partial" / "runs.partial", 3);  // 3 of its 20 runs
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);

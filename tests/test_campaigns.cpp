@@ -393,6 +393,22 @@ TEST_F(Campaign, SweepIsACampaignAtEveryGridPoint) {
                                  "--runs", "3", "--seed", "11", "--threads", "2", "--quiet", "--out", "sw", "--resume"});
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_EQ(lines(file("sw/sweep.csv")), table);
+  // The figures: a heatmap per metric of the sweep, histograms and outcomes of a point's campaign.
+  auto plot = [&](const std::string& dir) {
+    const std::string cmd = "cd " + quote(s_.work.string()) + " && /usr/bin/python3 " +
+                            quote(std::string(AMFCE_SOURCE_DIR) + "/tools/plot_campaign.py") + " " + quote(dir) +
+                            " < /dev/null > /dev/null 2> " + quote((s_.cap / "stderr").string());
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  ASSERT_EQ(plot("sw"), 0) << readAll(s_.cap / "stderr");
+  ASSERT_EQ(plot("sw/point_1"), 0) << readAll(s_.cap / "stderr");
+  for (const char* png : {"sw/sweep_success_rate.png", "sw/sweep_cut_roll_pitch_dev_p95_deg.png",
+                          "sw/sweep_recovery_time_p95_s.png", "sw/point_1/campaign_metrics.png",
+                          "sw/point_1/campaign_outcomes.png"})
+    EXPECT_EQ(file(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << png;
+  EXPECT_EQ(plot("."), 2);
+  EXPECT_EQ(lines(readAll(s_.cap / "stderr")).size(), 1u) << readAll(s_.cap / "stderr");
   for (const auto& [grid, want] : std::vector<std::pair<std::string, std::string>>{
            {"controller.gamma", "error: --grid: key 'grid' = controller.gamma: must be KEY=V1,V2,..."},
            {"controller.gama=1,2", "controller.gama"},

@@ -18,6 +18,10 @@
 //     --quiet                -> opt.quiet (flag: no progress line, no summary table)
 //     --ranges FILE          -> opt.range_files (repeatable): YAML overriding the sampling ranges
 //     --range KEY=VALUE      -> opt.range_sets (repeatable): one sampling range, e.g. wind_speed_max=0
+//     --shard I/N            -> opt.shard: fly only the runs k with k % N == I (docs/campaigns.md)
+//     --resume               -> opt.resume (flag): fly only the runs the campaign at --out lacks
+//     --slurm, --shards N, --slurm-arg ARG -> opt.slurm, opt.shards (opt.shards_given), opt.slurm_args:
+//                               write and submit a job array and its merge job instead of flying
 //     Exit: 0 done, 130 interrupted by Ctrl-C (finished runs written), 2 bad input (nothing written).
 //
 //   amfce compare [SCENARIO] [--controllers a,b,...] [--seed S] [--out DIR] [--force] [--nominal]

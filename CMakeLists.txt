@@ -199,11 +199,12 @@ if(AMFCE_BUILD_TESTS)
     set_tests_properties(Python.pytest PROPERTIES ENVIRONMENT "${py_env}")
   endif()
   # A campaign through a real one-node Slurm (scripts/slurm_local.sh); skipped where Slurm cannot
-  # start (not root). Serial: it owns the machine's two cores and Slurm's ports while it runs.
+  # start (not root). Serial: it owns the machine's two cores and Slurm's ports while it runs. About
+  # 20 s in a Release build, 3 minutes under the sanitizers on 2 busy cores: the timeout leaves room.
   add_test(NAME Slurm.JobArrayCampaignKilledResumedMerged
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/slurm_campaign_test.sh $<TARGET_FILE:amfce>
                    ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm-campaign-test)
-  set_tests_properties(Slurm.JobArrayCampaignKilledResumedMerged PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+  set_tests_properties(Slurm.JobArrayCampaignKilledResumedMerged PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
   include(GoogleTest)
   if(AMFCE_SANITIZE)
     # The one-hour hover soak takes minutes under the sanitizers: ctest runs 600 s of it there

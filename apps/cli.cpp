@@ -295,6 +295,10 @@ int amfce::cliMain(int argc, char** argv) {
       ->each([&run_opt](const std::string&) { run_opt.log_rate_given = true; });
   run->add_flag("--force", run_opt.force, "overwrite a non-empty output directory");
   run->add_flag("--quiet", run_opt.quiet, "no summary table");
+  FromCampaignOptions fc_opt;
+  CLI::Option* fc_dir = run->add_option("--from-campaign", fc_opt.dir,
+                                        "fly one run of a Monte Carlo campaign (its directory) with its draw; with --index");
+  CLI::Option* fc_index = run->add_option("--index", fc_opt.index, "the run index K of --from-campaign");
 
   SetupRequest mc_req, cmp_req;
   MonteCarloOptions mc_opt;
@@ -312,6 +316,43 @@ int amfce::cliMain(int argc, char** argv) {
   mc->add_flag("--quiet", mc_opt.quiet, "no progress line and no table");
   mc->add_option("--ranges", mc_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   mc->add_option("--range", mc_opt.range_sets, "one sampling range: key=value (repeatable)");
+  mc->add_option("--shard", mc_opt.shard, "I/N: fly only the runs k with k % N == I (0 <= I < N), merged with amfce merge");
+  mc->add_flag("--resume", mc_opt.resume, "continue the campaign at --out: fly only the runs it lacks");
+  mc->add_flag("--slurm", mc_opt.slurm, "write a Slurm job array (one task per shard) and a merge job into --out, submit them");
+  CLI::Option* mc_shards = mc->add_option("--shards", mc_opt.shards, "number of shards (array tasks) of --slurm");
+  mc->add_option("--slurm-arg", mc_opt.slurm_args, "an sbatch option for both jobs, e.g. --slurm-arg=--time=1:00:00 (repeatable)");
+
+  std::string status_dir;
+  CLI::App* campaign = app.add_subcommand("campaign", "a campaign's state");
+  CLI::App* campaign_status = campaign->add_subcommand("status", "finished, running, failed shards of a --slurm campaign");
+  campaign_status->add_option("dir", status_dir, "the campaign directory (--out of montecarlo --slurm)")->required();
+  campaign->require_subcommand(1);
+
+  SetupRequest sw_req;
+  MonteCarloOptions sw_opt;
+  std::vector<std::string> sw_grid;
+  CLI::App* sw = app.add_subcommand("sweep", "a Monte Carlo campaign at every point of a parameter grid, and their table");
+  sw->add_option("scenario", sw_req.scenario, "built-in scenario or YAML file (default cut)");
+  addSetupOptions(sw, sw_req);
+  sw->add_option("--grid", sw_grid, "KEY=V1,V2,...: a parameter key (as --set) and its values (repeatable: the product)");
+  sw->add_option("--runs", sw_opt.runs, "runs per grid point (1..1000000)")->required();
+  CLI::Option* sw_threads = sw->add_option("--threads", sw_opt.threads, "worker threads (default: all cores)");
+  sw->add_option("--seed", sw_opt.seed_text, "campaign seed of every point (default 0): the same draws at each point");
+  sw->add_option("--controller", sw_opt.controller, "controller (amfce list)");
+  sw->add_option("--engine", sw_opt.engine, "physics engine: native (default) | mujoco");
+  CLI::Option* sw_out = sw->add_option("--out", sw_opt.out, "output directory (default results/sweep_SCENARIO_CONTROLLER)");
+  sw->add_flag("--force", sw_opt.force, "fly every point anew into a non-empty output directory");
+  sw->add_flag("--resume", sw_opt.resume, "continue a stopped sweep (points already flown are kept)");
+  sw->add_flag("--quiet", sw_opt.quiet, "no table");
+  sw->add_option("--ranges", sw_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
+  sw->add_option("--range", sw_opt.range_sets, "one sampling range: key=value (repeatable)");
+
+  MergeOptions merge_opt;
+  CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");
+  merge->add_option("out", merge_opt.out, "output directory")->required();
+  merge->add_option("dirs", merge_opt.dirs, "the shards' directories")->required();
+  merge->add_flag("--force", merge_opt.force, "overwrite a non-empty output directory");
+  merge->add_flag("--quiet", merge_opt.quiet, "no summary line");
 
   CLI::App* cmp = app.add_subcommand("compare", "every controller on identical disturbances");
   cmp->add_option("scenario", cmp_req.scenario, "built-in scenario or YAML file (default cut)");
@@ -401,6 +442,32 @@ int amfce::cliMain(int argc, char** argv) {
       return 0;
     }
     if (mjcf->parsed()) return cmdExportMjcf(mjcf_req);
+    if (run->parsed() && (fc_dir->count() > 0 || fc_index->count() > 0)) {
+      if (fc_dir->count() == 0)
+        return printErrors({"error: --index: key 'index' needs --from-campaign DIR (the campaign whose run K to fly)"});
+      fc_opt.index_given = fc_index->count() > 0;
+      fc_opt.out = run_opt.out;
+      fc_opt.out_given = out_opt->count() > 0;
+      fc_opt.force = run_opt.force;
+      fc_opt.quiet = run_opt.quiet;
+      if (!run_req.scenario.empty()) fc_opt.conflicting.push_back("scenario");
+      if (run_req.preset_given) fc_opt.conflicting.push_back("preset");
+      if (!run_req.config_files.empty()) fc_opt.conflicting.push_back("config");
+      if (!run_req.sets.empty()) fc_opt.conflicting.push_back("set");
+      if (!run_req.sensing.empty()) fc_opt.conflicting.push_back("sensing");
+      if (run_opt.controller_given) fc_opt.conflicting.push_back("controller");
+      if (run_opt.engine_given) fc_opt.conflicting.push_back("engine");
+      if (run_opt.seed_given) fc_opt.conflicting.push_back("seed");
+      if (run_opt.log_rate_given) fc_opt.conflicting.push_back("log_rate");
+      return cmdRunFromCampaign(fc_opt);
+    }
+    if (merge->parsed()) return cmdMerge(merge_opt);
+    if (sw->parsed()) {
+      sw_opt.threads_given = sw_threads->count() > 0;
+      sw_opt.out_given = sw_out->count() > 0;
+      return cmdSweep(sw_req, sw_opt, sw_grid);
+    }
+    if (campaign_status->parsed()) return cmdCampaignStatus(status_dir);
     if (run->parsed()) {
       run_opt.out_given = out_opt->count() > 0;
       return cmdRun(run_req, run_opt);
@@ -408,6 +475,7 @@ int amfce::cliMain(int argc, char** argv) {
     if (mc->parsed()) {
       mc_opt.threads_given = mc_threads->count() > 0;
       mc_opt.out_given = mc_out->count() > 0;
+      mc_opt.shards_given = mc_shards->count() > 0;
       return cmdMonteCarlo(mc_req, mc_opt);
     }
     if (cmp->parsed()) {

@@ -18,6 +18,10 @@
 //     --quiet                -> opt.quiet (flag: no progress line, no summary table)
 //     --ranges FILE          -> opt.range_files (repeatable): YAML overriding the sampling ranges
 //     --range KEY=VALUE      -> opt.range_sets (repeatable): one sampling range, e.g. wind_speed_max=0
+//     --shard I/N            -> opt.shard: fly only the runs k with k % N == I (docs/campaigns.md)
+//     --resume               -> opt.resume (flag): fly only the runs the campaign at --out lacks
+//     --slurm, --shards N, --slurm-arg ARG -> opt.slurm, opt.shards (opt.shards_given), opt.slurm_args:
+//                               write and submit a job array and its merge job instead of flying
 //     Exit: 0 done, 130 interrupted by Ctrl-C (finished runs written), 2 bad input (nothing written).
 //
 //   amfce compare [SCENARIO] [--controllers a,b,...] [--seed S] [--out DIR] [--force] [--nominal]
@@ -64,6 +68,7 @@
 #include <string>
 #include <vector>
 
+#include "amfce/io/campaign_io.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/montecarlo.hpp"
@@ -83,11 +88,68 @@ struct MonteCarloOptions {
   bool quiet = false;
   std::vector<std::string> range_files;
   std::vector<std::string> range_sets;
+  std::string shard;    // --shard I/N: run only the indices k with k % N == I
+  bool resume = false;  // --resume: fly only the runs the campaign at --out lacks
+  bool slurm = false;   // --slurm: write (and submit) a Slurm job array instead of flying
+  long long shards = 0;  // --shards N of --slurm
+  bool shards_given = false;
+  std::vector<std::string> slurm_args;  // --slurm-arg ARG: #SBATCH lines of both jobs
 };
+
+/// `amfce montecarlo --slurm --shards N`: writes campaign.sbatch (a job array, one task per shard
+/// into DIR/shard_I, its log DIR/logs/shard_I.log) and merge.sbatch (into DIR/merged), and
+/// submits them with sbatch when it is on PATH (the merge afterok the array); prints the job ids.
+/// `s` is the resolved setup, `ranges` the resolved ranges (checked by the caller).
+int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s);
 
 /// `amfce montecarlo`: writes runs.csv (one row per run, run-index order), summary.json,
 /// config.yaml (the nominal configuration) and ranges.yaml; prints a summary table.
 int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt);
+
+/// A campaign directory as read back: campaign.yaml, config.yaml, ranges.yaml and runs.records.
+struct CampaignDir {
+  std::string dir;
+  CampaignInfo info;
+  std::string config_text, ranges_text;
+  std::vector<RunRow> rows;  // in file order
+};
+/// Reads `dir` (what `option` gave); empty on success, else the one-line error naming the file
+/// and what is wrong. `need_records`: runs.records must be there and read back whole.
+std::string readCampaignDir(const std::string& dir, const std::string& option, bool need_records, CampaignDir& out);
+/// This machine's host name (campaign.yaml's informational `host`).
+std::string hostName();
+
+/// `amfce sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] --runs N`: a campaign at every grid
+/// point (the cartesian product, last key fastest) into DIR/point_J, then DIR/sweep.csv and
+/// sweep.md: per point its values, success rate with its 95 % Wilson interval, p50/p95 of the
+/// cut's roll/pitch deviation and of the recovery time.
+int cmdSweep(SetupRequest& req, MonteCarloOptions& opt, const std::vector<std::string>& grid);
+
+/// `amfce merge OUT DIR...`: the shards of one campaign into the result one process gives.
+struct MergeOptions {
+  std::string out;
+  std::vector<std::string> dirs;
+  bool force = false;
+  bool quiet = false;
+};
+int cmdMerge(MergeOptions& opt);
+
+/// `amfce campaign status DIR`: the shards under DIR (or DIR itself), finished, running, failed.
+int cmdCampaignStatus(const std::string& dir);
+
+/// `amfce run --from-campaign DIR --index K`: flies run K of the campaign with its draw and
+/// writes the full log; row.csv holds the run's runs.csv line, checked against DIR's.
+struct FromCampaignOptions {
+  std::string dir;
+  long long index = -1;
+  bool index_given = false;
+  std::string out;
+  bool out_given = false;
+  bool force = false;
+  bool quiet = false;
+  std::vector<std::string> conflicting;  // options given that the campaign fixes
+};
+int cmdRunFromCampaign(FromCampaignOptions& opt);
 
 struct CompareOptions {
   std::vector<std::string> controllers;

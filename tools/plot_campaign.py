@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""Plot a campaign: a Monte Carlo directory (runs.csv, summary.json) or a comparison
-(compare.csv) as PNG figures.
+"""Plot a campaign: a Monte Carlo directory (runs.csv, summary.json; montecarlo or merge), a
+sweep (sweep.csv) or a comparison (compare.csv) as PNG figures.
 
     /usr/bin/python3 tools/plot_campaign.py DIR [--out DIR2]
 
@@ -12,6 +12,11 @@ Monte Carlo (runs.csv):
                             or crashed, by reason
   campaign_sensitivity.png  the cut's roll/pitch deviation against six sampled quantities
                             (failures marked)
+Sweep (sweep.csv of amfce sweep):
+  sweep_METRIC.png          per metric (success rate with its 95 % interval, p50 and p95 of the
+                            cut's roll/pitch deviation and of the recovery time): a heatmap over
+                            the first two grid keys (a panel per value of any further key), or a
+                            line with error bars for a one-key grid
 Comparison (compare.csv):
   compare_metrics.png       each controller's free-flight and cutting errors, saturation and the
                             cut's attitude deviation side by side
@@ -22,7 +27,9 @@ count says how many are in it. Needs only numpy and matplotlib (Debian's /usr/bi
 
 import argparse
 import csv
+import collections
 import json
+import math
 import os
 import sys
 
@@ -48,6 +55,14 @@ HISTOGRAMS = [
     ("contact_delay_s", "contact detected after the truth (ms)", 1000.0, 50.0, False),
     ("release_delay_s", "release detected after the truth (ms)", 1000.0, 100.0, True),
 ]
+SWEEP_METRICS = [  # sweep.csv column, label, (low, high) interval columns
+    ("success_rate", "success rate", ("success_ci95_low", "success_ci95_high")),
+    ("cut_roll_pitch_dev_p50_deg", "cut roll/pitch deviation p50 (deg)", None),
+    ("cut_roll_pitch_dev_p95_deg", "cut roll/pitch deviation p95 (deg)", None),
+    ("recovery_time_p50_s", "recovery time p50 (s)", None),
+    ("recovery_time_p95_s", "recovery time p95 (s)", None),
+]
+
 SENSITIVITY = [
     ("gust_speed", "gust speed (m/s)"),
     ("wind_speed", "steady wind (m/s)"),
@@ -80,6 +95,12 @@ def read_rows(path):
     if not rows:
         die("%s holds no rows" % path)
     return rows
+
+
+def fnum(text):
+    """A float, nan for what is not one."""
+    x = number(text)
+    return math.nan if x is None else x
 
 
 def column(rows, name, scale=1.0, only=None):
@@ -202,6 +223,69 @@ def fig_compare(rows, title, out):
     plt.close(fig)
 
 
+def plot_sweep(rows, out, title):
+    if not rows:
+        die("sweep.csv has no points")
+    keys = list(rows[0].keys())
+    axes_keys = keys[1:keys.index("runs")]
+    if not axes_keys:
+        die("sweep.csv names no grid key")
+    written = []
+    for col, label, ci in SWEEP_METRICS:
+        name = "sweep_%s.png" % col
+        if len(axes_keys) == 1:
+            k = axes_keys[0]
+            xs = [r[k] for r in rows]
+            ys = [fnum(r[col]) for r in rows]
+            fig, ax = plt.subplots(figsize=(7, 4.5))
+            if ci:
+                lo = [y - fnum(r[ci[0]]) for y, r in zip(ys, rows)]
+                hi = [fnum(r[ci[1]]) - y for y, r in zip(ys, rows)]
+                ax.errorbar(range(len(xs)), ys, yerr=[lo, hi], fmt="o-", capsize=4)
+            else:
+                ax.plot(range(len(xs)), ys, "o-")
+            ax.set_xticks(range(len(xs)))
+            ax.set_xticklabels(xs)
+            ax.set_xlabel(k)
+            ax.set_ylabel(label)
+        else:
+            kx, ky = axes_keys[0], axes_keys[1]
+            rest = axes_keys[2:]
+            groups = collections.OrderedDict()
+            for r in rows:
+                groups.setdefault(tuple(r[k] for k in rest), []).append(r)
+            fig, axs = plt.subplots(1, len(groups), figsize=(5.5 * len(groups) + 1, 4.8), squeeze=False)
+            for ax, (g, grows) in zip(axs[0], groups.items()):
+                xv = list(collections.OrderedDict.fromkeys(r[kx] for r in grows))
+                yv = list(collections.OrderedDict.fromkeys(r[ky] for r in grows))
+                z = np.full((len(xv), len(yv)), np.nan)
+                for r in grows:
+                    z[xv.index(r[kx]), yv.index(r[ky])] = fnum(r[col])
+                im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+                for i in range(len(xv)):
+                    for j in range(len(yv)):
+                        r = next(r for r in grows if r[kx] == xv[i] and r[ky] == yv[j])
+                        t = "%.3g" % z[i, j] if math.isfinite(z[i, j]) else "-"
+                        if ci and math.isfinite(z[i, j]):
+                            t += "\n[%.2f, %.2f]" % (fnum(r[ci[0]]), fnum(r[ci[1]]))
+                        ax.text(j, i, t, ha="center", va="center", fontsize=7, color="w")
+                ax.set_xticks(range(len(yv)))
+                ax.set_xticklabels(yv)
+                ax.set_yticks(range(len(xv)))
+                ax.set_yticklabels(xv)
+                ax.set_xlabel(ky)
+                ax.set_ylabel(kx)
+                if rest:
+                    ax.set_title(", ".join("%s = %s" % kv for kv in zip(rest, g)), fontsize=9)
+                fig.colorbar(im, ax=ax, label=label)
+        fig.suptitle("%s: %s" % (title, label))
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, name), dpi=110)
+        plt.close(fig)
+        written.append(name)
+    return written
+
+
 def main(argv):
     ap = argparse.ArgumentParser(description="Plot an amfce Monte Carlo or compare directory.")
     ap.add_argument("dir")
@@ -213,8 +297,14 @@ def main(argv):
     if not os.path.isdir(out):
         die("--out = %s: not a directory" % out)
     runs, cmp_csv = os.path.join(a.dir, "runs.csv"), os.path.join(a.dir, "compare.csv")
+    sweep = os.path.join(a.dir, "sweep.csv")
     written = []
-    if os.path.isfile(runs):
+    if os.path.isfile(sweep):
+        rows = read_rows(sweep)
+        if any(c not in rows[0] for c in ("point", "runs", "success_rate")):
+            die("%s: not an amfce sweep.csv (columns point, runs, success_rate)" % sweep)
+        written = plot_sweep(rows, out, "sweep of %d points" % len(rows))
+    elif os.path.isfile(runs):
         rows = read_rows(runs)
         title = "Monte Carlo, %d runs" % len(rows)
         summary = os.path.join(a.dir, "summary.json")
@@ -232,8 +322,8 @@ def main(argv):
         fig_compare(rows, "compare, %d controllers" % len(rows), os.path.join(out, "compare_metrics.png"))
         written.append("compare_metrics.png")
     else:
-        die("DIR = %s: holds neither runs.csv (amfce montecarlo) nor compare.csv (amfce compare); "
-            "for one run's log.csv use tools/plot_results.py" % a.dir)
+        die("DIR = %s: holds neither runs.csv (amfce montecarlo), sweep.csv (amfce sweep) nor compare.csv "
+            "(amfce compare); for one run's log.csv use tools/plot_results.py" % a.dir)
     print("%s: wrote %s in %s" % (PROG, ", ".join(written), out))
     return 0
 

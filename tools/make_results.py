@@ -257,29 +257,24 @@ def main():
     L.append("```")
     L.append(printed.strip())
     L.append("```\n")
-    L.append("## Both engines\n")
-    L.append("Seed 0, default preset, ndo_nftsm; `amfce run SCENARIO --engine native|mujoco` (docs/engines.md).\n")
-    L.append("| scenario | engine | status " + head)
-    L.append("|---|---|---" + "|---" * 6 + "|")
-    for (sc, eng), m in engines.items():
-        L.append("| %s | %s | %s |" % (sc, eng, " | ".join(single_row(m))))
-    L.append("")
-    L.append("## Kerf models\n")
-    L.append("`amfce run cut_ideal --set contact.kerf_model=universal_joint|physical --engine native|mujoco`, with the")
-    L.append("saw payload (the scenario's) and the nominal vehicle (docs/engines.md, docs/model.md).\n")
-    L.append("| kerf model | engine | vehicle | status " + head)
-    L.append("|---|---|---|---" + "|---" * 6 + "|")
-    for (kerf, eng, vehicle), m in kerfs.items():
-        L.append("| %s | %s | %s | %s |" % (kerf, eng, vehicle, " | ".join(single_row(m))))
-    L.append("")
-    L.append("## Baselines\n")
-    L.append("The idealised missions flown by every controller (`amfce run SCENARIO --controller NAME`, seed 0;")
-    L.append("docs/baselines.md).\n")
-    L.append("| scenario | controller | status " + head)
-    L.append("|---|---|---" + "|---" * 6 + "|")
-    for (sc, ctl), m in baselines.items():
-        L.append("| %s | %s | %s |" % (sc, ctl, " | ".join(single_row(m))))
-    L.append("")
+    def single_table(title, intro, key_names, items):
+        """A section of single runs: one row per (key..., metrics.json)."""
+        L.append("## %s\n" % title)
+        L.extend(intro)
+        L.append("")
+        L.append("| " + " | ".join(key_names) + " | status " + head)
+        L.append("|" + "---|" * (len(key_names) + 1) + "---|" * 6)
+        for keys, m in items:
+            L.append("| %s | %s |" % (" | ".join(keys), " | ".join(single_row(m))))
+        L.append("")
+
+    single_table("Both engines", ["Seed 0, default preset, ndo_nftsm; `amfce run SCENARIO --engine native|mujoco` "
+                                  "(docs/engines.md)."], ["scenario", "engine"], engines.items())
+    single_table("Kerf models", ["`amfce run cut_ideal --set contact.kerf_model=universal_joint|physical --engine "
+                                 "native|mujoco`, with the", "saw payload (the scenario's) and the nominal vehicle "
+                                 "(docs/engines.md, docs/model.md)."], ["kerf model", "engine", "vehicle"], kerfs.items())
+    single_table("Baselines", ["The idealised missions flown by every controller (`amfce run SCENARIO --controller "
+                               "NAME`, seed 0;", "docs/baselines.md)."], ["scenario", "controller"], baselines.items())
     L.append("## Fault survival\n")
     L.append("Each fault of the catalogue at a few severities (docs/reliability.md); per controller: ok (survived,")
     L.append("the branch off) or the outcome, then the worst attitude error (deg) / position error (m) from the")

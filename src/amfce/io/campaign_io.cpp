@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <cerrno>
 
 #include <charconv>
@@ -51,37 +52,41 @@ std::string percentilesJson(const Percentiles& p) {
          ", \"p95\": " + jsonNumber(p.p95) + ", \"max\": " + jsonNumber(p.max) + "}";
 }
 
+// The plain numbers of a runs.csv row, in its column order, for the writer and the reader alike
+// (templates over const and mutable rows): the sampled quantities after the index; a phase's four
+// errors; the cut's and the run's figures between cut_through and control_steps.
+template <class Sample>
+auto sampleFields(Sample& a) {
+  return std::array{&a.mass_scale,          &a.inertia_scale[0], &a.inertia_scale[1], &a.inertia_scale[2],
+                    &a.com_shift[0],        &a.com_shift[1],     &a.com_shift[2],     &a.branch_diameter,
+                    &a.branch_lateral,      &a.branch_along,     &a.wood_constant_scale, &a.cutting_power_scale,
+                    &a.wind_speed,          &a.wind_direction,   &a.gust_speed,       &a.gust_start,
+                    &a.gust_duration,       &a.position_noise,   &a.attitude_noise,   &a.rate_noise};
+}
+template <class Phase>
+auto phaseFields(Phase& p) {
+  return std::array{&p.pos_rms_m, &p.pos_max_m, &p.att_rms_deg, &p.att_max_deg};
+}
+template <class Metrics>
+auto cutFields(Metrics& m) {
+  return std::array{&m.cut.t_contact_s,         &m.cut.t_release_s,       &m.cut.duration_s,
+                    &m.cut.max_roll_pitch_dev_deg, &m.cut.max_yaw_dev_deg, &m.cut.max_pos_dev_m,
+                    &m.cut.max_rotor_speed_ratio, &m.recovery_time_s,    &m.recovery_band_m,
+                    &m.saturation_fraction,     &m.effort_rms,            &m.max_rotor_speed};
+}
+
 void appendRunsCsvRow(std::string& s, const RunRow& r) {
   auto put = [&s](double x) {
     appendNumber(s, x);
     s += ',';
   };
   auto phase = [&put](const PhaseMetrics& p) {
-    put(p.pos_rms_m);
-    put(p.pos_max_m);
-    put(p.att_rms_deg);
-    put(p.att_max_deg);
+    for (const double* x : phaseFields(p)) put(*x);
   };
-  const RunSample& a = r.sample;
   const RunMetrics& m = r.metrics;
   s += std::to_string(r.index);
   s += ',';
-  put(a.mass_scale);
-  for (int k = 0; k < 3; ++k) put(a.inertia_scale[k]);
-  for (int k = 0; k < 3; ++k) put(a.com_shift[k]);
-  put(a.branch_diameter);
-  put(a.branch_lateral);
-  put(a.branch_along);
-  put(a.wood_constant_scale);
-  put(a.cutting_power_scale);
-  put(a.wind_speed);
-  put(a.wind_direction);
-  put(a.gust_speed);
-  put(a.gust_start);
-  put(a.gust_duration);
-  put(a.position_noise);
-  put(a.attitude_noise);
-  put(a.rate_noise);
+  for (const double* x : sampleFields(r.sample)) put(*x);
   s += runStatusName(m.status);
   s += r.success ? ",1," : ",0,";
   put(m.sim_time_s);
@@ -90,18 +95,7 @@ void appendRunsCsvRow(std::string& s, const RunRow& r) {
   phase(m.recovery);
   phase(m.overall);
   s += m.cut.completed ? "1," : "0,";
-  put(m.cut.t_contact_s);
-  put(m.cut.t_release_s);
-  put(m.cut.duration_s);
-  put(m.cut.max_roll_pitch_dev_deg);
-  put(m.cut.max_yaw_dev_deg);
-  put(m.cut.max_pos_dev_m);
-  put(m.cut.max_rotor_speed_ratio);
-  put(m.recovery_time_s);
-  put(m.recovery_band_m);
-  put(m.saturation_fraction);
-  put(m.effort_rms);
-  put(m.max_rotor_speed);
+  for (const double* x : cutFields(m)) put(*x);
   s += std::to_string(m.control_steps);
   s += ',';
   // Delays: empty when the event did not happen.
@@ -319,27 +313,9 @@ std::string parseRunRecord(const std::string& line, RunRow& row) {
   bool ok = toInt(f[k++], r.index);
   auto num = [&](double& x) { ok = ok && toDouble(f[k++], x); };
   auto phase = [&](PhaseMetrics& p) {
-    num(p.pos_rms_m);
-    num(p.pos_max_m);
-    num(p.att_rms_deg);
-    num(p.att_max_deg);
+    for (double* x : phaseFields(p)) num(*x);
   };
-  num(a.mass_scale);
-  for (int i = 0; i < 3; ++i) num(a.inertia_scale[i]);
-  for (int i = 0; i < 3; ++i) num(a.com_shift[i]);
-  num(a.branch_diameter);
-  num(a.branch_lateral);
-  num(a.branch_along);
-  num(a.wood_constant_scale);
-  num(a.cutting_power_scale);
-  num(a.wind_speed);
-  num(a.wind_direction);
-  num(a.gust_speed);
-  num(a.gust_start);
-  num(a.gust_duration);
-  num(a.position_noise);
-  num(a.attitude_noise);
-  num(a.rate_noise);
+  for (double* x : sampleFields(a)) num(*x);
   const std::string& st = f[k++];
   bool known = false;
   for (RunStatus s : {RunStatus::Completed, RunStatus::Crashed, RunStatus::Diverged, RunStatus::Failed})
@@ -353,18 +329,7 @@ std::string parseRunRecord(const std::string& line, RunRow& row) {
   phase(m.overall);
   ok = ok && (f[k] == "0" || f[k] == "1");
   m.cut.completed = f[k++] == "1";
-  num(m.cut.t_contact_s);
-  num(m.cut.t_release_s);
-  num(m.cut.duration_s);
-  num(m.cut.max_roll_pitch_dev_deg);
-  num(m.cut.max_yaw_dev_deg);
-  num(m.cut.max_pos_dev_m);
-  num(m.cut.max_rotor_speed_ratio);
-  num(m.recovery_time_s);
-  num(m.recovery_band_m);
-  num(m.saturation_fraction);
-  num(m.effort_rms);
-  num(m.max_rotor_speed);
+  for (double* x : cutFields(m)) num(*x);
   ok = ok && toInt(f[k++], m.control_steps);
   if (f[k].empty()) ++k; else num(m.detection.contact_delay_s);
   if (f[k].empty()) ++k; else num(m.detection.release_delay_s);

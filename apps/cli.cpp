@@ -338,7 +338,7 @@ int amfce::cliMain(int argc, char** argv) {
   sw->add_option("--runs", sw_opt.runs, "runs per grid point (1..1000000)")->required();
   CLI::Option* sw_threads = sw->add_option("--threads", sw_opt.threads, "worker threads (default: all cores)");
   sw->add_option("--seed", sw_opt.seed_text, "campaign seed of every point (default 0): the same draws at each point");
-  sw->add_option("--controller", sw_opt.controller, "controller (amfce list)");
+  sw->add_option("--controller,--controllers", sw_opt.controller, "controller (amfce list); one per sweep");
   sw->add_option("--engine", sw_opt.engine, "physics engine: native (default) | mujoco");
   CLI::Option* sw_out = sw->add_option("--out", sw_opt.out, "output directory (default results/sweep_SCENARIO_CONTROLLER)");
   sw->add_flag("--force", sw_opt.force, "fly every point anew into a non-empty output directory");

@@ -62,25 +62,17 @@ def log_rows(path):
     return {name: [float(r[i]) for r in rows[1:]] for i, name in enumerate(head)}
 
 
-def at(col, t, times):
-    """Linear interpolation of a column at t, as the log's rows give it."""
+def at(col, t, times, angle=False):
+    """A column at t, linear between the log's rows (an angle along the shorter way, as the page
+    interpolates it)."""
     if t <= times[0]:
         return col[0]
     for i in range(1, len(times)):
         if times[i] >= t:
             a = (t - times[i - 1]) / (times[i] - times[i - 1])
-            return col[i - 1] + a * (col[i] - col[i - 1])
-    return col[-1]
-
-
-def at_angle(col, t, times):
-    """An angle at t, interpolated along the shorter way (as the page does)."""
-    if t <= times[0]:
-        return col[0]
-    for i in range(1, len(times)):
-        if times[i] >= t:
-            a = (t - times[i - 1]) / (times[i] - times[i - 1])
-            d = math.atan2(math.sin(col[i] - col[i - 1]), math.cos(col[i] - col[i - 1]))
+            d = col[i] - col[i - 1]
+            if angle:
+                d = math.atan2(math.sin(d), math.cos(d))
             return col[i - 1] + a * d
     return col[-1]
 
@@ -132,7 +124,7 @@ def check_page(browser, page, logs, fragment, tmp, expect_plots):
         err = max(abs(a - b) for a, b in zip(s["p_W"], want))
         if err > 2e-5:
             fail("%s: at t = %.3f s the vehicle is drawn at %s, the log says %s (%.2e m off)" % (page, t, s["p_W"], want, err))
-        angles = [at_angle(log[c], t, log["t"]) for c in ("phi", "theta", "psi")]
+        angles = [at(log[c], t, log["t"], angle=True) for c in ("phi", "theta", "psi")]
         R = r_wb(*angles)
         r_err = max(abs(R[i][j] - s["R_WB"][i][j]) for i in range(3) for j in range(3))
         if r_err > 1e-5:

@@ -324,8 +324,8 @@ int amfce::cliMain(int argc, char** argv) {
 
   std::string status_dir;
   CLI::App* campaign = app.add_subcommand("campaign", "a campaign's state");
-  CLI::App* campaign_status = campaign->add_subcommand("status", "finished, running, failed shards of a --slurm campaign");
-  campaign_status->add_option("dir", status_dir, "the campaign directory (--out of montecarlo --slurm)")->required();
+  CLI::App* campaign_status = campaign->add_subcommand("status", "finished, running, failed shards of a --slurm campaign or sweep");
+  campaign_status->add_option("dir", status_dir, "the campaign directory (--out of montecarlo --slurm or sweep --slurm)")->required();
   campaign->require_subcommand(1);
 
   SetupRequest sw_req;
@@ -346,11 +346,15 @@ int amfce::cliMain(int argc, char** argv) {
   sw->add_flag("--quiet", sw_opt.quiet, "no table");
   sw->add_option("--ranges", sw_opt.range_files, "YAML file overriding the sampling ranges (repeatable)");
   sw->add_option("--range", sw_opt.range_sets, "one sampling range: key=value (repeatable)");
+  sw->add_option("--shard", sw_opt.shard, "I/N: fly only the runs k with k % N == I of every point, merged with amfce merge");
+  sw->add_flag("--slurm", sw_opt.slurm, "write a Slurm job array (one task per shard of the sweep) and a merge job into --out, submit them");
+  CLI::Option* sw_shards = sw->add_option("--shards", sw_opt.shards, "number of shards (array tasks) of --slurm");
+  sw->add_option("--slurm-arg", sw_opt.slurm_args, "an sbatch option for both jobs, e.g. --slurm-arg=--time=1:00:00 (repeatable)");
 
   MergeOptions merge_opt;
   CLI::App* merge = app.add_subcommand("merge", "combine the shards of a campaign into the result one process gives");
   merge->add_option("out", merge_opt.out, "output directory")->required();
-  merge->add_option("dirs", merge_opt.dirs, "the shards' directories")->required();
+  merge->add_option("dirs", merge_opt.dirs, "the shards' directories (of one campaign, or of one sweep)")->required();
   merge->add_flag("--force", merge_opt.force, "overwrite a non-empty output directory");
   merge->add_flag("--quiet", merge_opt.quiet, "no summary line");
 
@@ -465,6 +469,7 @@ int amfce::cliMain(int argc, char** argv) {
     if (sw->parsed()) {
       sw_opt.threads_given = sw_threads->count() > 0;
       sw_opt.out_given = sw_out->count() > 0;
+      sw_opt.shards_given = sw_shards->count() > 0;
       return cmdSweep(sw_req, sw_opt, sw_grid);
     }
     if (campaign_status->parsed()) return cmdCampaignStatus(status_dir);

@@ -1,7 +1,12 @@
 // Campaigns beyond one process: `amfce merge` of shards, `amfce run --from-campaign` of one run.
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <string_view>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -79,13 +84,117 @@ std::string readCampaignDir(const std::string& dir, const std::string& option, b
   return "";
 }
 
-int cmdMerge(MergeOptions& opt) {
+namespace {
+
+/// A file written in blocks of about 1 MiB and synced on close (the merge's streamed runs.csv and
+/// runs.records: their memory does not grow with the runs).
+class BlockWriter {
+ public:
+  ~BlockWriter() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  std::string open(const std::string& path) {
+    path_ = path;
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) return "cannot create " + path + ": " + std::strerror(errno);
+    buf_.reserve(kBlock + 8192);
+    return "";
+  }
+  void put(const std::string& text) {
+    buf_ += text;
+    if (buf_.size() >= kBlock) flush();
+  }
+  std::string close() {
+    flush();
+    if (fd_ >= 0 && error_ == 0 && ::fsync(fd_) != 0) error_ = errno;
+    if (fd_ >= 0 && ::close(fd_) != 0 && error_ == 0) error_ = errno;
+    fd_ = -1;
+    return error_ != 0 ? "cannot write " + path_ + ": " + std::strerror(error_) : "";
+  }
+
+ private:
+  static constexpr std::size_t kBlock = std::size_t{1} << 20;
+  void flush() {
+    const char* p = buf_.data();
+    std::size_t n = buf_.size();
+    while (error_ == 0 && n > 0) {
+      const ssize_t w = ::write(fd_, p, n);
+      if (w < 0 && errno == EINTR) continue;
+      if (w < 0) {
+        error_ = errno;
+        break;
+      }
+      p += w;
+      n -= static_cast<std::size_t>(w);
+    }
+    buf_.clear();
+  }
+  int fd_ = -1, error_ = 0;
+  std::string path_, buf_;
+};
+
+/// One shard's runs.records read one line at a time. At most kKeptOpen readers keep their file
+/// open (a merge of thousands of shards stays within the descriptor limit); the others open it,
+/// seek to where they were, read a line and close it again.
+class RecordReader {
+ public:
+  static constexpr std::size_t kKeptOpen = 256;
+  RecordReader(std::string path, bool keep_open) : path_(std::move(path)), keep_open_(keep_open) {}
+  /// The next line (without its line break) into `line`; false at the end or on a read error.
+  bool next(std::string& line) {
+    if (!f_.is_open()) {
+      f_.open(path_, std::ios::binary);
+      if (!f_) return false;
+      if (pos_ > 0) f_.seekg(pos_);
+    }
+    const bool ok = static_cast<bool>(std::getline(f_, line));
+    if (ok) ++line_no_;
+    if (ok && f_.eof()) torn_ = true;  // a last line without its line break
+    if (!keep_open_) {
+      pos_ = ok && !f_.eof() ? static_cast<std::streamoff>(f_.tellg()) : pos_;
+      f_.close();
+    }
+    return ok && !torn_;
+  }
+  long line() const { return line_no_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  bool keep_open_;
+  std::ifstream f_;
+  std::streamoff pos_ = 0;
+  long line_no_ = 0;
+  bool torn_ = false;
+};
+
+/// A record line's run index, checking its checksum and form only (the merge's first pass; the
+/// second reads the whole record): false when it is not a record.
+bool recordIndex(const std::string& line, long& index) {
+  if (line.size() < 18 || line[16] != ' ') return false;
+  const std::string_view rest(line.data() + 17, line.size() - 17);
+  if (digest64(std::string(rest)) != line.substr(0, 16)) return false;
+  std::size_t at = 0;
+  for (int k = 0; k < 8; ++k) {
+    at = rest.find(' ', at);
+    if (at == std::string_view::npos) return false;
+    ++at;
+  }
+  const char* b = rest.data() + at;
+  const char* e = rest.data() + rest.size();
+  const auto r = std::from_chars(b, e, index);
+  return r.ec == std::errc() && r.ptr != b && r.ptr < e && *r.ptr == ',';
+}
+
+}  // namespace
+
+std::string planMerge(const std::vector<std::string>& dirs, MergePlan& plan) {
   const std::string head = "error: merge: ";
-  if (opt.out.empty()) return printErrors({head + "key 'OUT' = \"\": must name the output directory"});
-  if (opt.dirs.empty()) return printErrors({head + "key 'DIR' is missing: give the shards' directories after OUT"});
-  std::vector<CampaignDir> shards(opt.dirs.size());
-  for (std::size_t k = 0; k < opt.dirs.size(); ++k)
-    if (std::string e = readCampaignDir(opt.dirs[k], "merge", true, shards[k]); !e.empty()) return printErrors({e});
+  plan = MergePlan{};
+  if (dirs.empty()) return head + "key 'DIR' is missing: give the shards' directories after OUT";
+  std::vector<CampaignDir> shards(dirs.size());
+  for (std::size_t k = 0; k < dirs.size(); ++k)
+    if (std::string e = readCampaignDir(dirs[k], "merge", false, shards[k]); !e.empty()) return e;
   const CampaignDir& first = shards[0];
   const CampaignInfo& A = first.info;
   for (std::size_t k = 1; k < shards.size(); ++k) {
@@ -94,90 +203,147 @@ int cmdMerge(MergeOptions& opt) {
     if (!d.empty()) {
       if (d.rfind("config.yaml", 0) == 0) d += " (" + firstDifferentLine(withoutVersionLine(first.config_text), withoutVersionLine(shards[k].config_text)) + ")";
       if (d.rfind("ranges.yaml", 0) == 0) d += " (" + firstDifferentLine(first.ranges_text, shards[k].ranges_text) + ")";
-      return printErrors({head + "'" + first.dir + "' and '" + shards[k].dir + "' are not shards of one campaign: " + d});
+      return head + "'" + first.dir + "' and '" + shards[k].dir + "' are not shards of one campaign: " + d;
     }
   }
   // Every shard exactly once, each complete with exactly its own runs.
   std::vector<const CampaignDir*> by_shard(static_cast<std::size_t>(A.shards), nullptr);
   for (const CampaignDir& c : shards) {
     const CampaignDir*& slot = by_shard[static_cast<std::size_t>(c.info.shard)];
-    if (slot != nullptr)
-      return printErrors({head + "shard " + shardName(c.info) + " is given twice: '" + slot->dir + "' and '" + c.dir + "'"});
+    if (slot != nullptr) return head + "shard " + shardName(c.info) + " is given twice: '" + slot->dir + "' and '" + c.dir + "'";
     slot = &c;
   }
   std::string missing;
   for (long i = 0; i < A.shards; ++i)
     if (by_shard[static_cast<std::size_t>(i)] == nullptr) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
   if (!missing.empty())
-    return printErrors({head + "shard(s) " + missing + " of " + std::to_string(A.shards) + " are missing: the merge needs all " +
-                        std::to_string(A.shards) + " shards of the campaign"});
-  std::vector<RunRow> rows;
-  rows.reserve(static_cast<std::size_t>(A.runs));
+    return head + "shard(s) " + missing + " of " + std::to_string(A.shards) + " are missing: the merge needs all " +
+           std::to_string(A.shards) + " shards of the campaign";
+  // Each shard's records, one line at a time: their checksums and run indices (the runs k with
+  // k % N == I, each once, ascending, as every writer of runs.records leaves them).
   int threads = 1;
   double wall = 0.0;
   for (const CampaignDir* c : by_shard) {
-    const std::vector<long> want = shardIndices(A.runs, c->info.shard, A.shards);
-    std::vector<long> got;
-    for (const RunRow& r : c->rows) got.push_back(r.index);
-    std::sort(got.begin(), got.end());
-    if (got != want) {
-      std::string why;
-      for (long k : got)
-        if (!std::binary_search(want.begin(), want.end(), k)) {
-          why = "run " + std::to_string(k) + " is not a run of this shard";
-          break;
-        }
-      for (std::size_t j = 1; why.empty() && j < got.size(); ++j)
-        if (got[j] == got[j - 1]) why = "run " + std::to_string(got[j]) + " is recorded twice";
-      if (why.empty())
-        why = "incomplete, " + std::to_string(got.size()) + " of " + std::to_string(want.size()) +
-              " runs (continue it with montecarlo --resume)";
-      return printErrors({head + "'" + c->dir + "' (shard " + shardName(c->info) + "): " + why});
+    const long want = static_cast<long>(shardIndices(A.runs, c->info.shard, A.shards).size());
+    const fs::path file = fs::path(c->dir) / "runs.records";
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) return head + "'" + c->dir + "': no readable runs.records";
+    RecordReader in(file.string(), true);
+    std::string line;
+    long got = 0, prev = -1, foreign = -1, twice = -1, unordered = -1;
+    while (in.next(line)) {
+      long k = -1;
+      if (!recordIndex(line, k))
+        return head + file.string() + ": line " + std::to_string(in.line()) + " is not a run record (damaged file)";
+      ++got;
+      if ((k < 0 || k >= A.runs || k % A.shards != c->info.shard) && foreign < 0) foreign = k;
+      if (k == prev && twice < 0) twice = k;
+      if (k < prev && unordered < 0) unordered = k;
+      prev = std::max(prev, k);
     }
-    for (const RunRow& r : c->rows) rows.push_back(r);
+    if (in.line() > got)  // the last line was read but is torn (no line break)
+      return head + file.string() + ": line " + std::to_string(in.line()) + " is not a run record (damaged file)";
+    std::string why;
+    if (foreign >= 0) why = "run " + std::to_string(foreign) + " is not a run of this shard";
+    else if (twice >= 0) why = "run " + std::to_string(twice) + " is recorded twice";
+    else if (unordered >= 0) why = "run " + std::to_string(unordered) + " is recorded out of run-index order";
+    else if (got != want)
+      why = "incomplete, " + std::to_string(got) + " of " + std::to_string(want) + " runs (continue it with montecarlo --resume)";
+    if (!why.empty()) return head + "'" + c->dir + "' (shard " + shardName(c->info) + "): " + why;
     threads = std::max(threads, c->info.threads);
     wall += c->info.wall_time_s;
   }
-  std::sort(rows.begin(), rows.end(), [](const RunRow& a, const RunRow& b) { return a.index < b.index; });
+  plan.info = A;
+  plan.threads = threads;
+  plan.wall_time_s = wall;
+  for (const CampaignDir* c : by_shard) plan.shards.push_back(*c);
+  return "";
+}
 
+int writeMerge(const MergePlan& plan, const std::string& out, bool force, MonteCarloSummary* summary) {
+  const std::string head = "error: merge: ";
+  const CampaignInfo& A = plan.info;
+  const CampaignDir& first = plan.shards.front();
   MonteCarloRanges ranges;
   const fs::path ranges_file = fs::path(first.dir) / "ranges.yaml";
   if (auto errors = resolveRanges({ranges_file.string()}, {}, ranges); !errors.empty()) return printErrors(errors);
+  const std::string created = firstMissingDir(out);
+  OutputLock out_lock;
+  if (const std::string e = prepareOutputDir(out, force, &out_lock); !e.empty()) return printErrors({head + "OUT: " + e});
+  StagedResultSet set;
+  bool io_error = false;
+  if (const std::string e = set.begin(out, created,
+                                      {"runs.csv", "summary.json", "config.yaml", "ranges.yaml", "campaign.yaml", "runs.records"},
+                                      &io_error, &out_lock);
+      !e.empty())
+    return printWriteError(e, io_error);
+  BlockWriter csv, records;
+  if (std::string e = csv.open(set.path("runs.csv")); !e.empty()) return printWriteError(e, true);
+  if (std::string e = records.open(set.path("runs.records")); !e.empty()) return printWriteError(e, true);
+  csv.put(runsCsv({}));
+  // Run k is the next record of shard k % N: the rows come in run-index order, one at a time.
+  std::vector<RecordReader> in;
+  in.reserve(plan.shards.size());
+  for (std::size_t i = 0; i < plan.shards.size(); ++i)
+    in.emplace_back((fs::path(plan.shards[i].dir) / "runs.records").string(), i < RecordReader::kKeptOpen);
+  SummaryAccumulator acc(A.mission_cuts);
+  std::string line, text;
+  RunRow row;
+  for (long k = 0; k < A.runs; ++k) {
+    RecordReader& r = in[static_cast<std::size_t>(k % A.shards)];
+    std::string why = !r.next(line) ? "ends before run " + std::to_string(k) + " (changed while merged?)" : "";
+    if (why.empty()) why = parseRunRecord(line, row);
+    if (why.empty() && row.index != k) why = "holds run " + std::to_string(row.index) + " where run " + std::to_string(k) + " belongs";
+    if (!why.empty())
+      return printErrors({head + r.path() + ": line " + std::to_string(r.line()) + " is not a run record: " + why});
+    text = runsCsvRow(row);
+    text += '\n';
+    csv.put(text);
+    records.put(runRecordLine(row));
+    acc.add(row);
+  }
+  if (std::string e = csv.close(); !e.empty()) return printWriteError(e, true);
+  if (std::string e = records.close(); !e.empty()) return printWriteError(e, true);
+
   MonteCarloResult r;
   r.scenario = A.scenario;
   r.controller = A.controller;
   r.seed = A.seed;
-  r.threads = threads;
-  r.wall_time_s = wall;  // the shards' wall times added: what the campaign cost in process time
-  r.summary = summarize(rows, A.runs, A.mission_cuts, false);
-  r.rows = std::move(rows);
+  r.threads = plan.threads;
+  r.wall_time_s = plan.wall_time_s;  // the shards' wall times added: what the campaign cost in process time
+  r.summary = acc.finish(A.runs, false);
   CampaignInfo merged = A;
   merged.shard = 0;
   merged.shards = 1;
-  merged.threads = threads;
-  merged.wall_time_s = wall;
+  merged.threads = plan.threads;
+  merged.wall_time_s = plan.wall_time_s;
   merged.host = hostName();
   merged.merged_shards = A.shards;
-  std::string records;
-  for (const RunRow& row : r.rows) records += runRecordLine(row);
-
-  const std::string created = firstMissingDir(opt.out);
-  OutputLock out_lock;
-  if (const std::string e = prepareOutputDir(opt.out, opt.force, &out_lock); !e.empty()) return printErrors({"error: merge: OUT: " + e});
-  const std::vector<std::pair<std::string, std::string>> files{
-      {"runs.csv", runsCsv(r.rows)},
-      {"summary.json", summaryJson(r, ranges, A.preset, A.made_by)},
-      {"config.yaml", first.config_text},
-      {"ranges.yaml", first.ranges_text},
-      {"campaign.yaml", campaignYaml(merged)},
-      {"runs.records", records}};
-  bool io_error = false;
-  if (const std::string e = writeResultSet(opt.out, files, created, &io_error, &out_lock); !e.empty())
+  if (const std::string e = set.publish({{"summary.json", summaryJson(r, ranges, A.preset, A.made_by)},
+                                         {"config.yaml", first.config_text},
+                                         {"ranges.yaml", first.ranges_text},
+                                         {"campaign.yaml", campaignYaml(merged)}},
+                                        &io_error);
+      !e.empty())
     return printWriteError(e, io_error);
+  if (summary != nullptr) *summary = r.summary;
+  return 0;
+}
+
+int cmdMerge(MergeOptions& opt) {
+  const std::string head = "error: merge: ";
+  if (opt.out.empty()) return printErrors({head + "key 'OUT' = \"\": must name the output directory"});
+  if (opt.dirs.empty()) return printErrors({head + "key 'DIR' is missing: give the shards' directories after OUT"});
+  std::error_code ec;
+  if (fs::exists(fs::path(opt.dirs[0]) / "sweep.yaml", ec)) return mergeSweep(opt);
+  MergePlan plan;
+  if (std::string e = planMerge(opt.dirs, plan); !e.empty()) return printErrors({e});
+  MonteCarloSummary S;
+  if (const int rc = writeMerge(plan, opt.out, opt.force, &S); rc != 0) return rc;
   if (!opt.quiet)
-    std::printf("merge: %zu shards of %s/%s seed %llu, %ld runs, %ld succeeded (%.1f %%), results in %s/\n", shards.size(),
-                A.scenario.c_str(), A.controller.c_str(), static_cast<unsigned long long>(A.seed), A.runs,
-                r.summary.succeeded, 100.0 * r.summary.success_rate, opt.out.c_str());
+    std::printf("merge: %zu shards of %s/%s seed %llu, %ld runs, %ld succeeded (%.1f %%), results in %s/\n", plan.shards.size(),
+                plan.info.scenario.c_str(), plan.info.controller.c_str(), static_cast<unsigned long long>(plan.info.seed),
+                plan.info.runs, S.succeeded, 100.0 * S.success_rate, opt.out.c_str());
   return 0;
 }
 

@@ -220,49 +220,62 @@ void removePartial(const std::filesystem::path& partial) {
 
 }  // namespace
 
-int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
-  namespace fs = std::filesystem;
-  req.default_scenario = "cut";
+std::vector<std::string> cmd_detail::checkCampaignOptions(const MonteCarloOptions& opt, const std::string& command,
+                                                          long& shard, long& shards, long long& threads,
+                                                          std::uint64_t& seed, MonteCarloRanges& ranges) {
   if (opt.runs < 1 || opt.runs > 1000000)
-    return printErrors({"error: --runs: key 'runs' = " + std::to_string(opt.runs) +
-                        ": must be a whole number in [1, 1000000]"});
-  long shard = 0, shards = 1;
+    return {"error: --runs: key 'runs' = " + std::to_string(opt.runs) + ": must be a whole number in [1, 1000000]"};
+  shard = 0;
+  shards = 1;
   if (!opt.shard.empty())
-    if (const std::string e = parseShard(opt.shard, opt.runs, shard, shards); !e.empty()) return printErrors({e});
-  long long threads = opt.threads;
+    if (const std::string e = parseShard(opt.shard, opt.runs, shard, shards); !e.empty()) return {e};
+  threads = opt.threads;
   if (opt.threads_given) {
     if (threads < 1 || threads > 256)
-      return printErrors({"error: --threads: key 'threads' = " + std::to_string(threads) +
-                          ": must be a whole number in [1, 256]"});
+      return {"error: --threads: key 'threads' = " + std::to_string(threads) + ": must be a whole number in [1, 256]"};
   } else {
     threads = std::clamp<long long>(std::thread::hardware_concurrency(), 1, 256);
   }
+  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, seed); !e.empty()) return {e};
+  if (auto errors = resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty()) return errors;
+  if (const std::string e = checkEngineName(opt.engine); !e.empty()) return {e};
+  if (const std::string e = cmd_detail::checkOneController(opt.controller, command); !e.empty()) return {e};
+  if (opt.slurm) {
+    if (!opt.shard.empty())
+      return {"error: --shard: key 'shard' = " + opt.shard + ": --slurm makes the shards itself (give --shards N)"};
+    if (opt.resume)
+      return {"error: --resume: key 'resume' is given with --slurm: every array task resumes its shard itself (resubmit a "
+              "failed one with sbatch --array=I DIR/campaign.sbatch)"};
+    if (!opt.shards_given)
+      return {"error: --shards: key 'shards' is missing: --slurm needs the number of shards (array tasks)"};
+    if (opt.shards < 1 || opt.shards > std::min<long long>(opt.runs, 10000))
+      return {"error: --shards: key 'shards' = " + std::to_string(opt.shards) +
+              ": must be a whole number in [1, min(runs, 10000)] (runs " + std::to_string(opt.runs) + ")"};
+    for (const std::string& a : opt.slurm_args)
+      if (a.empty() || a[0] != '-' || a.find('\n') != std::string::npos)
+        return {"error: --slurm-arg: key 'slurm_arg' = \"" + a + "\": must be one sbatch option, such as --time=1:00:00"};
+  } else if (opt.shards_given || !opt.slurm_args.empty()) {
+    return {std::string("error: ") + (opt.shards_given ? "--shards" : "--slurm-arg") + ": key '" +
+            (opt.shards_given ? "shards" : "slurm_arg") + "' is given without --slurm (a shard of one process: --shard I/N)"};
+  }
+  return {};
+}
+
+int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
+  namespace fs = std::filesystem;
+  req.default_scenario = "cut";
+  long shard = 0, shards = 1;
+  long long threads = 1;
   std::uint64_t seed = 0;
-  if (const std::string e = cmd_detail::parseSeed(opt.seed_text, seed); !e.empty()) return printErrors({e});
+  MonteCarloRanges ranges;
+  if (auto errors = cmd_detail::checkCampaignOptions(opt, "montecarlo", shard, shards, threads, seed, ranges); !errors.empty())
+    return printErrors(errors);
   if (opt.out_given && opt.out.empty())
     return printErrors({"error: --out: key 'out' = \"\": must name a directory (omit --out for "
                         "results/montecarlo_SCENARIO_CONTROLLER)"});
-  MonteCarloRanges ranges;
-  if (auto errors = resolveRanges(opt.range_files, opt.range_sets, ranges); !errors.empty())
-    return printErrors(errors);
-  if (const std::string e = checkEngineName(opt.engine); !e.empty()) return printErrors({e});
   Setup s;
   if (auto errors = resolveSetup(req, s); !errors.empty()) return printErrors(errors);
-  if (const std::string e = cmd_detail::checkOneController(opt.controller, "montecarlo"); !e.empty())
-    return printErrors({e});
-  if (opt.slurm) {
-    if (!opt.shard.empty())
-      return printErrors({"error: --shard: key 'shard' = " + opt.shard + ": --slurm makes the shards itself (give --shards N)"});
-    if (!opt.shards_given)
-      return printErrors({"error: --shards: key 'shards' is missing: --slurm needs the number of shards (array tasks)"});
-    if (opt.shards < 1 || opt.shards > std::min<long long>(opt.runs, 10000))
-      return printErrors({"error: --shards: key 'shards' = " + std::to_string(opt.shards) +
-                          ": must be a whole number in [1, min(runs, 10000)] (runs " + std::to_string(opt.runs) + ")"});
-    return submitSlurmCampaign(req, opt, s);
-  }
-  if (opt.shards_given || !opt.slurm_args.empty())
-    return printErrors({std::string("error: ") + (opt.shards_given ? "--shards" : "--slurm-arg") + ": key '" +
-                        (opt.shards_given ? "shards" : "slurm_arg") + "' is given without --slurm (a shard of one process: --shard I/N)"});
+  if (opt.slurm) return submitSlurmCampaign(req, opt, s);
   std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller : opt.out;
   if (opt.out.empty() && shards > 1) dir += "_shard" + std::to_string(shard) + "of" + std::to_string(shards);
 
@@ -384,7 +397,7 @@ int cmdMonteCarlo(SetupRequest& req, MonteCarloOptions& opt) {
   const long already = static_cast<long>(done_rows.size());
   long already_ok = 0;
   for (const RunRow& row : done_rows) already_ok += row.success ? 1 : 0;
-  if (opt.resume)
+  if (opt.resume && (already > 0 || have_partial || !opt.quiet))  // (a sweep's points resume quietly when new)
     std::cerr << "resume: " << already << " of " << indices.size() << " runs recorded, flying the " << missing.size()
               << " missing\n";
   ProgressLine line(s.scenario.name + "/" + opt.controller, "runs", opt.quiet);

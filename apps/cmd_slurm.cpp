@@ -1,4 +1,4 @@
-// `amfce montecarlo --slurm`: a campaign as a Slurm job array and a dependent merge job;
+// `amfce montecarlo --slurm` and `amfce sweep --slurm`: shards as a Slurm job array and a dependent merge job;
 // `amfce campaign status`: which of its shards finished, run, failed.
 #include <fcntl.h>
 #include <sys/file.h>
@@ -106,20 +106,21 @@ bool lockHeld(const fs::path& lock) {
 
 }  // namespace
 
-int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s) {
+int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s, const SlurmSweep* sweep) {
   const long shards = static_cast<long>(opt.shards);
   const long long threads = opt.threads_given ? opt.threads : 1;  // a task asks for its CPUs
-  for (const std::string& a : opt.slurm_args)
-    if (a.empty() || a[0] != '-' || a.find('\n') != std::string::npos)
-      return printErrors({"error: --slurm-arg: key 'slurm_arg' = \"" + a + "\": must be one sbatch option, such as --time=1:00:00"});
-  const std::string dir = opt.out.empty() ? "results/montecarlo_" + s.scenario.name + "_" + opt.controller + "_slurm" : opt.out;
+  const std::string what = sweep != nullptr ? "sweep" : "montecarlo";
+  const std::string dir =
+      opt.out.empty() ? "results/" + what + "_" + s.scenario.name + "_" + opt.controller + "_slurm" : opt.out;
   const std::string cdir = absolute(dir);
 
   // The task's command: this build, every setting of this command made absolute, its shard.
-  std::string cmd = shellWord(selfPath()) + " montecarlo ";
+  std::string cmd = shellWord(selfPath()) + " " + what + " ";
   std::error_code ec;
   const std::string scen = s.scenario_source.empty() ? s.scenario.name : s.scenario_source;
   cmd += shellWord(fs::is_regular_file(scen, ec) ? absolute(scen) : scen);
+  if (sweep != nullptr)
+    for (const std::string& g : sweep->grid) cmd += " --grid " + shellWord(g);
   cmd += " --runs " + std::to_string(opt.runs) + " --seed " + shellWord(opt.seed_text) + " --threads " + std::to_string(threads);
   cmd += " --controller " + shellWord(opt.controller) + " --engine " + shellWord(opt.engine) + " --preset " + shellWord(req.preset);
   for (const std::string& f : req.config_files) cmd += " --config " + shellWord(absolute(f));
@@ -130,8 +131,10 @@ int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, c
   for (const std::string& v : opt.range_sets) cmd += " --range " + shellWord(v);
   cmd += " --quiet --resume";
 
-  const std::string head = "#!/bin/bash\n# " + versionLine() + ": Monte Carlo campaign " + s.scenario.name + "/" +
-                           opt.controller + ", seed " + opt.seed_text + ", " + std::to_string(opt.runs) + " runs in " +
+  const std::string head = "#!/bin/bash\n# " + versionLine() + ": " +
+                           (sweep != nullptr ? "sweep of " + std::to_string(sweep->points) + " grid points, " : "Monte Carlo campaign ") +
+                           s.scenario.name + "/" + opt.controller + ", seed " + opt.seed_text + ", " +
+                           std::to_string(opt.runs) + " runs" + (sweep != nullptr ? " per point" : "") + " in " +
                            std::to_string(shards) + " shards.\n";
   std::string extra;
   for (const std::string& a : opt.slurm_args) extra += "#SBATCH " + a + "\n";
@@ -159,8 +162,9 @@ int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, c
                       "#SBATCH --open-mode=append\n" + extra +
                       "set -eu\n"
                       "exec " + shellWord(selfPath()) + " merge --force " + shellWord(cdir + "/merged") + dirs + "\n";
-  const std::string meta = "# amfce campaign as a Slurm job array (amfce campaign status reads it)\nruns: " +
-                           std::to_string(opt.runs) + "\nshards: " + std::to_string(shards) + "\n";
+  std::string meta = "# amfce campaign as a Slurm job array (amfce campaign status reads it)\nruns: " +
+                     std::to_string(opt.runs) + "\nshards: " + std::to_string(shards) + "\n";
+  if (sweep != nullptr) meta += "kind: sweep\npoints: " + std::to_string(sweep->points) + "\n";
 
   const std::string created = firstMissingDir(dir);
   OutputLock lock;
@@ -204,37 +208,73 @@ int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, c
   return 0;
 }
 
+namespace {
+
+/// The runs of one campaign directory `sd` (of `parent`): published in its runs.records, recorded
+/// in its .NAME.partial/runs.partial, and whether that partial directory is there.
+struct CampaignCount {
+  long published = 0, recorded = 0;
+  bool partial = false;
+};
+CampaignCount countCampaign(const fs::path& parent, const std::string& name) {
+  CampaignCount c;
+  std::string text;
+  if (readText(parent / name / "runs.records", text)) c.published = static_cast<long>(parseRunRecords(text).rows.size());
+  const fs::path partial = parent / ("." + name + ".partial");
+  if (readText(partial / "runs.partial", text)) c.recorded = static_cast<long>(parseRunRecords(text).rows.size());
+  std::error_code ec;
+  c.partial = fs::exists(partial, ec);
+  return c;
+}
+
+}  // namespace
+
 int cmdCampaignStatus(const std::string& dir) {
   const fs::path d(dir);
   std::string meta;
   if (!readText(d / "array.yaml", meta))
     return printErrors({"error: campaign status: '" + dir + "' is not a --slurm campaign directory (no readable array.yaml)"});
-  long runs = 0, shards = 0;
-  for (const std::string& key : {std::string("runs: "), std::string("shards: ")}) {
+  long runs = 0, shards = 0, points = 0;
+  for (const std::string& key : {std::string("runs: "), std::string("shards: "), std::string("points: ")}) {
     const std::size_t at = meta.find("\n" + key);
     const long v = at == std::string::npos ? 0 : std::atol(meta.c_str() + at + 1 + key.size());
-    (key == "runs: " ? runs : shards) = v;
+    (key == "runs: " ? runs : key == "shards: " ? shards : points) = v;
   }
-  if (runs < 1 || shards < 1 || shards > runs)
-    return printErrors({"error: campaign status: " + (d / "array.yaml").string() + ": runs and shards must be whole numbers, 1 <= shards <= runs"});
+  const bool is_sweep = meta.find("\nkind: sweep\n") != std::string::npos;
+  if (runs < 1 || shards < 1 || shards > runs || (is_sweep && points < 1))
+    return printErrors({"error: campaign status: " + (d / "array.yaml").string() +
+                        ": runs, shards (and a sweep's points) must be whole numbers, 1 <= shards <= runs"});
   long finished = 0, running = 0, failed = 0, pending = 0;
   std::printf("%-8s %-10s %9s  %s\n", "shard", "state", "runs", "note");
   for (long i = 0; i < shards; ++i) {
     const std::string name = "shard_" + std::to_string(i);
-    const fs::path sd = d / name, partial = d / ("." + name + ".partial"), lock = d / ("." + name + ".lock");
-    const long want = static_cast<long>(shardIndices(runs, i, shards).size());
-    std::string text;
-    long published = 0, recorded = 0;
-    if (readText(sd / "runs.records", text)) published = static_cast<long>(parseRunRecords(text).rows.size());
-    if (readText(partial / "runs.partial", text)) recorded = static_cast<long>(parseRunRecords(text).rows.size());
-    const long have = std::max(published, recorded);
-    std::error_code ec;
-    const bool has_partial = fs::exists(partial, ec);
+    const fs::path lock = d / ("." + name + ".lock");
+    const long per_point = static_cast<long>(shardIndices(runs, i, shards).size());
+    // A campaign's shard is one campaign directory; a sweep's shard holds one per grid point,
+    // every one of them complete when the shard is.
+    long want = per_point, published = 0, have = 0;
+    bool has_partial = false, complete = true;
+    if (!is_sweep) {
+      const CampaignCount c = countCampaign(d, name);
+      published = c.published;
+      have = std::max(c.published, c.recorded);
+      has_partial = c.partial;
+      complete = c.published == per_point;
+    } else {
+      want = per_point * points;
+      for (long j = 0; j < points; ++j) {
+        const CampaignCount c = countCampaign(d / name, "point_" + std::to_string(j));
+        published += c.published;
+        have += std::max(c.published, c.recorded);
+        has_partial = has_partial || c.partial;
+        complete = complete && c.published == per_point;
+      }
+    }
     std::string state, note;
     if (lockHeld(lock)) {
       state = "running";
       ++running;
-    } else if (published == want && !has_partial) {
+    } else if (complete && !has_partial) {
       state = "finished";
       ++finished;
     } else if (has_partial || published > 0) {
@@ -257,9 +297,10 @@ int cmdCampaignStatus(const std::string& dir) {
     std::printf("%-8s %-10s %4ld/%-4ld  %s\n", name.c_str(), state.c_str(), have, want, note.c_str());
   }
   std::error_code ec;
-  const bool merged = fs::exists(d / "merged" / "campaign.yaml", ec);
-  std::printf("%ld shards: %ld finished, %ld running, %ld failed, %ld pending; %s\n", shards, finished, running, failed, pending,
-              merged ? ("merged into " + (d / "merged").string()).c_str() : "not merged");
+  const bool merged = fs::exists(d / "merged" / (is_sweep ? "sweep.csv" : "campaign.yaml"), ec);
+  std::printf("%ld shards%s: %ld finished, %ld running, %ld failed, %ld pending; %s\n", shards,
+              is_sweep ? (" of a sweep of " + std::to_string(points) + " points").c_str() : "", finished, running, failed,
+              pending, merged ? ("merged into " + (d / "merged").string()).c_str() : "not merged");
   return finished == shards ? 0 : 1;
 }
 

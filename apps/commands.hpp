@@ -100,7 +100,13 @@ struct MonteCarloOptions {
 /// into DIR/shard_I, its log DIR/logs/shard_I.log) and merge.sbatch (into DIR/merged), and
 /// submits them with sbatch when it is on PATH (the merge afterok the array); prints the job ids.
 /// `s` is the resolved setup, `ranges` the resolved ranges (checked by the caller).
-int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s);
+/// `sweep` (when given): a sweep's shards instead, each array task `amfce sweep ... --shard I/N`.
+struct SlurmSweep {
+  std::vector<std::string> grid;  // the --grid options
+  long points = 0;
+};
+int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, const Setup& s,
+                        const SlurmSweep* sweep = nullptr);
 
 /// `amfce montecarlo`: writes runs.csv (one row per run, run-index order), summary.json,
 /// config.yaml (the nominal configuration) and ranges.yaml; prints a summary table.
@@ -133,6 +139,26 @@ struct MergeOptions {
   bool quiet = false;
 };
 int cmdMerge(MergeOptions& opt);
+
+/// The shards of one campaign checked for a merge (its first pass): every shard once, of one
+/// campaign, each with exactly its own runs in run-index order (each record's checksum and run
+/// index read one line at a time; the rows are not kept).
+struct MergePlan {
+  CampaignInfo info;                // the campaign's (its first directory's)
+  std::vector<CampaignDir> shards;  // shard I at [I], without rows
+  int threads = 1;                  // the shards' largest
+  double wall_time_s = 0.0;         // the shards' added
+};
+/// Empty on success, else the one-line error.
+std::string planMerge(const std::vector<std::string>& dirs, MergePlan& plan);
+/// The merged campaign into `out` (its second pass): run k is the next record of shard k % N, so
+/// the rows are written as they are read and only the summary's few columns are kept. Prints the
+/// error and returns the exit code (0, 2 bad input, kExitWriteFailed); nothing is published on a
+/// failure. `summary` (when given) receives the merged campaign's summary.
+int writeMerge(const MergePlan& plan, const std::string& out, bool force, MonteCarloSummary* summary = nullptr);
+/// `amfce merge OUT DIR...` of the shards of a sweep (DIR holds sweep.yaml): every point's
+/// campaign merged into OUT/point_J, then OUT/sweep.csv and sweep.md as one process writes them.
+int mergeSweep(MergeOptions& opt);
 
 /// `amfce campaign status DIR`: the shards under DIR (or DIR itself), finished, running, failed.
 int cmdCampaignStatus(const std::string& dir);
@@ -228,6 +254,16 @@ std::string parseControllerList(const std::vector<std::string>& given, const std
 /// --controller of a command that flies one (`command`: run, montecarlo, render): the one-line
 /// error for a list or an unknown name, empty when `name` is a controller.
 std::string checkOneController(const std::string& name, const std::string& command);
+}  // namespace cmd_detail
+
+namespace cmd_detail {
+/// The options of a campaign (montecarlo, and sweep for each of its points) that need no setup:
+/// --runs, --shard (into `shard`/`shards`), --threads (the hardware's count when not given),
+/// --seed, --ranges/--range, --engine, --controller (for `command`) and the combinations of
+/// --slurm, --shards, --slurm-arg, --shard and --resume. The one-line errors, empty when fine.
+std::vector<std::string> checkCampaignOptions(const MonteCarloOptions& opt, const std::string& command, long& shard,
+                                              long& shards, long long& threads, std::uint64_t& seed,
+                                              MonteCarloRanges& ranges);
 }  // namespace cmd_detail
 
 /// Prints the one-line errors to stderr (the first 50, then how many more) and returns the exit

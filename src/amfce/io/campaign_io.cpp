@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
+#include <utility>
 
 #include "amfce/core/reflect.hpp"
 #include "amfce/core/text.hpp"
@@ -459,6 +461,70 @@ std::string campaignDifference(const CampaignInfo& a, const CampaignInfo& b) {
         str("commit", a.made_by.commit, b.made_by.commit), str("build_type", a.made_by.build_type, b.made_by.build_type),
         str("config.yaml (parameters)", a.config_digest, b.config_digest),
         str("ranges.yaml (sampling ranges)", a.ranges_digest, b.ranges_digest)})
+    if (!d.empty()) return d;
+  return "";
+}
+
+namespace {
+std::string gridText(const std::vector<std::string>& grid) {
+  std::string t = "[";
+  for (std::size_t k = 0; k < grid.size(); ++k) t += (k ? ", " : "") + jsonString(grid[k]);
+  return t + "]";
+}
+}  // namespace
+
+std::string sweepYaml(const SweepInfo& s) {
+  std::string t = "# amfce sweep: what makes directories shards of one sweep (the first block) and which shard\n";
+  t += "grid: " + gridText(s.grid) + "\n";
+  t += "points: " + std::to_string(s.points) + "\n";
+  t += "runs: " + std::to_string(s.runs) + "\n";
+  t += "shards: " + std::to_string(s.shards) + "\n";
+  t += "# this part\n";
+  t += "shard: " + std::to_string(s.shard) + "\n";
+  t += "# informational\n";
+  t += "merged_shards: " + std::to_string(s.merged_shards) + "\n";
+  return t;
+}
+
+std::string parseSweepYaml(const std::string& text, SweepInfo& s) {
+  YAML::Node n;
+  try {
+    n = YAML::Load(text);
+  } catch (const std::exception& e) {
+    return std::string("not YAML: ") + e.what();
+  }
+  if (!n.IsMap()) return "not a map of keys";
+  SweepInfo r;
+  try {
+    const YAML::Node g = n["grid"];
+    if (!g || !g.IsSequence() || g.size() == 0) return "key 'grid' is missing or not a list of KEY=V1,V2,...";
+    for (const YAML::Node& a : g) r.grid.push_back(a.as<std::string>());
+  } catch (const std::exception&) {
+    return "key 'grid' is missing or not a list of KEY=V1,V2,...";
+  }
+  for (const auto& [key, v] : {std::pair<const char*, long*>{"points", &r.points}, {"runs", &r.runs}, {"shards", &r.shards},
+                               {"shard", &r.shard}, {"merged_shards", &r.merged_shards}}) {
+    const YAML::Node x = n[key];
+    try {
+      if (!x || !x.IsScalar()) throw std::runtime_error(key);
+      *v = x.as<long>();
+    } catch (const std::exception&) {
+      return std::string("key '") + key + "' is missing or not a whole number";
+    }
+  }
+  if (r.points < 1 || r.runs < 1 || r.shards < 1 || r.shard < 0 || r.shard >= r.shards)
+    return "key 'shard' = " + std::to_string(r.shard) + "/" + std::to_string(r.shards) + " of " + std::to_string(r.points) +
+           " points of " + std::to_string(r.runs) + " runs: must be 0 <= shard < shards, points >= 1 and runs >= 1";
+  s = r;
+  return "";
+}
+
+std::string sweepDifference(const SweepInfo& a, const SweepInfo& b) {
+  if (a.grid != b.grid) return "grid " + gridText(a.grid) + " vs " + gridText(b.grid);
+  auto num = [](const char* k, long x, long y) {
+    return x == y ? std::string() : std::string(k) + " " + std::to_string(x) + " vs " + std::to_string(y);
+  };
+  for (const std::string& d : {num("points", a.points, b.points), num("runs", a.runs, b.runs), num("shards", a.shards, b.shards)})
     if (!d.empty()) return d;
   return "";
 }

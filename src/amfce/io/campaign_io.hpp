@@ -65,6 +65,26 @@ std::string parseCampaignYaml(const std::string& text, CampaignInfo& c);
 /// The first identity field in which `a` and `b` differ, as "KEY A_VALUE vs B_VALUE"; empty when
 /// they are parts of one campaign.
 std::string campaignDifference(const CampaignInfo& a, const CampaignInfo& b);
+/// What makes directories shards of one sweep (sweep.yaml), and which shard. Each grid point's
+/// campaign (DIR/point_J) carries its own campaign.yaml besides.
+struct SweepInfo {
+  // Identity: equal in every shard of a sweep.
+  std::vector<std::string> grid;  // one "KEY=V1,V2,..." per axis, as the sweep read them
+  long points = 0;                // the grid's points (the product of its axes)
+  long runs = 0;                  // runs per point
+  long shards = 1;
+  // This part.
+  long shard = 0;
+  // Informational (never compared).
+  long merged_shards = 0;         // a merged sweep: how many shards it was merged from
+};
+std::string sweepYaml(const SweepInfo& s);
+/// Parses sweep.yaml's text; empty on success, else the one-line reason (naming the key).
+std::string parseSweepYaml(const std::string& text, SweepInfo& s);
+/// The first identity field in which `a` and `b` differ, as "KEY A_VALUE vs B_VALUE"; empty when
+/// they are shards of one sweep.
+std::string sweepDifference(const SweepInfo& a, const SweepInfo& b);
+
 /// FNV-1a 64 of `text` as 16 hex digits.
 std::string digest64(const std::string& text);
 /// `text` without its first line when that is a comment (the version line of config.yaml).

@@ -210,53 +210,63 @@ double percentile(const std::vector<double>& v, double p) {
   return v[i] + f * (v[i + 1] - v[i]);
 }
 
-MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, bool cuts, bool interrupted) {
-  MonteCarloSummary S;
-  S.requested = requested;
-  S.finished = static_cast<long>(rows.size());
-  S.interrupted = interrupted;
-  S.cuts = cuts;
-  std::vector<double> ff, rp, rr, rec, dur, cd, rd;
-  for (const RunRow& r : rows) {
-    const RunMetrics& m = r.metrics;
-    const DetectionMetrics& d = m.detection;
-    if (d.true_contacts > 0) ++S.runs_with_contact;
-    if (d.true_contacts > 0 && d.contact_delay_s >= 0.0 && d.contact_delay_s <= 0.05) ++S.contact_within_50ms;
-    if (d.contact_delay_s >= 0.0) cd.push_back(d.contact_delay_s);
-    if (d.release_delay_s >= 0.0) {
-      rd.push_back(d.release_delay_s);
-      if (d.release_delay_s <= 0.1) ++S.release_within_100ms;
-    }
-    S.false_contacts += d.false_contacts;
-    S.false_releases += d.false_releases;
-    switch (m.status) {
-      case RunStatus::Completed: ++S.completed; break;
-      case RunStatus::Crashed: ++S.crashed; break;
-      case RunStatus::Diverged: ++S.diverged; break;
-      case RunStatus::Failed: ++S.failed; break;
-    }
-    if (r.success) ++S.succeeded;
-    if (m.cut.completed) ++S.cut_through;
-    if (m.free_flight.samples > 0) ff.push_back(m.free_flight.pos_rms_m);
-    if (m.cut.t_contact_s >= 0.0) {
-      rp.push_back(m.cut.max_roll_pitch_dev_deg);
-      rr.push_back(m.cut.max_rotor_speed_ratio);
-    }
-    if (m.cut.completed) ++S.runs_released;
-    if (m.cut.completed) {
-      rec.push_back(m.recovery_time_s);
-      dur.push_back(m.cut.duration_s);
-    }
+SummaryAccumulator::SummaryAccumulator(bool cuts) { S_.cuts = cuts; }
+
+void SummaryAccumulator::add(const RunRow& r) {
+  const RunMetrics& m = r.metrics;
+  const DetectionMetrics& d = m.detection;
+  ++S_.finished;
+  if (d.true_contacts > 0) ++S_.runs_with_contact;
+  if (d.true_contacts > 0 && d.contact_delay_s >= 0.0 && d.contact_delay_s <= 0.05) ++S_.contact_within_50ms;
+  if (d.contact_delay_s >= 0.0) cd_.push_back(d.contact_delay_s);
+  if (d.release_delay_s >= 0.0) {
+    rd_.push_back(d.release_delay_s);
+    if (d.release_delay_s <= 0.1) ++S_.release_within_100ms;
   }
+  S_.false_contacts += d.false_contacts;
+  S_.false_releases += d.false_releases;
+  switch (m.status) {
+    case RunStatus::Completed: ++S_.completed; break;
+    case RunStatus::Crashed: ++S_.crashed; break;
+    case RunStatus::Diverged: ++S_.diverged; break;
+    case RunStatus::Failed: ++S_.failed; break;
+  }
+  if (r.success) ++S_.succeeded;
+  if (m.cut.completed) ++S_.cut_through;
+  if (m.free_flight.samples > 0) ff_.push_back(m.free_flight.pos_rms_m);
+  if (m.cut.t_contact_s >= 0.0) {
+    rp_.push_back(m.cut.max_roll_pitch_dev_deg);
+    rr_.push_back(m.cut.max_rotor_speed_ratio);
+  }
+  if (m.cut.completed) ++S_.runs_released;
+  if (m.cut.completed) {
+    rec_.push_back(m.recovery_time_s);
+    dur_.push_back(m.cut.duration_s);
+  }
+}
+
+MonteCarloSummary SummaryAccumulator::finish(long requested, bool interrupted) {
+  MonteCarloSummary S = S_;
+  S.requested = requested;
+  S.interrupted = interrupted;
   S.success_rate = S.finished > 0 ? static_cast<double>(S.succeeded) / static_cast<double>(S.finished) : 0.0;
-  S.free_flight_pos_rms_m = percentilesOf(std::move(ff));
-  S.cutting_roll_pitch_dev_deg = percentilesOf(std::move(rp));
-  S.recovery_time_s = percentilesOf(std::move(rec));
-  S.cut_duration_s = percentilesOf(std::move(dur));
-  S.cut_rotor_speed_ratio = percentilesOf(std::move(rr));
-  S.contact_delay_s = percentilesOf(std::move(cd));
-  S.release_delay_s = percentilesOf(std::move(rd));
+  S.free_flight_pos_rms_m = percentilesOf(std::move(ff_));
+  S.cutting_roll_pitch_dev_deg = percentilesOf(std::move(rp_));
+  S.recovery_time_s = percentilesOf(std::move(rec_));
+  S.cut_duration_s = percentilesOf(std::move(dur_));
+  S.cut_rotor_speed_ratio = percentilesOf(std::move(rr_));
+  S.contact_delay_s = percentilesOf(std::move(cd_));
+  S.release_delay_s = percentilesOf(std::move(rd_));
+  ff_.clear(), rp_.clear(), rec_.clear(), dur_.clear(), rr_.clear(), cd_.clear(), rd_.clear();
+  S_ = MonteCarloSummary{};
+  S_.cuts = S.cuts;
   return S;
+}
+
+MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, bool cuts, bool interrupted) {
+  SummaryAccumulator acc(cuts);
+  for (const RunRow& r : rows) acc.add(r);
+  return acc.finish(requested, interrupted);
 }
 
 std::vector<long> shardIndices(long runs, long shard, long shards) {

@@ -224,6 +224,21 @@ using ControllerFactory = std::function<std::unique_ptr<Controller>(const std::s
 double percentile(const std::vector<double>& sorted, double p);
 MonteCarloSummary summarize(const std::vector<RunRow>& rows, long requested, bool cuts, bool interrupted);
 
+/// summarize() of rows given one at a time (a merge streams its rows): it keeps the counts and
+/// the seven columns of the percentiles only, 7 numbers a run at most, instead of the rows.
+/// finish() gives exactly the summary summarize() gives of the same rows in the same order.
+class SummaryAccumulator {
+ public:
+  explicit SummaryAccumulator(bool cuts);
+  void add(const RunRow& row);
+  /// The summary of the rows added (`requested` runs asked for); starts the accumulator afresh.
+  MonteCarloSummary finish(long requested, bool interrupted);
+
+ private:
+  MonteCarloSummary S_;
+  std::vector<double> ff_, rp_, rr_, rec_, dur_, cd_, rd_;
+};
+
 /// Runs `runs` runs of `scenario` (mission) with `controller` on `threads` worker threads that
 /// take run indices from an atomic counter. When `*stop` becomes true, no new run starts; the
 /// runs in flight finish and are kept (the result then holds runs 0..k-1 and is marked

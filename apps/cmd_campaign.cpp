@@ -192,20 +192,23 @@ std::string planMerge(const std::vector<std::string>& dirs, MergePlan& plan) {
   const std::string head = "error: merge: ";
   plan = MergePlan{};
   if (dirs.empty()) return head + "key 'DIR' is missing: give the shards' directories after OUT";
+  // Each directory read and compared with the first; only the first keeps its config.yaml and
+  // ranges.yaml texts (a merge of thousands of shards holds one copy).
   std::vector<CampaignDir> shards(dirs.size());
-  for (std::size_t k = 0; k < dirs.size(); ++k)
+  for (std::size_t k = 0; k < dirs.size(); ++k) {
     if (std::string e = readCampaignDir(dirs[k], "merge", false, shards[k]); !e.empty()) return e;
+    if (k == 0) continue;
+    std::string d = campaignDifference(shards[0].info, shards[k].info);
+    if (!d.empty()) {
+      if (d.rfind("config.yaml", 0) == 0) d += " (" + firstDifferentLine(withoutVersionLine(shards[0].config_text), withoutVersionLine(shards[k].config_text)) + ")";
+      if (d.rfind("ranges.yaml", 0) == 0) d += " (" + firstDifferentLine(shards[0].ranges_text, shards[k].ranges_text) + ")";
+      return head + "'" + shards[0].dir + "' and '" + shards[k].dir + "' are not shards of one campaign: " + d;
+    }
+    std::string().swap(shards[k].config_text);
+    std::string().swap(shards[k].ranges_text);
+  }
   const CampaignDir& first = shards[0];
   const CampaignInfo& A = first.info;
-  for (std::size_t k = 1; k < shards.size(); ++k) {
-    const CampaignInfo& B = shards[k].info;
-    std::string d = campaignDifference(A, B);
-    if (!d.empty()) {
-      if (d.rfind("config.yaml", 0) == 0) d += " (" + firstDifferentLine(withoutVersionLine(first.config_text), withoutVersionLine(shards[k].config_text)) + ")";
-      if (d.rfind("ranges.yaml", 0) == 0) d += " (" + firstDifferentLine(first.ranges_text, shards[k].ranges_text) + ")";
-      return head + "'" + first.dir + "' and '" + shards[k].dir + "' are not shards of one campaign: " + d;
-    }
-  }
   // Every shard exactly once, each complete with exactly its own runs.
   std::vector<const CampaignDir*> by_shard(static_cast<std::size_t>(A.shards), nullptr);
   for (const CampaignDir& c : shards) {
@@ -256,7 +259,12 @@ std::string planMerge(const std::vector<std::string>& dirs, MergePlan& plan) {
   plan.info = A;
   plan.threads = threads;
   plan.wall_time_s = wall;
+  plan.shards.reserve(by_shard.size());
   for (const CampaignDir* c : by_shard) plan.shards.push_back(*c);
+  if (plan.shards[0].config_text.empty()) {  // the texts of the first directory given, wherever its shard is
+    plan.shards[0].config_text = first.config_text;
+    plan.shards[0].ranges_text = first.ranges_text;
+  }
   return "";
 }
 

@@ -420,3 +420,199 @@ TEST_F(Campaign, SweepIsACampaignAtEveryGridPoint) {
     EXPECT_FALSE(fs::exists(s_.work / "bad")) << grid;
   }
 }
+
+// A 1000-run campaign of short flights: 3 shards merged (the rows streamed, run k the next record
+// of shard k % 3) give the single process's files byte for byte; so does a merge of 300 shards cut
+// from its records, more than the merge keeps open at once (the rest are reopened per row).
+TEST_F(Campaign, StreamingMergeOfAThousandRunsIsTheSingleProcessCampaign) {
+  std::ofstream(s_.work / "short.yaml") << kShortScenario;
+  auto fly = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> a{"montecarlo", "short.yaml", "--runs", "1000", "--seed", "5", "--threads", "2", "--quiet", "--out", out};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return amfce(a);
+  };
+  ASSERT_EQ(fly("single", {}).code, 0);
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(fly("s" + std::to_string(i), {"--shard", std::to_string(i) + "/3"}).code, 0);
+  const RunResult m = amfce({"merge", "merged", "s1", "s2", "s0"});
+  ASSERT_EQ(m.code, 0) << m.err;
+  for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
+    EXPECT_EQ(file(std::string("merged/") + f), file(std::string("single/") + f)) << f;
+  EXPECT_EQ(lines(file("merged/runs.csv")).size(), 1001u);
+  EXPECT_NE(file("single/summary.json").find("\"runs_finished\": 1000"), std::string::npos);
+  EXPECT_EQ(withoutWallTime(file("merged/summary.json")), withoutWallTime(file("single/summary.json")));
+  EXPECT_NE(file("merged/campaign.yaml").find("merged_shards: 3\n"), std::string::npos);
+
+  // 300 shards made from the single campaign's records (shard i: the runs k % 300 == i).
+  const std::vector<std::string> rec = lines(file("single/runs.records"));
+  ASSERT_EQ(rec.size(), 1000u);
+  std::string yaml = file("single/campaign.yaml");
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"\nshards: 1\n", "\nshards: 300\n"}, {"\nshard: 0\n", "\nshard: @\n"}}) {
+    const std::size_t at = yaml.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    yaml.replace(at, from.size(), to);
+  }
+  std::vector<std::string> args{"merge", "many"};
+  for (int i = 0; i < 300; ++i) {
+    const fs::path d = s_.work / "parts" / std::to_string(i);
+    fs::create_directories(d);
+    for (const char* f : {"config.yaml", "ranges.yaml"}) fs::copy_file(s_.work / "single" / f, d / f);
+    std::string y = yaml;
+    y.replace(y.find('@'), 1, std::to_string(i));
+    std::ofstream(d / "campaign.yaml", std::ios::binary) << y;
+    std::ofstream r(d / "runs.records", std::ios::binary);
+    for (std::size_t k = static_cast<std::size_t>(i); k < rec.size(); k += 300) r << rec[k] << "\n";
+    args.push_back("parts/" + std::to_string(i));
+  }
+  std::reverse(args.begin() + 2, args.end());
+  const RunResult many = amfce(args);
+  ASSERT_EQ(many.code, 0) << many.err;
+  for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
+    EXPECT_EQ(file(std::string("many/") + f), file(std::string("single/") + f)) << f;
+  EXPECT_EQ(withoutWallTime(file("many/summary.json")), withoutWallTime(file("single/summary.json")));
+  // A record out of run-index order, and a damaged one: one line each, nothing written.
+  {
+    std::ofstream r(s_.work / "parts" / "7" / "runs.records", std::ios::binary);
+    r << rec[307] << "\n" << rec[7] << "\n" << rec[607] << "\n" << rec[907] << "\n";
+  }
+  std::string torn = rec[8];
+  torn[30] = torn[30] == '1' ? '2' : '1';
+  {
+    std::ofstream r(s_.work / "parts" / "8" / "runs.records", std::ios::binary);
+    r << rec[8] << "\n" << torn << "\n";
+  }
+  for (const auto& [dir, want] : std::vector<std::pair<std::string, std::string>>{
+           {"parts/7", "(shard 7/300): run 7 is recorded out of run-index order"},
+           {"parts/8", "runs.records: line 2 is not a run record (damaged file)"}}) {
+    std::vector<std::string> a = args;
+    a[1] = "bad";
+    const RunResult b = amfce(a);
+    EXPECT_EQ(b.code, 2) << want;
+    ASSERT_EQ(b.err_lines.size(), 1u) << b.err;
+    EXPECT_NE(b.err.find(want), std::string::npos) << b.err;
+    EXPECT_FALSE(fs::exists(s_.work / "bad"));
+    fs::remove(s_.work / dir / "runs.records");  // (the next case: the other file)
+    std::ofstream r(s_.work / dir / "runs.records", std::ios::binary);
+    const std::size_t i = static_cast<std::size_t>(std::stoi(dir.substr(6)));
+    for (std::size_t k = i; k < rec.size(); k += 300) r << rec[k] << "\n";
+  }
+}
+
+// sweep --shard I/N: every point's campaign sharded I/N into the shard's directory; `merge` of the
+// shards gives the single process's sweep (its table, every point's campaign) byte for byte apart
+// from the wall times; shards of another sweep, a missing shard, bad options are refused.
+TEST_F(Campaign, SweepShardsMergedAreTheSingleProcessSweep) {
+  std::ofstream(s_.work / "short.yaml") << kShortScenario;
+  auto sweep = [&](const std::string& out, const std::string& grid, std::vector<std::string> extra) {
+    std::vector<std::string> a{"sweep", "short.yaml", "--grid", grid, "--runs", "8", "--seed", "3", "--threads", "1", "--quiet", "--out", out};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return amfce(a);
+  };
+  const std::string grid = "controller.gamma=0.3,0.5";
+  ASSERT_EQ(sweep("single", grid, {}).code, 0);
+  for (int i = 0; i < 3; ++i) {
+    const RunResult r = sweep("s" + std::to_string(i), grid, {"--shard", std::to_string(i) + "/3"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+  }
+  EXPECT_FALSE(fs::exists(s_.work / "s1" / "sweep.csv"));  // a shard's share: the table is the merge's
+  EXPECT_EQ(lines(file("s1/point_1/runs.csv")).size(), 4u);  // runs 1, 4, 7
+  const RunResult m = amfce({"merge", "merged", "s2", "s0", "s1"});
+  ASSERT_EQ(m.code, 0) << m.err;
+  EXPECT_NE(m.out.find("3 shards of a sweep of 2 points of 8 runs"), std::string::npos) << m.out;
+  for (const char* f : {"sweep.csv", "sweep.md"}) EXPECT_EQ(file(std::string("merged/") + f), file(std::string("single/") + f)) << f;
+  EXPECT_EQ(lines(file("merged/sweep.csv")).size(), 3u);
+  for (const char* p : {"point_0/", "point_1/"}) {
+    for (const char* f : {"runs.csv", "runs.records", "config.yaml", "ranges.yaml"})
+      EXPECT_EQ(file(std::string("merged/") + p + f), file(std::string("single/") + p + f)) << p << f;
+    EXPECT_EQ(withoutWallTime(file(std::string("merged/") + p + "summary.json")),
+              withoutWallTime(file(std::string("single/") + p + "summary.json")))
+        << p;
+  }
+  std::string y = file("single/sweep.yaml");
+  y.replace(y.find("merged_shards: 0"), 16, "merged_shards: 3");
+  EXPECT_EQ(file("merged/sweep.yaml"), y);
+
+  ASSERT_EQ(sweep("other", "controller.gamma=0.3,0.6", {"--shard", "2/3"}).code, 0);
+  ASSERT_EQ(amfce({"montecarlo", "short.yaml", "--runs", "8", "--seed", "3", "--threads", "1", "--quiet", "--out", "mc"}).code, 0);
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"s0", "s1", "other"}, "error: merge: 's0' and 'other' are not shards of one sweep: grid [\"controller.gamma=0.3,0.5\"] vs [\"controller.gamma=0.3,0.6\"]"},
+      {{"s0", "s1"}, "error: merge: shard(s) 2 of 3 of the sweep are missing"},
+      {{"s0", "s1", "s1"}, "error: merge: shard 1/3 of the sweep is given twice"},
+      {{"s0", "mc"}, "error: merge: 'mc' is not a sweep directory (no readable sweep.yaml)"}};
+  for (const auto& [dirs, want] : cases) {
+    std::vector<std::string> a{"merge", "out"};
+    a.insert(a.end(), dirs.begin(), dirs.end());
+    const RunResult r = amfce(a);
+    EXPECT_EQ(r.code, 2) << want;
+    ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(s_.work / "out")) << want;
+  }
+  // A shard resumed with another grid is refused; a complete one resumes to itself.
+  const auto before = snapshot(s_.work / "s0");
+  const RunResult again = sweep("s0", "controller.gamma=0.3,0.6", {"--shard", "0/3", "--resume"});
+  EXPECT_EQ(again.code, 2);
+  EXPECT_NE(again.err.find("is another sweep than this command's: grid"), std::string::npos) << again.err;
+  EXPECT_EQ(snapshot(s_.work / "s0"), before);
+  ASSERT_EQ(sweep("s0", grid, {"--shard", "0/3", "--resume"}).code, 0);
+  EXPECT_EQ(snapshot(s_.work / "s0"), before);
+
+  // Bad options: one line naming the option, the value and the rule; nothing written.
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad{
+      {{"--shard", "3/3"}, "error: --shard: key 'shard' = 3/3: must be I/N, whole numbers with 0 <= I < N <= runs (8)"},
+      {{"--shard", "1/9"}, "error: --shard: key 'shard' = 1/9: must be I/N"},
+      {{"--shard", "a/2"}, "error: --shard: key 'shard' = a/2: must be I/N"},
+      {{"--runs", "0"}, "error: --runs: key 'runs' = 0: must be a whole number in [1, 1000000]"},
+      {{"--slurm", "--shards", "2", "--shard", "0/2"}, "error: --shard: key 'shard' = 0/2: --slurm makes the shards itself"},
+      {{"--slurm", "--shards", "9"}, "error: --shards: key 'shards' = 9: must be a whole number in [1, min(runs, 10000)]"},
+      {{"--slurm", "--shards", "2", "--resume"}, "error: --resume: key 'resume' is given with --slurm"},
+      {{"--slurm"}, "error: --shards: key 'shards' is missing"},
+      {{"--shards", "2"}, "error: --shards: key 'shards' is given without --slurm"},
+      {{"--slurm-arg", "--time=1"}, "error: --slurm-arg: key 'slurm_arg' is given without --slurm"},
+      {{"--slurm", "--shards", "2", "--slurm-arg", "time=1"}, "error: --slurm-arg: key 'slurm_arg' = \"time=1\": must be one sbatch option"},
+      {{"--resume", "--force"}, "error: --resume: key 'resume' is given with --force"}};
+  for (const auto& [extra, want] : bad) {
+    std::vector<std::string> a{"sweep", "short.yaml", "--grid", grid, "--runs", "8", "--quiet", "--out", "x"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    if (extra[0] == "--runs") a.erase(a.begin() + 4, a.begin() + 6);  // (its --runs instead of 8)
+    const RunResult b = runAmfce(s_, a, "PATH=/nonexistent");
+    EXPECT_EQ(b.code, 2) << want;
+    ASSERT_EQ(b.err_lines.size(), 1u) << b.err;
+    EXPECT_NE(b.err.find(want), std::string::npos) << b.err;
+    EXPECT_FALSE(fs::exists(s_.work / "x")) << want;
+  }
+
+  // sweep --slurm: the array's tasks are sweep shards; campaign status reads a sweep's shards.
+  const RunResult sl = runAmfce(s_, {"sweep", "short.yaml", "--grid", grid, "--runs", "8", "--seed", "3", "--threads", "1",
+                                     "--slurm", "--shards", "3", "--slurm-arg=--time=0:10:00", "--out", "camp"},
+                                "PATH=/nonexistent");
+  ASSERT_EQ(sl.code, 0) << sl.err;
+  const std::string a = file("camp/campaign.sbatch"), mj = file("camp/merge.sbatch");
+  for (const char* want : {"#SBATCH --array=0-2\n", "#SBATCH --time=0:10:00\n", " sweep ", " --grid controller.gamma=0.3,0.5 --runs 8 --seed 3 --threads 1 ",
+                           " --resume --shard \"$i/3\" --out ", "sweep of 2 grid points"})
+    EXPECT_NE(a.find(want), std::string::npos) << want << "\n" << a;
+  for (const char* want : {" merge --force ", "/merged ", "/shard_0 ", "/shard_2\n"}) EXPECT_NE(mj.find(want), std::string::npos) << want << "\n" << mj;
+  EXPECT_NE(file("camp/array.yaml").find("kind: sweep\npoints: 2\n"), std::string::npos);
+  RunResult st = amfce({"campaign", "status", "camp"});
+  EXPECT_EQ(st.code, 1);
+  EXPECT_NE(st.out.find("3 shards of a sweep of 2 points: 0 finished, 0 running, 0 failed, 3 pending; not merged"), std::string::npos) << st.out;
+  // The shards flown above, where the array's tasks put them: shard_1 stopped in point 1.
+  for (int i = 0; i < 3; ++i) fs::copy(s_.work / ("s" + std::to_string(i)), s_.work / "camp" / ("shard_" + std::to_string(i)), fs::copy_options::recursive);
+  fs::remove_all(s_.work / "camp" / "shard_1" / "point_1");
+  fs::create_directories(s_.work / "camp" / "shard_1" / ".point_1.partial");
+  {
+    const std::vector<std::string> r = lines(file("s1/point_1/runs.records"));
+    std::ofstream(s_.work / "camp" / "shard_1" / ".point_1.partial" / "runs.partial", std::ios::binary) << r[0] << "\n";
+  }
+  st = amfce({"campaign", "status", "camp"});
+  EXPECT_EQ(st.code, 1);
+  EXPECT_NE(st.out.find("shard_1  failed        4/6     stopped before the end: resubmit with  sbatch --array=1 "), std::string::npos) << st.out;
+  EXPECT_NE(st.out.find("shard_0  finished      6/6"), std::string::npos) << st.out;
+  fs::remove_all(s_.work / "camp" / "shard_1");
+  fs::copy(s_.work / "s1", s_.work / "camp" / "shard_1", fs::copy_options::recursive);
+  ASSERT_EQ(amfce({"merge", "--quiet", "camp/merged", "camp/shard_0", "camp/shard_1", "camp/shard_2"}).code, 0);
+  st = amfce({"campaign", "status", "camp"});
+  EXPECT_EQ(st.code, 0) << st.out;
+  EXPECT_NE(st.out.find("3 shards of a sweep of 2 points: 3 finished, 0 running, 0 failed, 0 pending; merged into camp/merged"), std::string::npos) << st.out;
+  EXPECT_EQ(file("camp/merged/sweep.csv"), file("single/sweep.csv"));
+}

@@ -2,7 +2,8 @@
 # A 4-shard, 40-run cut campaign through a real one-node Slurm (scripts/slurm_local.sh): one
 # array task is killed with SIGKILL while it flies, the campaign shows it failed, the task is
 # resubmitted (it resumes), the merge runs, and the merged result equals the single-process
-# campaign byte for byte (summary.json apart from its wall time). Exit 77 (ctest: skipped) where
+# campaign byte for byte (summary.json apart from its wall time); then a 2-shard sweep through the
+# array and its merge job equals the single-process sweep. Exit 77 (ctest: skipped) where
 # Slurm cannot start, e.g. without root.
 # Usage: slurm_campaign_test.sh AMFCE SOURCE_DIR WORK_DIR
 set -euo pipefail
@@ -71,4 +72,30 @@ cmp single/runs.records camp/merged/runs.records || fail "merged runs.records di
 diff <(grep -v '"wall_time_s"' single/summary.json) <(grep -v '"wall_time_s"' camp/merged/summary.json) ||
   fail "merged summary.json differs from the single process's"
 "$amfce" campaign status camp || fail "campaign status does not show every shard finished"
-echo "PASS: killed shard $victim after $recorded recorded runs, resumed, merged == single process"
+echo "campaign: killed shard $victim after $recorded recorded runs, resumed, merged == single process"
+
+# A sweep through the array: 2 grid points x 6 runs of a short flight as 2 array tasks (sweep
+# shards), merged by the dependent job into the single-process sweep.
+printf 'mission:\n  - {type: takeoff, altitude: 1.0, duration: 1.0}\n  - {type: hold, duration: 0.5}\n  - {type: land, duration: 1.0}\n' > short.yaml
+grid=(--grid controller.gamma=0.3,0.5 --runs 6 --seed 3 --threads 1)
+"$amfce" sweep short.yaml "${grid[@]}" --quiet --out sweep_single
+sub=$("$amfce" sweep short.yaml "${grid[@]}" --slurm --shards 2 --out swcamp)
+echo "$sub"
+sw_array=$(echo "$sub" | sed -n 's/^submitted array job \([0-9]*\) .*merge job \([0-9]*\) .*/\1/p')
+sw_merge=$(echo "$sub" | sed -n 's/^submitted array job \([0-9]*\) .*merge job \([0-9]*\) .*/\2/p')
+[ -n "$sw_array" ] && [ -n "$sw_merge" ] || fail "no job ids in: $sub"
+wait_gone "$sw_array" 120
+wait_gone "$sw_merge" 60
+[ -f swcamp/merged/sweep.csv ] || fail "no merged sweep; logs: $(cat swcamp/logs/*.log 2>/dev/null)"
+for f in sweep.csv sweep.md point_0/runs.csv point_0/runs.records point_1/runs.csv point_1/runs.records; do
+  cmp "sweep_single/$f" "swcamp/merged/$f" || fail "merged sweep's $f differs from the single process's"
+done
+for p in point_0 point_1; do
+  diff <(grep -v '"wall_time_s"' "sweep_single/$p/summary.json") <(grep -v '"wall_time_s"' "swcamp/merged/$p/summary.json") ||
+    fail "merged sweep's $p/summary.json differs from the single process's"
+done
+sw_status=$("$amfce" campaign status swcamp) || fail "campaign status of the sweep: not every shard finished: $sw_status"
+echo "$sw_status"
+echo "$sw_status" | grep -q "^2 shards of a sweep of 2 points: 2 finished, 0 running, 0 failed, 0 pending; merged into" ||
+  fail "campaign status of the sweep does not say it is finished and merged"
+echo "PASS: killed shard $victim after $recorded recorded runs, resumed, merged == single process; a 2-shard sweep merged == the single-process sweep"

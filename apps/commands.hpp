@@ -128,10 +128,13 @@ std::string hostName();
 /// `amfce sweep SCENARIO --grid KEY=V1,V2,... [--grid ...] --runs N`: a campaign at every grid
 /// point (the cartesian product, last key fastest) into DIR/point_J, then DIR/sweep.csv and
 /// sweep.md: per point its values, success rate with its 95 % Wilson interval, p50/p95 of the
-/// cut's roll/pitch deviation and of the recovery time.
+/// cut's roll/pitch deviation and of the recovery time; DIR/sweep.yaml says which sweep it is.
+/// --shard I/N: every point's campaign sharded I/N (no table: `amfce merge` of the N shards
+/// writes it); --slurm --shards N: a job array of the N shards and their merge job.
 int cmdSweep(SetupRequest& req, MonteCarloOptions& opt, const std::vector<std::string>& grid);
 
-/// `amfce merge OUT DIR...`: the shards of one campaign into the result one process gives.
+/// `amfce merge OUT DIR...`: the shards of one campaign (or of one sweep) into the result one
+/// process gives.
 struct MergeOptions {
   std::string out;
   std::vector<std::string> dirs;

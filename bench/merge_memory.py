@@ -2,10 +2,12 @@
 """Peak resident memory and wall time of `amfce merge` (docs/scale.md): a campaign of RUNS
 short missions (take-off to 1 m in 1 s, hold 1 s, land in 1 s) flown as SHARDS shards one after
 another on one thread each, then merged under `/usr/bin/time -v`; with --compare-with, merged
-again by another build and the two outputs compared file by file.
+again by another build and the two outputs compared file by file; with --split, the merged
+campaign's records are also cut into K shards (run k into shard k % K, as K shard processes would
+have written them) and those merged, which measures a merge of more shards than it keeps open.
 
     /usr/bin/python3 bench/merge_memory.py [--binary build/amfce] [--runs 10000] [--shards 4]
-                                           [--compare-with OTHER/amfce]
+                                           [--compare-with OTHER/amfce] [--split K]
 
 A run's record is the same size whatever the mission (its runs.csv line and counts), so a short
 mission measures the merge of any campaign of as many runs. The directories are removed afterwards.
@@ -37,6 +39,7 @@ def main():
     ap.add_argument("--runs", type=int, default=10000)
     ap.add_argument("--shards", type=int, default=4)
     ap.add_argument("--compare-with", help="another build's amfce: merges the same shards, outputs compared")
+    ap.add_argument("--split", type=int, default=0, help="also merge the campaign cut into this many shards")
     a = ap.parse_args()
     binary = os.path.abspath(a.binary)
     with tempfile.TemporaryDirectory() as d:
@@ -63,6 +66,32 @@ def main():
             rss, wall = timed([b, "merge", "--quiet", out] + shards)
             print(f"merge by {name} ({b}): peak RSS {rss} kB ({rss / 1024:.1f} MiB), wall {wall:.2f} s", flush=True)
             results.append(out)
+        if a.split > 0:
+            src = results[0]
+            with open(os.path.join(src, "runs.records")) as f:
+                rec = f.readlines()
+            with open(os.path.join(src, "campaign.yaml")) as f:
+                yaml = f.read()
+            yaml = re.sub(r"\nshards: \d+\n", f"\nshards: {a.split}\n", yaml)
+            yaml = re.sub(r"\nmerged_shards: \d+\n", "\nmerged_shards: 0\n", yaml)
+            parts = []
+            for i in range(a.split):
+                p = os.path.join(d, "split", str(i))
+                os.makedirs(p)
+                for f in ["config.yaml", "ranges.yaml"]:
+                    with open(os.path.join(src, f)) as x, open(os.path.join(p, f), "w") as y:
+                        y.write(x.read())
+                with open(os.path.join(p, "campaign.yaml"), "w") as y:
+                    y.write(re.sub(r"\nshard: \d+\n", f"\nshard: {i}\n", yaml))
+                with open(os.path.join(p, "runs.records"), "w") as y:
+                    y.writelines(rec[i::a.split])
+                parts.append(p)
+            out = os.path.join(d, "merged_split")
+            rss, wall = timed([binary, "merge", "--quiet", out] + parts)
+            same = all(open(os.path.join(out, f), "rb").read() == open(os.path.join(src, f), "rb").read()
+                       for f in ["runs.csv", "runs.records", "config.yaml", "ranges.yaml"])
+            print(f"merge of the {a.split} shards cut from it: peak RSS {rss} kB ({rss / 1024:.1f} MiB), wall {wall:.2f} s; "
+                  f"runs.csv, runs.records, config.yaml, ranges.yaml {'identical' if same else 'DIFFER'}", flush=True)
         if len(results) == 2:
             for f in ["runs.csv", "runs.records", "summary.json", "config.yaml", "ranges.yaml"]:
                 same = open(os.path.join(results[0], f), "rb").read() == open(os.path.join(results[1], f), "rb").read()

@@ -67,6 +67,37 @@ TEST(CampaignLibrary, ShardRowsAreTheSingleProcessRows) {
                std::invalid_argument);
 }
 
+// The merge's summary of rows given one at a time is summarize()'s, and finish() starts afresh.
+TEST(CampaignLibrary, SummaryAccumulatorIsSummarizeOneRowAtATime) {
+  SetupRequest req;
+  req.scenario = "cut_ideal";
+  amfce::Setup s;
+  ASSERT_TRUE(resolveSetup(req, s).empty());
+  const MonteCarloResult r = runMonteCarlo(s.config, s.scenario, "ndo_nftsm", makeController, {}, 4, 2, 9);
+  ASSERT_EQ(r.rows.size(), 4u);
+  SummaryAccumulator acc(true);
+  acc.add(r.rows[0]);
+  const MonteCarloSummary one = acc.finish(1, true);
+  EXPECT_EQ(one.finished, 1);
+  EXPECT_TRUE(one.interrupted);
+  for (const RunRow& row : r.rows) acc.add(row);
+  const MonteCarloSummary all = acc.finish(5, false), want = summarize(r.rows, 5, true, false);
+  EXPECT_EQ(all.finished, 4);
+  EXPECT_EQ(all.requested, 5);
+  EXPECT_EQ(all.succeeded, want.succeeded);
+  EXPECT_EQ(all.cut_through, want.cut_through);
+  EXPECT_EQ(all.runs_with_contact, want.runs_with_contact);
+  EXPECT_GT(want.cutting_roll_pitch_dev_deg.n, 0);
+  for (const auto& [a, b] : {std::pair{all.cutting_roll_pitch_dev_deg, want.cutting_roll_pitch_dev_deg},
+                             {all.recovery_time_s, want.recovery_time_s}, {all.free_flight_pos_rms_m, want.free_flight_pos_rms_m}}) {
+    EXPECT_EQ(a.n, b.n);
+    EXPECT_EQ(a.p5, b.p5);
+    EXPECT_EQ(a.p50, b.p50);
+    EXPECT_EQ(a.p95, b.p95);
+    EXPECT_EQ(a.max, b.max);
+  }
+}
+
 // A record line reads back to the identical row (its runs.csv text and the counts the summary
 // needs); a torn or altered line ends the valid part of a file.
 TEST(CampaignLibrary, RecordsRoundTripAndATornLineIsDropped) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <cmath>
 #include <random>
 
 #include "amfce/model/allocation.hpp"
@@ -427,4 +428,41 @@ TEST(Allocation, CuttingYawShareFollowsGammaCut) {
   ASSERT_FALSE(ff.saturated);
   EXPECT_GT(std::fabs(ff.w_sq[0] - ff.w_sq[1] + ff.w_sq[2] - ff.w_sq[3]), 1e3);
   EXPECT_THROW(Allocator(a, 0.3, a.saw_tip_B, 1.5), std::invalid_argument);
+}
+
+// cut_yaw_speed_limit: while cutting, the main rotors' yaw pattern may take no rotor above
+// fraction * speed_max (nor nearer speed_min than the same margin); thrust, roll and pitch keep
+// the whole range and are met exactly, the yaw is what gives. Free flight is untouched.
+TEST(Allocation, CuttingYawSpeedLimitKeepsTheMainRotorsYawInsideItsBand) {
+  const Airframe a = airframeWith();
+  Allocator full(a, 0.3, a.saw_tip_B, 0.0);
+  full.setContactPoint(a.saw_tip_B, Vec3(0.0, 1.0, 0.0));  // the physical kerf: only pitch about O_C
+  Allocator limited = full;
+  limited.setCutYawSpeedLimit(0.9);
+  EXPECT_EQ(limited.cutYawSpeedLimit(), 0.9);
+  // At contact the ducts barely push (F_h 0.5 N): nearly all of U_z falls to the main rotors.
+  const AllocationInput demand{190.0, 0.5, Vec3(0.0, -385.0, 4.0)};  // N, N, N m (pitch about O_C)
+  const AllocationResult r_full = full.allocate(demand, AllocationMode::Cutting);
+  const AllocationResult r_lim = limited.allocate(demand, AllocationMode::Cutting);
+  const double w_max = a.speed_max[0];
+  ASSERT_GT(r_full.w_cmd.head<4>().maxCoeff(), 0.9 * w_max);  // the case the limit is for
+  EXPECT_LE(r_lim.w_cmd.head<4>().maxCoeff(), 0.9 * w_max + 1e-9);
+  EXPECT_NEAR(r_lim.w_cmd.head<4>().maxCoeff(), 0.9 * w_max, 1e-6);  // the band is used to its edge
+  EXPECT_GE(r_lim.w_cmd.head<4>().minCoeff(), a.speed_min[0] + 0.1 * w_max - 1e-9);
+  EXPECT_TRUE(r_lim.flags & af::kYaw);
+  const AllocationInput b_full = full.wrenchOf(r_full.w_sq, AllocationMode::Cutting);
+  const AllocationInput b_lim = limited.wrenchOf(r_lim.w_sq, AllocationMode::Cutting);
+  EXPECT_NEAR(b_lim.F_t, b_full.F_t, 1e-9);
+  EXPECT_NEAR(b_lim.F_h, b_full.F_h, 1e-9);
+  EXPECT_NEAR(b_lim.U_B.x(), b_full.U_B.x(), 1e-9);
+  EXPECT_NEAR(b_lim.U_B.y(), b_full.U_B.y(), 1e-8);
+  EXPECT_GT(b_lim.U_B.z(), 0.0);                   // less yaw, the same way
+  EXPECT_LT(b_lim.U_B.z(), b_full.U_B.z() - 0.1);  // N m
+  // A demand whose yaw fits in the band is allocated bit for bit as without the limit.
+  const AllocationInput small{190.0, 0.5, Vec3(0.0, -385.0, 0.3)};
+  EXPECT_EQ(limited.allocate(small, AllocationMode::Cutting).w_sq, full.allocate(small, AllocationMode::Cutting).w_sq);
+  // Free flight keeps the whole range.
+  const AllocationInput ff{190.0, 0.0, Vec3(0.0, 0.0, 4.0)};
+  EXPECT_EQ(limited.allocate(ff, AllocationMode::FreeFlight).w_sq, full.allocate(ff, AllocationMode::FreeFlight).w_sq);
+  for (const double bad : {0.0, -0.5, 1.5, std::nan("")}) EXPECT_THROW(limited.setCutYawSpeedLimit(bad), std::invalid_argument);
 }

@@ -338,6 +338,47 @@ TEST(FlightFaults, MujocoEngineHonoursThePlantFaults) {
 }
 #endif
 
+#ifdef AMFCE_WITH_MUJOCO
+// After a contact_loss the branch meets the blade where its tip is now. The real-world cut's
+// approach creeps on while the branch is away, so after 0.1 s the tip is 2-3 mm inside the wood:
+// both engines take it into the kerf at once with the kerf bottom at the tip (CutModel::
+// updatePhase). On MuJoCo the bark contact used to act first and throw the tip out of the wood
+// (0.4 m/s backwards within 20 ms; the blade then lost the kerf and the cut did not finish).
+TEST(FlightFaults, ATipInsideTheWoodAfterALostContactRejoinsTheKerfOnBothEngines) {
+  for (const std::string engine : {"native", "mujoco"}) {
+    SetupRequest req;
+    req.scenario = "cut";
+    req.sets = {"simulation.log_rate=1000"};
+    amfce::Setup s;
+    ASSERT_TRUE(resolveSetup(req, s).empty());
+    std::unique_ptr<Controller> ctl = makeController("ndo_nftsm", s.config);
+    std::string error;
+    std::unique_ptr<Engine> eng = engine == "native" ? nullptr : makeEngine(engine, s.config.truth(), error);
+    ASSERT_TRUE(engine == "native" || eng != nullptr) << error;
+    Simulation sim(s.config, s.config.truth(), s.scenario.mission, *ctl, std::move(eng));
+    CutRun r;
+    CsvLog& log = r.log;
+    sim.setLogSink(&log);
+    FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+    f.duration = 0.1;
+    sim.setFaults({f});
+    const RunMetrics m = sim.run();
+    EXPECT_EQ(m.status, RunStatus::Completed) << engine << ": " << m.reason;
+    EXPECT_TRUE(sim.engine().state().cut.branch_cut) << engine;
+    const int C = r.col("contact"), D = r.col("cut_depth"), VX = r.col("vx");
+    const double t1 = m.cut.t_contact_s + 1.1;  // s, the branch is back
+    const std::size_t i1 = rowAt(log, t1);
+    ASSERT_EQ(log.rows()[i1 - 5][C], 0.0) << engine << ": out of the kerf while the branch is away";
+    std::size_t back = i1;
+    while (back < log.rows().size() && log.rows()[back][C] != 1.0) ++back;
+    ASSERT_LT(back, i1 + 3) << engine << ": in the kerf again within 2 ms";
+    EXPECT_GT(log.rows()[back][D] - log.rows()[i1 - 5][D], 5e-4) << engine << ": the kerf bottom taken at the tip";
+    for (std::size_t i = i1; i < rowAt(log, t1 + 0.3); ++i)
+      ASSERT_GT(log.rows()[i][VX], -0.05) << engine << ": thrown back at t = " << log.rows()[i][0];
+  }
+}
+#endif
+
 TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
   const CutRun h = flyCut({});
   FaultSpec f = afterContact(FaultType::DroppedStep, 1.0);

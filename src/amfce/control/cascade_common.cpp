@@ -66,6 +66,7 @@ CascadeModel::CascadeModel(const ControllerParams& params, const PlantParams& no
   }
   J_cut = pivot_axes.cwiseProduct(J_pivot) + (Vec3::Ones() - pivot_axes).cwiseProduct(J_free);
   allocator.setContactPoint(r_C_B, pivot_axes);
+  allocator.setCutYawSpeedLimit(params.cut_yaw_speed_limit);
 }
 
 Vec3 CascadeModel::gravityMomentAboutContact(const Mat3& R_EB) const {

@@ -59,10 +59,14 @@ void NdoNftsmController::setMode(FlightMode mode) { mode_.request(mode); }
 double NdoNftsmController::cuttingBandwidth(int i) const {
   // The discrete loop "rotor spin-up torque -> body rate -> L M v in d_hat -> command" has a
   // per-step gain ~ L dt (J'/J - 1) with the body's free inertia J: it must stay well below 1.
-  // L J / J' keeps the free-flight velocity gain; kCutObserverGain times it is the largest
-  // multiple that kept the cut scenario's attitude within 1 deg (docs/control.md).
-  constexpr double kCutObserverGain = 4.0;
-  return std::min(cut_L_[i], kCutObserverGain * cut_L_[i] * model_.J_free[i] / model_.J_pivot[i]);
+  // L J / J' keeps the free-flight velocity gain; 4 times it (0.46 per step on pitch) is the
+  // largest multiple that kept the idealised cut's attitude within 1 deg. On the axes that turn
+  // about O_C the multiple is controller.cut_observer_gain (4 by default; the real-world cut's
+  // physical kerf, which holds the tip vertically only, takes 6 on pitch: docs/control.md). The
+  // axes a physical kerf leaves free keep 4.
+  constexpr double kFreeAxisGain = 4.0;
+  const double gain = model_.pivot_axes[i] > 0.5 ? params_.cut_observer_gain : kFreeAxisGain;
+  return std::min(cut_L_[i], gain * cut_L_[i] * model_.J_free[i] / model_.J_pivot[i]);
 }
 
 double NdoNftsmController::translationalEstimate(int axis, double psi) const {

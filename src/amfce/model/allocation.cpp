@@ -101,10 +101,24 @@ Allocator::Allocator(const Airframe& a, double gamma, const Vec3& contact_point_
     throw std::invalid_argument("Allocator: rotor speed limits must satisfy 0 <= speed_min <= speed_max");
   w_sq_min_ = a.speed_min.cwiseProduct(a.speed_min);
   w_sq_max_ = a.speed_max.cwiseProduct(a.speed_max);
+  main_yaw_row_ = main_map.row(3);
+  setCutYawSpeedLimit(1.0);
 
   inv_free_ = unsaturatedInverse(gamma_);
   inv_cut_com_ = unsaturatedInverse(gamma_cut_);
   setContactPoint(contact_point_B);
+}
+
+void Allocator::setCutYawSpeedLimit(double fraction) {
+  if (!std::isfinite(fraction) || fraction <= 0.0 || fraction > 1.0)
+    throw std::invalid_argument("Allocator: the cutting yaw speed limit must be in (0, 1]");
+  cut_yaw_limit_ = fraction;
+  for (int k = 0; k < kMainRotors; ++k) {
+    const double lo = std::sqrt(w_sq_min_[k]), hi = std::sqrt(w_sq_max_[k]);  // rad/s
+    const double margin = std::min((1.0 - fraction) * hi, 0.5 * (hi - lo));    // rad/s, at each end
+    cut_yaw_lo_[k] = (lo + margin) * (lo + margin);
+    cut_yaw_hi_[k] = (hi - margin) * (hi - margin);
+  }
 }
 
 Mat<kRotors, 5> Allocator::unsaturatedInverse(double gamma) const {
@@ -243,6 +257,23 @@ AllocationResult Allocator::allocate(const AllocationInput& demand_in, Allocatio
     main_w_sq = prioritiseMainRotors(main_demand, flags);
   }
   if (u != u_pref) flags |= allocation_flag::kYawShareMoved;
+  if (mode == AllocationMode::Cutting && cut_yaw_limit_ < 1.0) {
+    // The main rotors' yaw (about 1.7 N m over their whole range, Table 1's C_M) within its band:
+    // the largest fraction of their yaw pattern that moves no rotor out of it further than the
+    // thrust, roll and pitch already have.
+    const double U_cz = main_yaw_row_ * main_w_sq;  // N m
+    const Vec<4> yaw = U_cz * main_inv_.col(3);
+    const Vec<4> base = main_w_sq - yaw;
+    double f = 1.0;
+    for (int k = 0; k < kMainRotors; ++k) {
+      if (yaw[k] > 0.0) f = std::min(f, std::max(0.0, cut_yaw_hi_[k] - base[k]) / yaw[k]);
+      if (yaw[k] < 0.0) f = std::min(f, std::min(0.0, cut_yaw_lo_[k] - base[k]) / yaw[k]);
+    }
+    if (f < 1.0) {
+      flags |= allocation_flag::kYaw;
+      main_w_sq = base + f * yaw;
+    }
+  }
 
   // Rounding only: the line search fits. (Main rotors and ducts clamped apart, the same
   // element-wise operations as on the joined vector, without building it first.)

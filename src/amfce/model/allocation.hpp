@@ -95,6 +95,13 @@ class Allocator {
   /// pivots there, eq 30-31), 0 if about the CoM (a kerf that leaves the rotation free).
   void setContactPoint(const Vec3& contact_point_B, const Vec3& pivot_axes = Vec3::Ones());
 
+  /// While cutting, the main rotors' yaw pattern (eq 32, U_cz column) may move no rotor above
+  /// `fraction` (in (0, 1]) of speed_max, nor below speed_min by less than the same margin
+  /// (1 - fraction) speed_max; 1 (the default): the whole range. Thrust, roll and pitch keep the
+  /// whole range.
+  void setCutYawSpeedLimit(double fraction);
+  double cutYawSpeedLimit() const { return cut_yaw_limit_; }
+
   /// Squared speeds for a demand (see the file comment for the priorities). No heap, no throw.
   AllocationResult allocate(const AllocationInput& demand, AllocationMode mode) const;
 
@@ -147,6 +154,9 @@ class Allocator {
   Vec<2> duct_force_row_;                // N per duct w^2 along +X_B
   RotorVec w_sq_min_;                    // rad^2/s^2
   RotorVec w_sq_max_;                    // rad^2/s^2
+  Mat<1, 4> main_yaw_row_;               // N m of U_cz per main w^2 (eq 16, row 4)
+  double cut_yaw_limit_ = 1.0;           // -, setCutYawSpeedLimit
+  Vec<4> cut_yaw_lo_, cut_yaw_hi_;       // rad^2/s^2, the main rotors' yaw band while cutting
 };
 
 /// Main-rotor speed at hover, rad/s: sqrt(m g / sum_k C_T,k) (eq 13). With a CoM offset the four

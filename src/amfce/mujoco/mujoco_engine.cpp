@@ -87,7 +87,27 @@ void MujocoEngine::setFaults(const PlantFaults& f) {
     if (f.stuck[k]) data_.x.w[k] = 0.0;  // a stopped motor, now (as the native plant)
   if (f.contact_lost) CutModel::loseContact(data_.x.cut);
   setKerf(data_.x.cut.phase == ContactPhase::InKerf);
+  if (!f.contact_lost && data_.x.cut.branch_away && data_.x.cut.phase != ContactPhase::InKerf) rejoinBranch();
   if (f.break_branch) breakBranch();
+}
+
+void MujocoEngine::rejoinBranch() {
+  // The branch comes back after a contact_loss and meets the spinning blade wherever its tip is
+  // now: inside the wood the tip enters the kerf at once, with the kerf bottom at the tip
+  // (CutModel::updatePhase, as the native plant's bark test does on this step). Left to MuJoCo's
+  // bark contact, a tip that had crept 2-3 mm into the wood while the branch was away was thrown
+  // back out by the solver's penetration recovery (0.4 m/s backwards within 20 ms).
+  const CutModel& cm = model_.cut;
+  CutState& cs = data_.x.cut;
+  const Mat3 R_EB = data_.x.body.q_EB.toRotationMatrix();
+  cm.contactPoint(data_.x.body.p_EB_E, R_EB, cs.contact_B, cs.cut_dir_B);
+  const Vec3 p_T = data_.x.body.p_EB_E + R_EB * cs.contact_B;
+  const Vec3 d = cm.radial(p_T);
+  if (!cm.insideBranch(cs, p_T, d.norm())) return;
+  if (cm.updatePhase(cs, p_T, d, data_.x.saw_speed, true, data_.t) != CutEvent::EnteredKerf) return;
+  placeContactSphere(cs.contact_B);
+  placeKerf();
+  setKerf(true);
 }
 
 void MujocoEngine::breakBranch() {

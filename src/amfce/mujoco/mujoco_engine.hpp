@@ -73,6 +73,8 @@ class MujocoEngine final : public Engine {
   void setKerf(bool in_kerf);
   void releaseCrown();
   void breakBranch();
+  /// After a contact_loss: a tip inside the branch enters the kerf there (see the definition).
+  void rejoinBranch();
 
   const PlantModel model_;  // the native models of rotors, ducts, saw and the cut
   PlantData data_;          // our state (the body as MuJoCo integrates it), time, faults, forces

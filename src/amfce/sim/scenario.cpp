@@ -31,12 +31,15 @@ void configureCut(Config& c) {
   configureCutIdeal(c);
   configureOutdoor(c);
   // The cutting mode for a real kerf: force feed, live altitude and roll loops, the pitch of the
-  // contact held; the kerf holds the blade only out of its plane, the blade meets the branch
-  // anywhere on its front rim and starts a new kerf beside a lost one.
+  // contact held with a faster pitch observer about the tip, the main rotors' yaw kept 10 % of
+  // speed_max from their limits; the kerf holds the blade only out of its plane, the blade meets
+  // the branch anywhere on its front rim and starts a new kerf beside a lost one.
   c.controller.feed_control = "force";
   c.controller.cut_hold = false;
   c.controller.cut_pitch = "hold";
   c.controller.gamma_cut = 0.0;
+  c.controller.cut_observer_gain = 6.0;
+  c.controller.cut_yaw_speed_limit = 0.9;
   c.plant.contact.kerf_model = "physical";
   c.plant.contact.contact_point = "rim";
   c.plant.contact.recut = true;

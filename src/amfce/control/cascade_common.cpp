@@ -246,24 +246,4 @@ AllocationInput RotorLagModel::applied(const Allocator& alloc, const RotorVec& w
   return a;
 }
 
-AllocationInput finishStep(ControlOutput& out, const CascadeModel& m, RotorLagModel& lag, const OuterStage& outer,
-                           const CascadeFrame& f, const Vec3& G, const Vec3& U, const RigidBodyState& s, double psi_ref,
-                           FlightMode mode) {
-  out.demand = AllocationInput{outer.F_t, outer.F_h, U};
-  out.allocation = m.allocator.allocate(out.demand, f.amode);
-  out.w_cmd = out.allocation.w_cmd;
-  out.att_ref = Euler{outer.phi_f.x, outer.theta_f.x, psi_ref};
-  out.mode = mode;
-
-  const AllocationInput applied = lag.applied(m.allocator, out.w_cmd, f.amode);
-  out.thrust_applied_B = Vec3(applied.F_h, 0.0, -applied.F_t);
-  const Vec3 F_app_E = f.R_EB * out.thrust_applied_B;
-  for (int i = 0; i < 3; ++i) {
-    out.channel[i] = ChannelModel{f.J[i], G[i], applied.U_B[i] + f.tau_g[i], f.rate[i]};
-    out.channel[kX + i] = ChannelModel{m.mass, i == 2 ? -m.mass * m.gravity : 0.0, F_app_E[i], s.v_EB_E[i]};
-  }
-  lag.advance();
-  return applied;
-}
-
 }  // namespace amfce

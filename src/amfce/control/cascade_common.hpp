@@ -11,7 +11,8 @@
 // * the rotor-lag model (T_r of Table 1) with the rotors' spin-up torque, and the channel
 //   models the simulator uses to log the true lumped disturbance.
 //
-// See docs/control.md (the cascade) and docs/baselines.md (the baselines).
+// The sequence of a control step that uses them is CascadeController's (cascade.hpp). See
+// docs/control.md (the cascade) and docs/baselines.md (the baselines).
 #pragma once
 
 #include <algorithm>
@@ -259,13 +260,5 @@ class RotorLagModel {
   std::array<double, kRotors> spin_inertia_{};  // kg m^2
   std::array<Vec3, kRotors> spin_axis_{};
 };
-
-/// End of a control step, shared by every cascade: allocates [F_t, F_h, U] (U about the CoM
-/// in free flight, about O_C while cutting), fills the outputs, runs the rotor-lag model and
-/// fills the channel models (inertia, coupling G, applied torque plus tau_g; mass, gravity,
-/// applied force in E). Returns the applied wrench.
-AllocationInput finishStep(ControlOutput& out, const CascadeModel& m, RotorLagModel& lag, const OuterStage& outer,
-                           const CascadeFrame& f, const Vec3& G, const Vec3& U, const RigidBodyState& s, double psi_ref,
-                           FlightMode mode);
 
 }  // namespace amfce

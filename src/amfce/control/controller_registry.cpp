@@ -114,9 +114,8 @@ void Registry::registerBuiltins() {
   add({"ndo_nftsm", "NDO + NFTSM, the paper's (default)", {},
        [](const ControllerContext& c) { return std::make_unique<NdoNftsmController>(c.params, c.plant); }});
   add({"nftsm", "NFTSM without the observer", {}, [](const ControllerContext& c) {
-         ControllerParams p = c.params;
-         p.observer = false;
-         return std::make_unique<NdoNftsmController>(p, c.plant);
+         return std::make_unique<NdoNftsmController>(c.params, c.plant, std::make_unique<NullDisturbanceEstimator>(),
+                                                     "nftsm");
        }});
   // Baselines, tuned to the default NFTSM gains' closed-loop bandwidth (docs/baselines.md).
   add({"pid", "cascaded PID in the style of PX4 (docs/baselines.md)", {},

@@ -43,30 +43,15 @@ SmcChannelGains matchedSmc(const ChannelGains& nftsm) {
 }
 
 LinearSmcController::LinearSmcController(const ControllerParams& params, const PlantParams& nominal)
-    : params_(params), model_(params, nominal) {
-  dt_ = model_.dt;
+    : CascadeController(params, nominal) {
   const SmcParams& g = params_.smc;
   const std::array<const SmcChannelGains*, kChannels> gs{&g.roll, &g.pitch, &g.yaw, &g.x, &g.y, &g.z};
   for (int i = 0; i < kChannels; ++i) law_[i].setGains(*gs[i]);
-  lag_.configure(model_.airframe, dt_);
-  history_.configure(static_cast<int>(std::lround(params_.switch_lookback / dt_)));
 }
 
-void LinearSmcController::reset(const RigidBodyState& s, const RotorVec& w) {
-  const Euler e = eulerFromQuaternion(s.q_EB);
-  mode_.reset();
-  lag_.reset(w);
-  const AllocationInput now = model_.allocator.wrenchOf(w.cwiseProduct(w), AllocationMode::FreeFlight);
-  outer_.reset(e, now, model_.outer_every);
-  torque_blend_.reset();
-  out_ = ControlOutput{};
-  out_.demand = now;
-  history_.reset(out_.demand, out_.d_hat);
-}
+void LinearSmcController::resetLaws(const RigidBodyState&, const Euler&) { torque_blend_.reset(); }
 
-void LinearSmcController::setMode(FlightMode mode) { mode_.request(mode); }
-
-void LinearSmcController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
+OuterDemand LinearSmcController::positionLaw(const CascadeFrame&, const RigidBodyState& s, const Reference& ref) {
   OuterDemand a;
   a.v_err_x = ref.v_E.x() - s.v_EB_E.x();
   a.v_err_y = ref.v_E.y() - s.v_EB_E.y();
@@ -75,44 +60,26 @@ void LinearSmcController::outerLoop(const RigidBodyState& s, const Euler& e, con
   a.a_z = ref.a_E.z() + law_[kZ].evaluate(s.p_EB_E.z() - ref.p_E.z(), s.v_EB_E.z() - ref.v_E.z());
   a.a_x = ref.a_E.x() + law_[kX].evaluate(s.p_EB_E.x() - ref.p_E.x(), s.v_EB_E.x() - ref.v_E.x());
   a.a_y = ref.a_E.y() + law_[kY].evaluate(s.p_EB_E.y() - ref.p_E.y(), s.v_EB_E.y() - ref.v_E.y());
-  outer_.update(e, a, mode_.cutting(), model_, params_);
+  return a;
 }
 
-const ControlOutput& LinearSmcController::update(const RigidBodyState& s, const Reference& ref) {
-  const CascadeFrame f = makeFrame(model_, s, mode_.mode());
-  const bool switching = mode_.pending();
-  if (switching) outer_.beginSwitch(mode_.mode());  // bumpless transfer of the outer loop
-  if (outer_.due(switching)) {
-    outerLoop(s, f.e, ref);
-    outer_.blend(params_.switch_blend);
-  }
-  outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
-
-  // Inner loop: U = G + M (q_ddot_ref + e2_dot_cmd) - tau_g, as eq 38 without d_hat.
-  const std::array<double, 3> q{f.e.phi, f.e.theta, f.e.psi};
-  const std::array<double, 3> q_ref{outer_.phi_f.x, outer_.theta_f.x, ref.psi};
-  const std::array<double, 3> qd_ref{outer_.phi_f.xd, outer_.theta_f.xd, ref.psi_dot};
-  const std::array<double, 3> qdd_ref{outer_.phi_f.xdd, outer_.theta_f.xdd, ref.psi_ddot};
-  const Vec3 G = couplingTerms(f.rate, f.J);
+Vec3 LinearSmcController::attitudeLaw(const CascadeFrame& f, const RigidBodyState&, const AttitudeTarget& t,
+                                      const Vec3& G, bool switching) {
+  // U = G + M (q_ddot_ref + e2_dot_cmd) - tau_g, as eq 38 without d_hat.
   Vec3 U;
   for (int i = 0; i < 3; ++i) {
-    const double a_cmd = qdd_ref[i] + law_[i].evaluate(wrapAngle(q[i] - q_ref[i]), f.rate[i] - qd_ref[i]);
+    const double a_cmd = t.qdd_ref[i] + law_[i].evaluate(wrapAngle(t.q[i] - t.q_ref[i]), f.rate[i] - t.qd_ref[i]);
     U[i] = G[i] + f.J[i] * a_cmd - f.tau_g[i];
   }
-  if (switching) {
-    if (params_.smc.torque_blend) {
-      // The last demand, about the new rotation centre (M11): O_C into cutting, the CoM out of it.
-      // The last demand (no state of its own to keep clean of the impact's transient).
-      const Vec3 U_target = f.cutting ? model_.torqueAboutContact(out_.demand) : model_.torqueAboutCoM(out_.demand);
-      torque_blend_.begin(U_target, U);
-    }
-    mode_.done();
+  if (switching && params_.smc.torque_blend) {
+    // The last demand, about the new rotation centre (M11): O_C into cutting, the CoM out of it.
+    // The last demand (no state of its own to keep clean of the impact's transient).
+    const Vec3 U_target = f.cutting ? model_.torqueAboutContact(out_.demand) : model_.torqueAboutCoM(out_.demand);
+    torque_blend_.begin(U_target, U);
   }
-  U = torque_blend_.apply(U, params_.switch_blend, dt_);
-  finishStep(out_, model_, lag_, outer_, f, G, U, s, ref.psi, mode_.mode());
-  out_.d_hat = ChannelVec{};  // no observer
-  history_.push(out_.demand, out_.d_hat);
-  return out_;
+  return torque_blend_.apply(U, params_.switch_blend, model_.dt);
 }
+
+void LinearSmcController::endStep(const CascadeFrame&) { out_.d_hat = ChannelVec{}; }  // no observer
 
 }  // namespace amfce

@@ -15,8 +15,7 @@
 // switch_blend, as the outer-loop outputs are (TorqueBlend).
 #pragma once
 
-#include "amfce/control/cascade_common.hpp"
-#include "amfce/control/controller.hpp"
+#include "amfce/control/cascade.hpp"
 #include "amfce/control/controller_params.hpp"
 #include "amfce/model/params.hpp"
 
@@ -46,28 +45,21 @@ class LinearSmc {
 /// k_s as the NFTSM's R splits between k3 msat and k4 (msat slope sl: sl k3 : k4).
 SmcChannelGains matchedSmc(const ChannelGains& nftsm);
 
-class LinearSmcController final : public Controller {
+class LinearSmcController final : public CascadeController {
  public:
   LinearSmcController(const ControllerParams& params, const PlantParams& nominal);
 
   const char* name() const override { return "smc"; }
-  void reset(const RigidBodyState& s, const RotorVec& w) override;
-  void setMode(FlightMode mode) override;
-  const ControlOutput& update(const RigidBodyState& estimate, const Reference& ref) override;
 
  private:
-  void outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref);
+  void resetLaws(const RigidBodyState& s, const Euler& e) override;
+  OuterDemand positionLaw(const CascadeFrame& f, const RigidBodyState& s, const Reference& ref) override;
+  Vec3 attitudeLaw(const CascadeFrame& f, const RigidBodyState& s, const AttitudeTarget& t, const Vec3& G,
+                   bool switching) override;
+  void endStep(const CascadeFrame& f) override;
 
-  ControllerParams params_;
-  CascadeModel model_;
-  double dt_ = 1e-3;  // s, inner period
   std::array<LinearSmc, kChannels> law_{};
   TorqueBlend torque_blend_;
-  RotorLagModel lag_;
-  ModeSwitch mode_;
-  SwitchHistory history_;
-  OuterStage outer_;
-  ControlOutput out_{};
 };
 
 }  // namespace amfce

@@ -41,22 +41,14 @@ MatchedPid matchedPid(const ChannelGains& nftsm, double tau_D, double integrator
 }
 
 PidCascadeController::PidCascadeController(const ControllerParams& params, const PlantParams& nominal)
-    : params_(params), model_(params, nominal) {
-  dt_ = model_.dt;
+    : CascadeController(params, nominal) {
   const PidParams& p = params_.pid;
   pos_ = {&p.x, &p.y, &p.z};
   att_ = {&p.roll, &p.pitch, &p.yaw};
-  beta_rate_ = 1.0 - std::exp(-p.rate_d_cutoff * dt_);
-  lag_.configure(model_.airframe, dt_);
-  history_.configure(static_cast<int>(std::lround(params_.switch_lookback / dt_)));
+  beta_rate_ = 1.0 - std::exp(-p.rate_d_cutoff * model_.dt);
 }
 
-void PidCascadeController::reset(const RigidBodyState& s, const RotorVec& w) {
-  const Euler e = eulerFromQuaternion(s.q_EB);
-  mode_.reset();
-  lag_.reset(w);
-  const AllocationInput now = model_.allocator.wrenchOf(w.cwiseProduct(w), AllocationMode::FreeFlight);
-  outer_.reset(e, now, model_.outer_every);
+void PidCascadeController::resetLaws(const RigidBodyState& s, const Euler&) {
   vel_int_.setZero();
   v_prev_ = s.v_EB_E;
   acc_f_.setZero();
@@ -65,51 +57,51 @@ void PidCascadeController::reset(const RigidBodyState& s, const RotorVec& w) {
   rate_int_saved_.setZero();
   omega_prev_ = s.omega_B;
   alpha_f_.setZero();
-  out_ = ControlOutput{};
-  out_.demand = now;
-  history_.reset(out_.demand, out_.d_hat);
 }
 
-void PidCascadeController::setMode(FlightMode mode) { mode_.request(mode); }
+void PidCascadeController::beginStep(const CascadeFrame&, const RigidBodyState&, bool) { outer_elapsed_ += model_.dt; }
 
-void PidCascadeController::outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref) {
+OuterDemand PidCascadeController::positionLaw(const CascadeFrame&, const RigidBodyState& s, const Reference& ref) {
   const PidParams& pp = params_.pid;
-  const bool cutting = mode_.cutting();
-  const double dt_o = outer_elapsed_;
+  outer_dt_ = outer_elapsed_;
   outer_elapsed_ = 0.0;
 
   // Measured acceleration: low-passed difference of the velocity (derivative on measurement).
-  if (dt_o > 0.0) {
-    const double beta = 1.0 - std::exp(-pp.vel_d_cutoff * dt_o);
-    acc_f_ += beta * ((s.v_EB_E - v_prev_) / dt_o - acc_f_);
+  if (outer_dt_ > 0.0) {
+    const double beta = 1.0 - std::exp(-pp.vel_d_cutoff * outer_dt_);
+    acc_f_ += beta * ((s.v_EB_E - v_prev_) / outer_dt_ - acc_f_);
   }
   v_prev_ = s.v_EB_E;
 
   // Position P -> velocity setpoint (limited) -> velocity PID with acceleration feedforward.
-  Vec3 e_v, a;
   for (int k = 0; k < 3; ++k) {
     const PidPositionGains& g = *pos_[k];
     const double v_sp = ref.v_E[k] + clamp(g.P * (ref.p_E[k] - s.p_EB_E[k]), -g.vel_max, g.vel_max);
-    e_v[k] = v_sp - s.v_EB_E[k];
-    a[k] = ref.a_E[k] + g.vel_P * e_v[k] + vel_int_[k] - g.vel_D * (acc_f_[k] - ref.a_E[k]);
+    e_v_[k] = v_sp - s.v_EB_E[k];
+    a_dem_[k] = ref.a_E[k] + g.vel_P * e_v_[k] + vel_int_[k] - g.vel_D * (acc_f_[k] - ref.a_E[k]);
   }
   OuterDemand d;
   d.v_err_x = ref.v_E.x() - s.v_EB_E.x();
   d.v_err_y = ref.v_E.y() - s.v_EB_E.y();
   d.a_ref_x = ref.a_E.x();
   d.a_ref_y = ref.a_E.y();
-  d.a_x = a.x();
-  d.a_y = a.y();
-  d.a_z = a.z();
-  outer_.update(e, d, cutting, model_, params_);
-  if (cutting) return;  // integrators held while cutting (the kerf constrains the translation)
-  if (landed_) {         // on the ground: held at zero (control/land_detector.hpp)
+  d.a_x = a_dem_.x();
+  d.a_y = a_dem_.y();
+  d.a_z = a_dem_.z();
+  return d;
+}
+
+void PidCascadeController::afterPositionLaw(const CascadeFrame& f) {
+  const Euler& e = f.e;
+  if (f.cutting) return;  // integrators held while cutting (the kerf constrains the translation)
+  if (landed_) {          // on the ground: held at zero (control/land_detector.hpp)
     vel_int_.setZero();
     return;
   }
 
   // Anti-windup as PX4. Vertical: no integration while the lift is at a limit in the error's
   // direction (NED: a negative velocity error asks for more lift).
+  Vec3 e_v = e_v_;
   const double m = model_.mass;
   if ((outer_.F_t >= model_.F_t_max && e_v.z() < 0.0) || (outer_.F_t <= 0.0 && e_v.z() > 0.0)) e_v.z() = 0.0;
   // Horizontal: tracking anti-windup on the acceleration the tilt limit lets through (eq 40
@@ -120,44 +112,31 @@ void PidCascadeController::outerLoop(const RigidBodyState& s, const Euler& e, co
   if (outer_.u1 * outer_.u1 + outer_.u2 * outer_.u2 > u1_p * u1_p + u2_p * u2_p) {
     const double cp = std::cos(e.psi), sp = std::sin(e.psi);
     const double ax_p = cp * u1_p - sp * u2_p, ay_p = sp * u1_p + cp * u2_p;
-    if (pos_[0]->vel_P > 0.0) e_v.x() -= 2.0 / pos_[0]->vel_P * (a.x() - ax_p);
-    if (pos_[1]->vel_P > 0.0) e_v.y() -= 2.0 / pos_[1]->vel_P * (a.y() - ay_p);
+    if (pos_[0]->vel_P > 0.0) e_v.x() -= 2.0 / pos_[0]->vel_P * (a_dem_.x() - ax_p);
+    if (pos_[1]->vel_P > 0.0) e_v.y() -= 2.0 / pos_[1]->vel_P * (a_dem_.y() - ay_p);
   }
   // Cascade anti-windup: the position integrators hold while the attitude loop lags its
   // reference by more than track_zone (the inner loop cannot deliver the acceleration yet;
   // integrating that lag winds the integrators up on a step, docs/baselines.md).
-  if (std::max(std::fabs(outer_.phi_f.x - e.phi), std::fabs(outer_.theta_f.x - e.theta)) > pp.track_zone) return;
+  if (std::max(std::fabs(outer_.phi_f.x - e.phi), std::fabs(outer_.theta_f.x - e.theta)) > params_.pid.track_zone) return;
   for (int k = 0; k < 3; ++k) {
     const PidPositionGains& g = *pos_[k];
-    vel_int_[k] = limitedStep(vel_int_[k], vel_int_[k] + g.vel_I * e_v[k] * dt_o, g.i_max);
+    vel_int_[k] = limitedStep(vel_int_[k], vel_int_[k] + g.vel_I * e_v[k] * outer_dt_, g.i_max);
   }
 }
 
-const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const Reference& ref) {
-  const CascadeFrame f = makeFrame(model_, s, mode_.mode());
+Vec3 PidCascadeController::attitudeLaw(const CascadeFrame& f, const RigidBodyState& s, const AttitudeTarget& t,
+                                       const Vec3&, bool switching) {
   const Euler& e = f.e;
-  const bool switching = mode_.pending();
-  const std::uint8_t last_flags = out_.allocation.flags;
-
-  if (switching) outer_.beginSwitch(mode_.mode());  // bumpless transfer of the outer loop
-  outer_elapsed_ += dt_;
-  if (outer_.due(switching)) {
-    outerLoop(s, e, ref);
-    outer_.blend(params_.switch_blend);
-  }
-  outer_.advance(dt_, params_.attitude_filter, params_.attitude_demand_filter);
-
+  const double dt = model_.dt;
+  const std::uint8_t last_flags = out_.allocation.flags;  // the last step's allocation
   // Attitude P on the Euler errors -> Euler-rate setpoint (limited), feedforward from the
   // prefiltered reference; into body rates with the inverse of eq 8.
-  const std::array<double, 3> q{e.phi, e.theta, e.psi};
-  const std::array<double, 3> q_ref{outer_.phi_f.x, outer_.theta_f.x, ref.psi};
-  const std::array<double, 3> qd_ref{outer_.phi_f.xd, outer_.theta_f.xd, ref.psi_dot};
-  const std::array<double, 3> qdd_ref{outer_.phi_f.xdd, outer_.theta_f.xdd, ref.psi_ddot};
   Vec3 qd_sp, qdd_ff;
   for (int i = 0; i < 3; ++i) {
     const PidAttitudeGains& g = *att_[i];
-    qd_sp[i] = qd_ref[i] + clamp(g.P * wrapAngle(q_ref[i] - q[i]), -g.rate_max, g.rate_max);
-    qdd_ff[i] = qdd_ref[i];
+    qd_sp[i] = t.qd_ref[i] + clamp(g.P * wrapAngle(t.q_ref[i] - t.q[i]), -g.rate_max, g.rate_max);
+    qdd_ff[i] = t.qdd_ref[i];
   }
   const double cf = std::cos(e.phi), sf = std::sin(e.phi), ct = std::cos(e.theta), st = std::sin(e.theta);
   Mat3 W_inv;  // omega_B = W_inv Theta_dot
@@ -167,7 +146,7 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
   const Vec3 e_w = w_sp - s.omega_B;
 
   // Body-rate PID, derivative on the measured angular acceleration (low-passed difference).
-  alpha_f_ += beta_rate_ * ((s.omega_B - omega_prev_) / dt_ - alpha_f_);
+  alpha_f_ += beta_rate_ * ((s.omega_B - omega_prev_) / dt - alpha_f_);
   omega_prev_ = s.omega_B;
   Vec3 alpha_cmd;
   for (int i = 0; i < 3; ++i) {
@@ -191,7 +170,6 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
       // Out of cutting: the free-flight integral saved at contact (the kerf forces are gone).
       rate_int_ = rate_int_saved_;
     }
-    mode_.done();
   }
   const Vec3 U = U_pd + rate_int_;
   for (int i = 0; i < 3; ++i) out_.d_hat[i] = -rate_int_[i];  // the integral as a disturbance estimate
@@ -204,13 +182,13 @@ const ControlOutput& PidCascadeController::update(const RigidBodyState& s, const
   for (int i = 0; i < 3 && !landed_; ++i) {
     if ((i < 2 && sat_rp) || (i == 2 && sat_yaw)) continue;
     const PidAttitudeGains& g = *att_[i];
-    rate_int_[i] = limitedStep(rate_int_[i], rate_int_[i] + f.J[i] * g.rate_I * e_w[i] * dt_, g.i_max);
+    rate_int_[i] = limitedStep(rate_int_[i], rate_int_[i] + f.J[i] * g.rate_I * e_w[i] * dt, g.i_max);
   }
+  return U;
+}
 
-  finishStep(out_, model_, lag_, outer_, f, couplingTerms(f.rate, f.J), U, s, ref.psi, mode_.mode());
+void PidCascadeController::endStep(const CascadeFrame&) {
   for (int i = 0; i < 3; ++i) out_.d_hat[kX + i] = -model_.mass * vel_int_[i];
-  history_.push(out_.demand, out_.d_hat);
-  return out_;
 }
 
 }  // namespace amfce

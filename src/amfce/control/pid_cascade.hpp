@@ -27,8 +27,7 @@
 // (as the paper's controller does with its attitude estimates).
 #pragma once
 
-#include "amfce/control/cascade_common.hpp"
-#include "amfce/control/controller.hpp"
+#include "amfce/control/cascade.hpp"
 #include "amfce/control/controller_params.hpp"
 #include "amfce/model/params.hpp"
 
@@ -49,41 +48,38 @@ struct MatchedPid {
 inline constexpr double kPidIntegratorRatio = 10.0;
 MatchedPid matchedPid(const ChannelGains& nftsm, double tau_D, double integrator_ratio = kPidIntegratorRatio);
 
-class PidCascadeController final : public Controller {
+class PidCascadeController final : public CascadeController {
  public:
   PidCascadeController(const ControllerParams& params, const PlantParams& nominal);
 
   const char* name() const override { return "pid"; }
-  void reset(const RigidBodyState& s, const RotorVec& w) override;
-  void setMode(FlightMode mode) override;
-  void setLanded(bool landed) override { landed_ = landed; }
-  const ControlOutput& update(const RigidBodyState& estimate, const Reference& ref) override;
 
  private:
-  void outerLoop(const RigidBodyState& s, const Euler& e, const Reference& ref);
+  void resetLaws(const RigidBodyState& s, const Euler& e) override;
+  void beginStep(const CascadeFrame& f, const RigidBodyState& s, bool switching) override;
+  OuterDemand positionLaw(const CascadeFrame& f, const RigidBodyState& s, const Reference& ref) override;
+  /// The position integrators' anti-windup and step, on the outer stage's outputs.
+  void afterPositionLaw(const CascadeFrame& f) override;
+  Vec3 attitudeLaw(const CascadeFrame& f, const RigidBodyState& s, const AttitudeTarget& t, const Vec3& G,
+                   bool switching) override;
+  void endStep(const CascadeFrame& f) override;
 
-  ControllerParams params_;
-  CascadeModel model_;
-  double dt_ = 1e-3;  // s, inner period
   std::array<const PidPositionGains*, 3> pos_{};
   std::array<const PidAttitudeGains*, 3> att_{};
-  RotorLagModel lag_;
-  ModeSwitch mode_;
-  SwitchHistory history_;
-  OuterStage outer_;
   // Position loop.
   Vec3 vel_int_ = Vec3::Zero();  // m/s^2, integral term
-  bool landed_ = false;          // on the ground (land detector): integrators held at zero
   Vec3 v_prev_ = Vec3::Zero();   // m/s, velocity at the last outer step
   Vec3 acc_f_ = Vec3::Zero();    // m/s^2, low-passed measured acceleration
   double outer_elapsed_ = 0.0;   // s since the last outer step
+  double outer_dt_ = 0.0;        // s, the period of this outer step
+  Vec3 e_v_ = Vec3::Zero();      // m/s, E: velocity error of this outer step
+  Vec3 a_dem_ = Vec3::Zero();    // m/s^2, E: acceleration demand of this outer step
   // Attitude loop.
   Vec3 rate_int_ = Vec3::Zero();        // N m, integral torque
   Vec3 rate_int_saved_ = Vec3::Zero();  // N m, free-flight value saved at contact
   Vec3 omega_prev_ = Vec3::Zero();      // rad/s
   Vec3 alpha_f_ = Vec3::Zero();         // rad/s^2, low-passed measured angular acceleration
   double beta_rate_ = 0.0;              // low-pass coefficient per inner step
-  ControlOutput out_{};
 };
 
 }  // namespace amfce

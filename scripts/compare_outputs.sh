@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Byte-for-byte comparison of two builds' outputs: log.csv and metrics.json (wall time removed)
-# of hover, circle and cut on both engines, and of cut with every other controller (native). For
-# refactors that must not change a single result.
+# Byte-for-byte comparison of two builds' outputs: log.csv and metrics.json (wall time removed,
+# and the build's commit in the "amfce" provenance object, which differs between any two commits
+# by construction; its version and build type stay compared) of hover, circle and cut on both
+# engines, and of cut with every other controller (native). For refactors that must not change a
+# single result.
 # Usage: scripts/compare_outputs.sh REFERENCE_BINARY CANDIDATE_BINARY [WORKDIR]
 set -euo pipefail
 ref=$1; cand=$2; work=${3:-$(mktemp -d)}
@@ -17,7 +19,7 @@ for c in "${cases[@]}"; do
       out=$work/$side/$engine/$scenario/$controller
       rm -rf "$out"; mkdir -p "$(dirname "$out")"
       "$bin" run "$scenario" --engine "$engine" --controller "$controller" --out "$out" >/dev/null || true
-      grep -v '"wall_time_s"' "$out/metrics.json" > "$out/metrics.nowall.json"
+      grep -v '"wall_time_s"' "$out/metrics.json" | sed -E 's/"commit": "[^"]*"/"commit": "-"/' > "$out/metrics.nowall.json"
     done
     for f in log.csv metrics.nowall.json; do
       if cmp -s "$work/ref/$engine/$scenario/$controller/$f" "$work/cand/$engine/$scenario/$controller/$f"; then

@@ -193,3 +193,23 @@ TEST(Cascade, InjectedEstimatorShowsInTheCommand) {
   EXPECT_NEAR(c.att_ref.phi, b.att_ref.phi, 1e-12);
   EXPECT_NEAR(c.demand.F_t, b.demand.F_t, 1e-9 * b.demand.F_t);
 }
+
+// reset() starts a run afresh: a controller that ended its last run while cutting flies the next
+// one as a new controller does, bit for bit (every registered cascade).
+TEST(Cascade, ResetForgetsARunThatEndedCutting) {
+  const Config cfg = defaultConfig();
+  const RotorVec w0 = trimSpeeds(cfg);
+  for (const std::string& name : {"ndo_nftsm", "nftsm", "pid", "smc"}) {
+    auto used = makeController(name, cfg);
+    Reference ref;
+    ref.p_E = Vec3(0.0, 0.0, -2.0);
+    used->reset(wanderingState(0), w0);
+    for (int k = 0; k < 1200; ++k) {
+      if (k == 500) used->setMode(FlightMode::Cutting);
+      used->update(wanderingState(k), ref);
+    }
+    EXPECT_EQ(used->update(wanderingState(1200), ref).mode, FlightMode::Cutting) << name;
+    auto fresh = makeController(name, cfg);
+    EXPECT_EQ(differingSteps(*fresh, *used, w0), 0) << name;
+  }
+}

@@ -34,6 +34,8 @@ void NdoEstimator::configure(const CascadeModel& model, const ControllerParams& 
 
 void NdoEstimator::reset(const RigidBodyState& s, const Euler& e) {
   const Vec3 rate = eulerRateMatrix(e) * s.omega_B;
+  obs_b_ = obs_b_free_;  // the run starts in free flight, whatever mode the last one ended in
+  saved_dhat_ = ChannelVec{};
   for (int i = 0; i < kChannels; ++i) ndo_[i].configure(base_L_[i], dt_, disc_);
   for (int i = 0; i < 3; ++i) ndo_[i].reset(J_free_[i], rate[i]);
   for (int i = 0; i < 3; ++i) ndo_[kX + i].reset(mass_, s.v_EB_E[i]);

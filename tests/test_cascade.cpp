@@ -199,7 +199,7 @@ TEST(Cascade, InjectedEstimatorShowsInTheCommand) {
 TEST(Cascade, ResetForgetsARunThatEndedCutting) {
   const Config cfg = defaultConfig();
   const RotorVec w0 = trimSpeeds(cfg);
-  for (const std::string& name : {"ndo_nftsm", "nftsm", "pid", "smc"}) {
+  for (const char* name : {"ndo_nftsm", "nftsm", "pid", "smc"}) {
     auto used = makeController(name, cfg);
     Reference ref;
     ref.p_E = Vec3(0.0, 0.0, -2.0);

@@ -394,14 +394,23 @@ std::string campaignYaml(const CampaignInfo& c) {
   return s;
 }
 
-std::string parseCampaignYaml(const std::string& text, CampaignInfo& c) {
-  YAML::Node n;
+namespace {
+
+/// Parses `text` into the map `n`: "" or why not (not YAML, or not a map of keys).
+std::string loadYamlMap(const std::string& text, YAML::Node& n) {
   try {
     n = YAML::Load(text);
   } catch (const std::exception& e) {
     return std::string("not YAML: ") + e.what();
   }
-  if (!n.IsMap()) return "not a map of keys";
+  return n.IsMap() ? "" : "not a map of keys";
+}
+
+}  // namespace
+
+std::string parseCampaignYaml(const std::string& text, CampaignInfo& c) {
+  YAML::Node n;
+  if (std::string error = loadYamlMap(text, n); !error.empty()) return error;
   std::string missing;
   auto get = [&](const char* key, auto& v) {
     if (!missing.empty()) return;
@@ -488,12 +497,7 @@ std::string sweepYaml(const SweepInfo& s) {
 
 std::string parseSweepYaml(const std::string& text, SweepInfo& s) {
   YAML::Node n;
-  try {
-    n = YAML::Load(text);
-  } catch (const std::exception& e) {
-    return std::string("not YAML: ") + e.what();
-  }
-  if (!n.IsMap()) return "not a map of keys";
+  if (std::string error = loadYamlMap(text, n); !error.empty()) return error;
   SweepInfo r;
   try {
     const YAML::Node g = n["grid"];

@@ -6,9 +6,9 @@
 # - the cutting mode pushes with the force feed, keeps its altitude and roll loops live and holds
 #   the pitch reference of the contact instant (controller.cut_pitch hold) with a pitch observer
 #   about the tip 1.5 times as fast as the idealised cut's (controller.cut_observer_gain 6),
-#   and gives the ducts,
-#   which push the feed force, all of the yaw torque they can (controller.gamma_cut 0), and lets
-#   the main rotors' yaw drive none of them beyond 90 % of its speed limit (cut_yaw_speed_limit);
+#   gives the ducts, which push the feed force, all of the yaw torque they can
+#   (controller.gamma_cut 0), and lets the main rotors' yaw drive none of them beyond 90 % of
+#   their speed limit (controller.cut_yaw_speed_limit 0.9);
 # - the kerf holds the blade only out of its plane (contact.kerf_model physical), the blade meets
 #   the branch anywhere on its front rim (contact.contact_point rim) and a blade that meets the bark
 #   beside its kerf starts a new one (contact.recut).

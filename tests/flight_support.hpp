@@ -11,9 +11,20 @@
 
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
+#include "amfce/model/airframe.hpp"
+#include "amfce/model/allocation.hpp"
 #include "amfce/sim/simulation.hpp"
 
 namespace amfce::testing_support {
+
+/// Rotor speeds that hold the nominal vehicle at rest, level (the allocator's own inverse).
+inline RotorVec trimSpeeds(const Config& cfg) {
+  const Airframe a = makeAirframe(cfg.plant);
+  const Allocator alloc(a, cfg.controller.gamma, a.saw_tip_B);
+  AllocationInput hover;
+  hover.F_t = a.mass * cfg.plant.environment.gravity;
+  return alloc.allocate(hover, AllocationMode::FreeFlight).w_cmd;
+}
 
 struct Flight {
   RunMetrics metrics;

@@ -466,3 +466,45 @@ TEST(Allocation, CuttingYawSpeedLimitKeepsTheMainRotorsYawInsideItsBand) {
   EXPECT_EQ(limited.allocate(ff, AllocationMode::FreeFlight).w_sq, full.allocate(ff, AllocationMode::FreeFlight).w_sq);
   for (const double bad : {0.0, -0.5, 1.5, std::nan("")}) EXPECT_THROW(limited.setCutYawSpeedLimit(bad), std::invalid_argument);
 }
+
+// The band over many cutting demands, unsaturated or not: every rotor stays within its limits
+// and, against the same demand without the limit, thrust, roll and pitch come out the same, the
+// yaw only smaller; no rotor ends beyond the band further than it was without the limit, and one
+// that the yaw drives outwards ends inside the band or no further out than thrust, roll and
+// pitch alone put it.
+TEST(Allocation, CuttingYawSpeedLimitNeverPushesARotorOutOfItsRange) {
+  const Airframe a = airframeWith();
+  Allocator full(a, 0.3, a.saw_tip_B, 0.0);
+  full.setContactPoint(a.saw_tip_B, Vec3(0.0, 1.0, 0.0));
+  Allocator limited = full;
+  limited.setCutYawSpeedLimit(0.9);
+  const RotorVec lo = a.speed_min.cwiseProduct(a.speed_min), hi = a.speed_max.cwiseProduct(a.speed_max);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int limited_cases = 0, beyond_band = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const AllocationInput d{190.0 + 45.0 * U(rng), 5.0 + 5.0 * U(rng),
+                            Vec3(40.0 * U(rng), -385.0 + 90.0 * U(rng), 6.0 * U(rng))};
+    const AllocationResult rf = full.allocate(d, AllocationMode::Cutting);
+    const AllocationResult rl = limited.allocate(d, AllocationMode::Cutting);
+    ASSERT_TRUE(((rl.w_sq - lo).array() >= -1e-6).all() && ((hi - rl.w_sq).array() >= -1e-6).all()) << n;
+    const AllocationInput bf = full.wrenchOf(rf.w_sq, AllocationMode::Cutting);
+    const AllocationInput bl = limited.wrenchOf(rl.w_sq, AllocationMode::Cutting);
+    ASSERT_NEAR(bl.F_t, bf.F_t, 1e-7) << n;
+    ASSERT_NEAR(bl.F_h, bf.F_h, 1e-9) << n;
+    ASSERT_NEAR(bl.U_B.x(), bf.U_B.x(), 1e-7) << n;
+    ASSERT_NEAR(bl.U_B.y(), bf.U_B.y(), 1e-6) << n;
+    ASSERT_LE(std::fabs(bl.U_B.z()), std::fabs(bf.U_B.z()) + 1e-9) << n;
+    ASSERT_GE(bl.U_B.z() * bf.U_B.z(), -1e-12) << n;  // the same sense
+    if (rl.w_sq != rf.w_sq) ++limited_cases;
+    for (int k = 0; k < 4; ++k) {
+      const double w = std::sqrt(rl.w_sq[k]), w_full = std::sqrt(rf.w_sq[k]);
+      const double band_hi = 0.9 * a.speed_max[k], band_lo = a.speed_min[k] + 0.1 * a.speed_max[k];
+      ASSERT_LE(w, std::max(band_hi, w_full) + 1e-6) << n << " rotor " << k;
+      ASSERT_GE(w, std::min(band_lo, w_full) - 1e-6) << n << " rotor " << k;
+      if (w > band_hi + 1e-6) ++beyond_band;
+    }
+  }
+  EXPECT_GT(limited_cases, 400);  // the sample reaches the band often
+  EXPECT_GT(beyond_band, 0);      // and thrust, roll and pitch alone beyond it sometimes
+}

@@ -28,6 +28,8 @@ using amfce::testing_support::StepResponse;
 
 namespace {
 
+using amfce::testing_support::trimSpeeds;
+
 Config defaultConfig(const std::string& scenario = "hover") {
   SetupRequest req;
   req.scenario = scenario;
@@ -176,15 +178,6 @@ RigidBodyState hoverState(const Vec3& p) {
   RigidBodyState s;
   s.p_EB_E = p;
   return s;
-}
-
-/// Rotor speeds that hold the nominal vehicle at rest, level (the allocator's own inverse).
-RotorVec trimSpeeds(const Config& cfg) {
-  const Airframe a = makeAirframe(cfg.plant);
-  const Allocator alloc(a, cfg.controller.gamma, a.saw_tip_B);
-  AllocationInput hover;
-  hover.F_t = a.mass * cfg.plant.environment.gravity;
-  return alloc.allocate(hover, AllocationMode::FreeFlight).w_cmd;
 }
 
 bool allFinite(const ControlOutput& o) {

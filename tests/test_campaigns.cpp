@@ -34,6 +34,18 @@ class Campaign : public ::testing::Test {
   Campaign() : s_("amfce_campaign_") {}
   RunResult amfce(const std::vector<std::string>& args) { return runAmfce(s_, args); }
   std::string file(const std::string& rel) { return readAll(s_.work / rel); }
+  /// `merge out DIRS...` of every case exits 2 with one line containing its text and writes no `out`.
+  void expectMergeRefused(const std::vector<std::pair<std::vector<std::string>, std::string>>& cases) {
+    for (const auto& [dirs, want] : cases) {
+      std::vector<std::string> a{"merge", "out"};
+      a.insert(a.end(), dirs.begin(), dirs.end());
+      const RunResult r = amfce(a);
+      EXPECT_EQ(r.code, 2) << want;
+      ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
+      EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(s_.work / "out")) << want;
+    }
+  }
   /// `montecarlo cut` of `runs` runs, seed 11, 2 threads, into `out`, plus `extra`.
   RunResult mc(const std::string& out, long runs, std::vector<std::string> extra = {}) {
     std::vector<std::string> a{"montecarlo", "cut", "--runs", std::to_string(runs), "--threads", "2", "--quiet", "--out", out};
@@ -185,15 +197,7 @@ TEST_F(Campaign, MergeRefusesShardsOfDifferentCampaignsAndGapsOrOverlaps) {
       {{"s0", "s1", "s1"}, "shard 1/2 is given twice"},
       {{"s0", "short"}, "(shard 1/2): incomplete, 2 of 3 runs"},
       {{"s0", "nowhere"}, "'nowhere' is not a campaign directory"}};
-  for (const auto& [dirs, want] : cases) {
-    std::vector<std::string> a{"merge", "out"};
-    a.insert(a.end(), dirs.begin(), dirs.end());
-    const RunResult r = amfce(a);
-    EXPECT_EQ(r.code, 2) << want;
-    ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
-    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
-    EXPECT_FALSE(fs::exists(s_.work / "out")) << want;
-  }
+  expectMergeRefused(cases);
   // The parameter that differs is named.
   const RunResult p = amfce({"merge", "out", "s0", "param"});
   EXPECT_NE(p.err.find("mass: 19.5"), std::string::npos) << p.err;
@@ -570,15 +574,7 @@ TEST_F(Campaign, SweepShardsMergedAreTheSingleProcessSweep) {
       {{"s0", "s1"}, "error: merge: shard(s) 2 of 3 of the sweep are missing"},
       {{"s0", "s1", "s1"}, "error: merge: shard 1/3 of the sweep is given twice"},
       {{"s0", "mc"}, "error: merge: 'mc' is not a sweep directory (no readable sweep.yaml)"}};
-  for (const auto& [dirs, want] : cases) {
-    std::vector<std::string> a{"merge", "out"};
-    a.insert(a.end(), dirs.begin(), dirs.end());
-    const RunResult r = amfce(a);
-    EXPECT_EQ(r.code, 2) << want;
-    ASSERT_EQ(r.err_lines.size(), 1u) << r.err;
-    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
-    EXPECT_FALSE(fs::exists(s_.work / "out")) << want;
-  }
+  expectMergeRefused(cases);
   // A shard resumed with another grid is refused; a complete one resumes to itself.
   const auto before = snapshot(s_.work / "s0");
   const RunResult again = sweep("s0", "controller.gamma=0.3,0.6", {"--shard", "0/3", "--resume"});

@@ -12,10 +12,13 @@
 #include "amfce/control/ndo_nftsm.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/model/airframe.hpp"
+#include "flight_support.hpp"
 
 using namespace amfce;
 
 namespace {
+
+using amfce::testing_support::trimSpeeds;
 
 Config defaultConfig() {
   SetupRequest req;
@@ -25,15 +28,6 @@ Config defaultConfig() {
   const auto errors = resolveSetup(req, s);
   EXPECT_TRUE(errors.empty()) << (errors.empty() ? "" : errors[0]);
   return s.config;
-}
-
-/// Rotor speeds that hold the nominal vehicle at rest, level (the allocator's own inverse).
-RotorVec trimSpeeds(const Config& cfg) {
-  const Airframe a = makeAirframe(cfg.plant);
-  const Allocator alloc(a, cfg.controller.gamma, a.saw_tip_B);
-  AllocationInput hover;
-  hover.F_t = a.mass * cfg.plant.environment.gravity;
-  return alloc.allocate(hover, AllocationMode::FreeFlight).w_cmd;
 }
 
 /// A state that wanders around a hover at 2 m (step k of 1 ms): position, velocity, attitude and

@@ -338,14 +338,17 @@ TEST(FlightFaults, MujocoEngineHonoursThePlantFaults) {
 }
 #endif
 
-#ifdef AMFCE_WITH_MUJOCO
 // After a contact_loss the branch meets the blade where its tip is now. The real-world cut's
 // approach creeps on while the branch is away, so after 0.1 s the tip is 2-3 mm inside the wood:
 // both engines take it into the kerf at once with the kerf bottom at the tip (CutModel::
 // updatePhase). On MuJoCo the bark contact used to act first and throw the tip out of the wood
 // (0.4 m/s backwards within 20 ms; the blade then lost the kerf and the cut did not finish).
 TEST(FlightFaults, ATipInsideTheWoodAfterALostContactRejoinsTheKerfOnBothEngines) {
-  for (const std::string engine : {"native", "mujoco"}) {
+  std::vector<std::string> engines{"native"};
+#ifdef AMFCE_WITH_MUJOCO
+  engines.push_back("mujoco");
+#endif
+  for (const std::string& engine : engines) {
     SetupRequest req;
     req.scenario = "cut";
     req.sets = {"simulation.log_rate=1000"};
@@ -377,7 +380,6 @@ TEST(FlightFaults, ATipInsideTheWoodAfterALostContactRejoinsTheKerfOnBothEngines
       ASSERT_GT(log.rows()[i][VX], -0.05) << engine << ": thrown back at t = " << log.rows()[i][0];
   }
 }
-#endif
 
 TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
   const CutRun h = flyCut({});

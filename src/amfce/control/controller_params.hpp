@@ -222,8 +222,8 @@ struct ControllerParams {
   double attitude_demand_filter = 0.0;  // rad/s, first-order low-pass in front of the prefilter (0 = off)
   double observer_filter = 50.0;      // rad/s, first-order low-pass of the NDO's inputs v, G, T in free flight (0 = off: eq 36 as printed, the paper preset)
   double observer_filter_cut = 0.0;   // rad/s, the same while cutting (0 = off)
-  double cut_observer_gain = 4.0;     // -, the attitude observers' cutting bandwidth in multiples of L_cut J / J' (docs/control.md)
-  double cut_yaw_speed_limit = 1.0;   // -, while cutting the main rotors' yaw may drive them up to this fraction of speed_max (docs/control.md)
+  double cut_observer_gain = 4.0;     // -, on the axes about O_C the attitude observers' cutting bandwidth in multiples of L_cut J / J' (docs/control.md)
+  double cut_yaw_speed_limit = 1.0;   // -, while cutting the main rotors' yaw may drive them up to this fraction of speed_max and down to speed_min plus the same margin (docs/control.md)
   double side_force_deadband = 5.0;   // N, physical kerf with live loops: across the feed the cut uses the live estimate's change beyond this
   ChannelSet gains{};                 // Table 2 layout
   PidParams pid{};                    // the `pid` baseline (docs/baselines.md)
@@ -252,8 +252,8 @@ struct ControllerParams {
     v.field("attitude_demand_filter", attitude_demand_filter, {closed(0.0, 1000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
     v.field("observer_filter", observer_filter, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off (paper preset); docs/control.md"});
     v.field("observer_filter_cut", observer_filter_cut, {closed(0.0, 10000.0), "rad/s", "assumption; 0 = off; docs/control.md"});
-    v.field("cut_observer_gain", cut_observer_gain, {closed(0.5, 10.0), "-", "assumption; docs/control.md"});
-    v.field("cut_yaw_speed_limit", cut_yaw_speed_limit, {closed(0.5, 1.0), "-", "default (1: the whole range); docs/control.md"});
+    v.field("cut_observer_gain", cut_observer_gain, {closed(0.5, 8.0), "-", "assumption: 8 keeps the pitch loop's per-step gain below 1; docs/control.md"});
+    v.field("cut_yaw_speed_limit", cut_yaw_speed_limit, {closed(0.6, 1.0), "-", "assumption: 1, the whole range; docs/control.md"});
     v.field("side_force_deadband", side_force_deadband, {closed(0.0, 1000.0), "N", "assumption: above the kerf's side friction; docs/control.md"});
     v.group("gains", gains);
     v.group("pid", pid);

@@ -121,6 +121,33 @@ void Allocator::setCutYawSpeedLimit(double fraction) {
   }
 }
 
+Vec<4> Allocator::limitCutYaw(const Vec<4>& main_w_sq, std::uint8_t& flags) const {
+  // main_w_sq = base + f yaw with yaw the main rotors' own U_cz along their yaw pattern (eq 32)
+  // and f = 1. The smallest reduction of f in [0, 1] such that a rotor the yaw drives outwards
+  // stays inside the band [cut_yaw_lo_, cut_yaw_hi_] or, if thrust, roll and pitch alone (base)
+  // already leave it, no further out than base; a rotor the yaw drives inwards does not leave
+  // the band, or its place at f = 1 if that is outside, as f falls (so every rotor stays within
+  // its limits where it was within them at f = 1).
+  const double U_cz = main_yaw_row_ * main_w_sq;  // N m
+  const Vec<4> yaw = U_cz * main_inv_.col(3);
+  const Vec<4> base = main_w_sq - yaw;
+  double f_hi = 1.0, f_lo = 0.0;
+  for (int k = 0; k < kMainRotors; ++k) {
+    const double hi = cut_yaw_hi_[k], lo = cut_yaw_lo_[k];
+    if (yaw[k] > 0.0) {
+      f_hi = std::min(f_hi, (std::max(hi, base[k]) - base[k]) / yaw[k]);
+      f_lo = std::max(f_lo, (std::min(lo, main_w_sq[k]) - base[k]) / yaw[k]);
+    } else if (yaw[k] < 0.0) {
+      f_hi = std::min(f_hi, (std::min(lo, base[k]) - base[k]) / yaw[k]);
+      f_lo = std::max(f_lo, (std::max(hi, main_w_sq[k]) - base[k]) / yaw[k]);
+    }
+  }
+  const double f = std::max(f_hi, f_lo);  // f_lo <= 1: f = 1 meets every inward bound
+  if (!(f < 1.0)) return main_w_sq;
+  flags |= allocation_flag::kYaw;
+  return base + f * yaw;
+}
+
 Mat<kRotors, 5> Allocator::unsaturatedInverse(double gamma) const {
   // Unsaturated allocation, torques about the CoM: ducts by M6 with U_hz = (1 - gamma) U_z
   // (eq 17), main rotors by eq 32 with the torque the ducts produce taken off the demand.
@@ -257,23 +284,7 @@ AllocationResult Allocator::allocate(const AllocationInput& demand_in, Allocatio
     main_w_sq = prioritiseMainRotors(main_demand, flags);
   }
   if (u != u_pref) flags |= allocation_flag::kYawShareMoved;
-  if (mode == AllocationMode::Cutting && cut_yaw_limit_ < 1.0) {
-    // The main rotors' yaw (about 1.7 N m over their whole range, Table 1's C_M) within its band:
-    // the largest fraction of their yaw pattern that moves no rotor out of it further than the
-    // thrust, roll and pitch already have.
-    const double U_cz = main_yaw_row_ * main_w_sq;  // N m
-    const Vec<4> yaw = U_cz * main_inv_.col(3);
-    const Vec<4> base = main_w_sq - yaw;
-    double f = 1.0;
-    for (int k = 0; k < kMainRotors; ++k) {
-      if (yaw[k] > 0.0) f = std::min(f, std::max(0.0, cut_yaw_hi_[k] - base[k]) / yaw[k]);
-      if (yaw[k] < 0.0) f = std::min(f, std::min(0.0, cut_yaw_lo_[k] - base[k]) / yaw[k]);
-    }
-    if (f < 1.0) {
-      flags |= allocation_flag::kYaw;
-      main_w_sq = base + f * yaw;
-    }
-  }
+  if (mode == AllocationMode::Cutting && cut_yaw_limit_ < 1.0) main_w_sq = limitCutYaw(main_w_sq, flags);
 
   // Rounding only: the line search fits. (Main rotors and ducts clamped apart, the same
   // element-wise operations as on the joined vector, without building it first.)

@@ -95,10 +95,13 @@ class Allocator {
   /// pivots there, eq 30-31), 0 if about the CoM (a kerf that leaves the rotation free).
   void setContactPoint(const Vec3& contact_point_B, const Vec3& pivot_axes = Vec3::Ones());
 
-  /// While cutting, the main rotors' yaw pattern (eq 32, U_cz column) may move no rotor above
-  /// `fraction` (in (0, 1]) of speed_max, nor below speed_min by less than the same margin
-  /// (1 - fraction) speed_max; 1 (the default): the whole range. Thrust, roll and pitch keep the
-  /// whole range.
+  /// While cutting, the main rotors' yaw pattern (eq 32, U_cz column) may drive no rotor above
+  /// `fraction` (in (0, 1]) of speed_max, nor nearer speed_min than the same margin
+  /// (1 - fraction) speed_max (the band; it shrinks to the middle of the range once the margin
+  /// reaches half of it); a rotor that thrust, roll and pitch alone put outside the band is not
+  /// driven further out by the yaw. Thrust, roll and pitch keep the whole range; the yaw is
+  /// reduced (allocation_flag::kYaw) and the part the main rotors give up is not moved to the
+  /// ducts. 1 (the default): the whole range.
   void setCutYawSpeedLimit(double fraction);
   double cutYawSpeedLimit() const { return cut_yaw_limit_; }
 
@@ -130,6 +133,8 @@ class Allocator {
   const Vec3& pivotAxes() const { return pivot_axes_; }
 
  private:
+  /// The cutting mode's yaw band (setCutYawSpeedLimit) on the main rotors' squared speeds.
+  Vec<4> limitCutYaw(const Vec<4>& main_w_sq, std::uint8_t& flags) const;
   /// Main-rotor priorities roll/pitch > thrust > yaw for the demand [F_t; tau_B] (N, N m, CoM).
   Vec<4> prioritiseMainRotors(const Vec<4>& demand, std::uint8_t& flags) const;
 

@@ -93,19 +93,19 @@ void MujocoEngine::setFaults(const PlantFaults& f) {
 
 void MujocoEngine::rejoinBranch() {
   // The branch comes back after a contact_loss and meets the spinning blade wherever its tip is
-  // now: inside the wood the tip enters the kerf at once, with the kerf bottom at the tip
-  // (CutModel::updatePhase, as the native plant's bark test does on this step). Left to MuJoCo's
-  // bark contact, a tip that had crept 2-3 mm into the wood while the branch was away was thrown
-  // back out by the solver's penetration recovery (0.4 m/s backwards within 20 ms).
+  // now: a tip inside the wood (the native bark test, CutModel::insideBranch) enters the kerf
+  // before MuJoCo's bark contact acts on it, with the kerf bottom at the tip
+  // (CutModel::updatePhase); elsewhere the bark contact decides as always (docs/reliability.md).
   const CutModel& cm = model_.cut;
+  if (!cm.branchPresent()) return;
   CutState& cs = data_.x.cut;
   const Mat3 R_EB = data_.x.body.q_EB.toRotationMatrix();
   cm.contactPoint(data_.x.body.p_EB_E, R_EB, cs.contact_B, cs.cut_dir_B);
+  placeContactSphere(cs.contact_B);  // MuJoCo's contacts act where the cut state says the blade meets the branch
   const Vec3 p_T = data_.x.body.p_EB_E + R_EB * cs.contact_B;
   const Vec3 d = cm.radial(p_T);
   if (!cm.insideBranch(cs, p_T, d.norm())) return;
   if (cm.updatePhase(cs, p_T, d, data_.x.saw_speed, true, data_.t) != CutEvent::EnteredKerf) return;
-  placeContactSphere(cs.contact_B);
   placeKerf();
   setKerf(true);
 }

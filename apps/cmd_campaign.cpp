@@ -26,14 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool readFile(const fs::path& p, std::string& text) {
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) return false;
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return false;
-  text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  return static_cast<bool>(f) || f.eof();
-}
+using cmd_detail::readTextFile;
 
 /// The first line in which two texts differ, as "line N: 'A' vs 'B'".
 std::string firstDifferentLine(const std::string& a, const std::string& b) {
@@ -63,19 +56,19 @@ std::string readCampaignDir(const std::string& dir, const std::string& option, b
   const fs::path d(dir);
   const std::string head = "error: " + option + ": ";
   std::string text;
-  if (!readFile(d / "campaign.yaml", text))
+  if (!readTextFile(d / "campaign.yaml", text))
     return head + "'" + dir + "' is not a campaign directory (no readable campaign.yaml)";
   out.dir = dir;
   if (std::string e = parseCampaignYaml(text, out.info); !e.empty()) return head + (d / "campaign.yaml").string() + ": " + e;
-  if (!readFile(d / "config.yaml", out.config_text)) return head + "'" + dir + "': no readable config.yaml";
-  if (!readFile(d / "ranges.yaml", out.ranges_text)) return head + "'" + dir + "': no readable ranges.yaml";
+  if (!readTextFile(d / "config.yaml", out.config_text)) return head + "'" + dir + "': no readable config.yaml";
+  if (!readTextFile(d / "ranges.yaml", out.ranges_text)) return head + "'" + dir + "': no readable ranges.yaml";
   if (digest64(withoutVersionLine(out.config_text)) != out.info.config_digest)
     return head + (d / "config.yaml").string() + ": does not match campaign.yaml's config_digest (edited?)";
   if (digest64(out.ranges_text) != out.info.ranges_digest)
     return head + (d / "ranges.yaml").string() + ": does not match campaign.yaml's ranges_digest (edited?)";
   out.rows.clear();
   if (!need_records) return "";
-  if (!readFile(d / "runs.records", text)) return head + "'" + dir + "': no readable runs.records";
+  if (!readTextFile(d / "runs.records", text)) return head + "'" + dir + "': no readable runs.records";
   RunRecords rec = parseRunRecords(text);
   if (rec.dropped_lines > 0)
     return head + (d / "runs.records").string() + ": line " + std::to_string(rec.rows.size() + 1) +
@@ -391,7 +384,7 @@ int cmdRunFromCampaign(FromCampaignOptions& opt) {
   std::string recorded;
   {
     std::string text;
-    if (readFile(fs::path(opt.dir) / "runs.records", text))
+    if (readTextFile(fs::path(opt.dir) / "runs.records", text))
       for (const RunRow& r : parseRunRecords(text).rows)
         if (r.index == opt.index) recorded = runsCsvRow(r);
   }

@@ -23,6 +23,15 @@ namespace amfce {
 
 namespace cmd_detail {
 
+bool readTextFile(const std::filesystem::path& p, std::string& text) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(p, ec)) return false;
+  std::ifstream f(p, std::ios::binary);
+  if (!f) return false;
+  text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  return !f.bad();
+}
+
 std::string parseSeed(const std::string& t, std::uint64_t& seed) {
   unsigned long long v = 0;
   const auto res = std::from_chars(t.data(), t.data() + t.size(), v);
@@ -204,9 +213,9 @@ std::string parseShard(const std::string& t, long long runs, long& shard, long& 
 }
 
 std::string readText(const std::filesystem::path& p, bool& ok) {
-  std::ifstream f(p, std::ios::binary);
-  ok = static_cast<bool>(f);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  std::string text;
+  ok = cmd_detail::readTextFile(p, text);
+  return ok ? text : std::string();
 }
 
 /// The files of a campaign in progress (beside DIR, as .NAME.partial/): campaign.yaml and

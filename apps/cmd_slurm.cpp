@@ -88,12 +88,7 @@ std::string firstLine(const std::string& t) {
   return trim(l);
 }
 
-bool readText(const fs::path& p, std::string& t) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return false;
-  t.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  return true;
-}
+using cmd_detail::readTextFile;
 
 /// True when another process holds the flock of `lock` (a shard being written).
 bool lockHeld(const fs::path& lock) {
@@ -152,7 +147,10 @@ int submitSlurmCampaign(const SetupRequest& req, const MonteCarloOptions& opt, c
                       "echo \"shard $i/" + std::to_string(shards) + " on $(hostname), job ${SLURM_JOB_ID:-?}, $(date -u +%FT%TZ)\"\n"
                       "exec " + cmd + " --shard \"$i/" + std::to_string(shards) + "\" --out " + shellWord(cdir) + "/shard_\"$i\"\n";
   std::string dirs;
-  for (long i = 0; i < shards; ++i) dirs += " " + shellWord(cdir + "/shard_" + std::to_string(i));
+  for (long i = 0; i < shards; ++i) {
+    dirs += ' ';
+    dirs += shellWord(cdir + "/shard_" + std::to_string(i));
+  }
   std::string merge = head +
                       "# The merge of the shards into merged/ (log logs/merge.log); submitted afterok the array.\n"
                       "#SBATCH --job-name=amfce-" + s.scenario.name + "-merge\n"
@@ -219,9 +217,9 @@ struct CampaignCount {
 CampaignCount countCampaign(const fs::path& parent, const std::string& name) {
   CampaignCount c;
   std::string text;
-  if (readText(parent / name / "runs.records", text)) c.published = static_cast<long>(parseRunRecords(text).rows.size());
+  if (readTextFile(parent / name / "runs.records", text)) c.published = static_cast<long>(parseRunRecords(text).rows.size());
   const fs::path partial = parent / ("." + name + ".partial");
-  if (readText(partial / "runs.partial", text)) c.recorded = static_cast<long>(parseRunRecords(text).rows.size());
+  if (readTextFile(partial / "runs.partial", text)) c.recorded = static_cast<long>(parseRunRecords(text).rows.size());
   std::error_code ec;
   c.partial = fs::exists(partial, ec);
   return c;
@@ -232,7 +230,7 @@ CampaignCount countCampaign(const fs::path& parent, const std::string& name) {
 int cmdCampaignStatus(const std::string& dir) {
   const fs::path d(dir);
   std::string meta;
-  if (!readText(d / "array.yaml", meta))
+  if (!readTextFile(d / "array.yaml", meta))
     return printErrors({"error: campaign status: '" + dir + "' is not a --slurm campaign directory (no readable array.yaml)"});
   long runs = 0, shards = 0, points = 0;
   for (const std::string& key : {std::string("runs: "), std::string("shards: "), std::string("points: ")}) {
@@ -283,7 +281,7 @@ int cmdCampaignStatus(const std::string& dir) {
       ++failed;
     } else {
       std::string log;
-      readText(d / "logs" / (name + ".log"), log);
+      readTextFile(d / "logs" / (name + ".log"), log);
       if (log.find("error") != std::string::npos) {
         state = "failed";
         const std::size_t at = log.find("error");

@@ -134,14 +134,7 @@ void sweepTables(const Grid& g, const std::vector<MonteCarloSummary>& summaries,
   }
 }
 
-bool readText(const fs::path& p, std::string& t) {
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) return false;
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return false;
-  t.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  return true;
-}
+using cmd_detail::readTextFile;
 
 }  // namespace
 
@@ -190,7 +183,7 @@ int cmdSweep(SetupRequest& req, MonteCarloOptions& opt, const std::vector<std::s
     if (!opt.resume && !opt.force && fs::is_directory(dir, ec) && !fs::is_empty(dir, ec))
       return printErrors({"error: --out: output directory '" + dir + "' is not empty (use --force to overwrite, --resume to continue)"});
     std::string text;
-    if (opt.resume && readText(yaml, text)) {
+    if (opt.resume && readTextFile(yaml, text)) {
       SweepInfo other;
       if (std::string e = parseSweepYaml(text, other); !e.empty()) return printErrors({"error: --resume: " + yaml.string() + ": " + e});
       std::string d = sweepDifference(other, info);
@@ -253,7 +246,7 @@ int mergeSweep(MergeOptions& opt) {
   for (std::size_t k = 0; k < opt.dirs.size(); ++k) {
     const fs::path yaml = fs::path(opt.dirs[k]) / "sweep.yaml";
     std::string text;
-    if (!readText(yaml, text))
+    if (!readTextFile(yaml, text))
       return printErrors({head + "'" + opt.dirs[k] + "' is not a sweep directory (no readable sweep.yaml), unlike '" +
                           opt.dirs[0] + "'"});
     if (std::string e = parseSweepYaml(text, infos[k]); !e.empty()) return printErrors({head + yaml.string() + ": " + e});

@@ -25,12 +25,7 @@ namespace fs = std::filesystem;
 
 constexpr std::size_t kMaxRuns = 16;  // a page of more is too large to load (and to compare by eye)
 
-bool readFile(const fs::path& p, std::string& text) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) return false;
-  text.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  return !f.bad();
-}
+using cmd_detail::readTextFile;
 
 /// One flight's files: its log, its metrics (optional) and the parameter tree it flew.
 struct RunFiles {
@@ -52,7 +47,7 @@ std::vector<RunFiles> findRuns(const fs::path& dir) {
   if (fs::is_regular_file(dir / "log.csv", ec)) return {runDir(dir, own.empty() ? "run" : own)};
   std::vector<RunFiles> out;
   std::string compare;
-  if (fs::is_regular_file(dir / "compare.csv", ec) && readFile(dir / "compare.csv", compare)) {
+  if (fs::is_regular_file(dir / "compare.csv", ec) && readTextFile(dir / "compare.csv", compare)) {
     bool header = true;
     for (std::size_t pos = 0; pos < compare.size();) {
       std::size_t e = compare.find('\n', pos);
@@ -123,7 +118,7 @@ int cmdView(const ViewOptions& opt) {
     viz::ReplayRun r;
     r.name = f.name;
     r.source = f.log.string();
-    if (!readFile(f.log, r.log_csv)) return printErrors({"error: view: " + r.source + ": cannot be read"});
+    if (!readTextFile(f.log, r.log_csv)) return printErrors({"error: view: " + r.source + ": cannot be read"});
     // The vehicle and branch flown: the run's config.yaml (what `amfce run --config` repeats), or
     // a compare's truth.yaml.
     if (!fs::is_regular_file(f.params, ec))
@@ -135,7 +130,7 @@ int cmdView(const ViewOptions& opt) {
     if (auto e = resolveSetup(req, s); !e.empty()) return printErrors(e);
     r.params = s.config.truth();
     if (fs::is_regular_file(f.metrics, ec)) {
-      if (!readFile(f.metrics, r.metrics_json)) return printErrors({"error: view: " + f.metrics.string() + ": cannot be read"});
+      if (!readTextFile(f.metrics, r.metrics_json)) return printErrors({"error: view: " + f.metrics.string() + ": cannot be read"});
       try {
         const YAML::Node n = YAML::Load(r.metrics_json);
         if (!n.IsMap()) throw YAML::Exception(YAML::Mark::null_mark(), "not an object");

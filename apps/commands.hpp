@@ -65,6 +65,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -247,6 +248,9 @@ int cmdFaults(SetupRequest& req, FaultsOptions& opt);
 
 // Shared by the two commands (defined in cmd_montecarlo.cpp).
 namespace cmd_detail {
+/// The whole of the regular file `p` into `text`; false if it is missing, not a regular file or
+/// cannot be read (then `text` is unspecified).
+bool readTextFile(const std::filesystem::path& p, std::string& text);
 /// --seed: a whole number in [0, 2^64 - 1]; returns the one-line error, empty on success.
 std::string parseSeed(const std::string& text, std::uint64_t& seed);
 /// A list of controllers given with `option` (entries may themselves hold comma-separated

@@ -21,6 +21,8 @@
 #include "amfce/control/controller_registry.hpp"
 #include "amfce/io/setup.hpp"
 #include "amfce/sim/simulation.hpp"
+#include "amfce/sim/fault_spec.hpp"
+#include "amfce/sim/segment.hpp"
 #ifdef AMFCE_WITH_MUJOCO
 #include "amfce/mujoco/mujoco_engine.hpp"
 #endif
@@ -85,6 +87,22 @@ int cmdList() {
   std::cout << "presets:\n  default  tuned gains (docs/control.md)\n  paper    Table 2 exactly as printed\n";
   std::cout << "controllers:\n";
   for (const auto& n : controllerNames()) std::cout << "  " << n << "  " << findController(n)->description << "\n";
+  // The scenario file's segment and fault types, each with its keys (docs/scenarios.md).
+  auto keys = [](const auto& fields) {
+    std::string k;
+    for (const auto& f : fields) k += (k.empty() ? "" : ", ") + f.key;
+    return k.empty() ? std::string() : " [" + k + "]";
+  };
+  std::cout << "segment types:\n";
+  for (const auto& n : segmentKindNames()) {
+    const SegmentKind& k = *findSegmentKind(n);
+    std::cout << "  " << n << "  " << k.summary << keys(k.fields) << "\n";
+  }
+  std::cout << "fault types:\n";
+  for (const auto& n : faultTypeNames()) {
+    const FaultKind& k = *findFaultKind(n);
+    std::cout << "  " << n << "  " << k.summary << keys(k.fields) << "\n";
+  }
   return 0;
 }
 

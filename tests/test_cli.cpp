@@ -463,12 +463,16 @@ TEST_F(CliTest, UnsafeGainsRunWithAllowUnsafeGains) {
   EXPECT_TRUE(fs::is_regular_file(work_ / "out" / "log.csv"));
 }
 
-TEST_F(CliTest, ListNamesScenariosPresetsAndControllers) {
+TEST_F(CliTest, ListNamesScenariosPresetsControllersSegmentAndFaultTypes) {
   const RunResult r = amfce({"list"});
   EXPECT_EQ(r.code, 0);
   EXPECT_EQ(r.err, "");
-  for (const char* n : {"hover", "circle", "cut", "default", "paper", "ndo_nftsm", "nftsm"})
+  for (const char* n : {"hover", "circle", "cut", "default", "paper", "ndo_nftsm", "nftsm", "takeoff", "circle",
+                        "land", "rotor_loss", "dropped_step"})
     EXPECT_NE(r.out.find(std::string("  ") + n + "  "), std::string::npos) << n << " in:\n" << r.out;
+  // Each type with the keys a scenario file gives it.
+  EXPECT_NE(r.out.find("[rotor, loss, duration]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("[position, yaw_deg, duration]"), std::string::npos) << r.out;
 }
 
 TEST_F(CliTest, ParamsOutputReadsBackAndReprintsIdentically) {

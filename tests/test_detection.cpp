@@ -27,7 +27,7 @@ RunMetrics flyCut(const std::string& sensing, const std::vector<std::string>& se
   EXPECT_TRUE(resolveSetup(req, s).empty());
   if (std::find(sets.begin(), sets.end(), "detection.method=ideal") == sets.end()) s.config.detection.method = "signals";
   for (Segment& g : s.scenario.mission.segments)
-    if (g.type == SegmentType::Cut) {
+    if (g.type == "cut") {
       g.approach = ApproachKind::Creep;
       g.approach_duration = 3.0;
     }

@@ -49,19 +49,19 @@ TEST(FaultSpecs, ScenarioFileFaultsSectionParses) {
   ASSERT_TRUE(problems.empty()) << problems[0].key << " = " << problems[0].value << ": " << problems[0].rule;
   const auto& f = sf.scenario.faults;
   ASSERT_EQ(f.size(), 10u);
-  EXPECT_EQ(f[0].type, FaultType::RotorLoss);
+  EXPECT_EQ(f[0].type, "rotor_loss");
   EXPECT_FALSE(f[0].after_contact);
   EXPECT_EQ(f[0].start, 12.5);
   EXPECT_EQ(f[0].rotor, 2);
   EXPECT_EQ(f[0].loss, 0.3);
   EXPECT_EQ(f[0].duration, 0.0);  // permanent
-  EXPECT_EQ(f[1].type, FaultType::RotorStuck);
+  EXPECT_EQ(f[1].type, "rotor_stuck");
   EXPECT_TRUE(f[1].after_contact);
   EXPECT_EQ(f[1].rotor, 6);
   EXPECT_EQ(f[1].duration, 0.5);
   EXPECT_EQ(f[2].scale, 8.0);
   EXPECT_EQ(f[2].duration, 0.2);  // saw_jam's default
-  EXPECT_EQ(f[3].type, FaultType::BranchBreak);
+  EXPECT_EQ(f[3].type, "branch_break");
   EXPECT_EQ(f[3].start, 2.0);
   EXPECT_EQ(f[4].duration, 0.25);
   EXPECT_EQ(f[5].speed, 4.0);
@@ -240,7 +240,7 @@ CutRun flyCut(const std::vector<FaultSpec>& faults, bool record = false, const s
   return r;
 }
 
-FaultSpec afterContact(FaultType t, double s) {
+FaultSpec afterContact(const std::string& t, double s) {
   FaultSpec f;
   f.type = t;
   f.after_contact = true;
@@ -258,7 +258,7 @@ std::size_t rowAt(const CsvLog& log, double t) {
 
 TEST(FlightFaults, SawJamScalesTheCuttingForceForItsDuration) {
   const CutRun h = flyCut({});
-  FaultSpec f = afterContact(FaultType::SawJam, 1.0);
+  FaultSpec f = afterContact("saw_jam", 1.0);
   f.scale = 5.0;
   f.duration = 0.2;
   const CutRun j = flyCut({f});
@@ -276,7 +276,7 @@ TEST(FlightFaults, SawJamScalesTheCuttingForceForItsDuration) {
 }
 
 TEST(FlightFaults, EarlyBreakEndsTheCutBeforeItIsThrough) {
-  const CutRun r = flyCut({afterContact(FaultType::BranchBreak, 0.5)});
+  const CutRun r = flyCut({afterContact("branch_break", 0.5)});
   EXPECT_EQ(r.m.status, RunStatus::Completed) << r.m.reason;
   EXPECT_TRUE(r.end.cut.branch_cut);
   EXPECT_TRUE(r.end.cut.broken);
@@ -286,7 +286,7 @@ TEST(FlightFaults, EarlyBreakEndsTheCutBeforeItIsThrough) {
 }
 
 TEST(FlightFaults, LostContactLeavesTheKerfForItsDuration) {
-  FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+  FaultSpec f = afterContact("contact_loss", 1.0);
   f.duration = 0.3;
   const CutRun r = flyCut({f});
   const double t0 = r.m.cut.t_contact_s + 1.0;
@@ -307,7 +307,7 @@ TEST(FlightFaults, LostContactLeavesTheKerfForItsDuration) {
 // MuJoCo's collisions.
 TEST(FlightFaults, MujocoEngineHonoursThePlantFaults) {
   {
-    FaultSpec f = afterContact(FaultType::RotorStuck, 1.0);
+    FaultSpec f = afterContact("rotor_stuck", 1.0);
     f.rotor = 5;
     const CutRun r = flyCut({f}, false, "mujoco");
     const double t0 = r.m.cut.t_contact_s + 1.0;
@@ -316,13 +316,13 @@ TEST(FlightFaults, MujocoEngineHonoursThePlantFaults) {
     for (std::size_t i = rowAt(r.log, t0) + 1; i < r.log.rows().size(); i += 97) ASSERT_EQ(r.log.rows()[i][W5], 0.0);
   }
   {
-    const CutRun r = flyCut({afterContact(FaultType::BranchBreak, 0.5)}, false, "mujoco");
+    const CutRun r = flyCut({afterContact("branch_break", 0.5)}, false, "mujoco");
     EXPECT_EQ(r.m.status, RunStatus::Completed) << r.m.reason;
     EXPECT_TRUE(r.end.cut.broken);
     EXPECT_NEAR(r.m.cut.t_release_s - r.m.cut.t_contact_s, 0.5, 2e-3);
   }
   {
-    FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+    FaultSpec f = afterContact("contact_loss", 1.0);
     f.duration = 0.3;
     const CutRun r = flyCut({f}, false, "mujoco");
     const double t0 = r.m.cut.t_contact_s + 1.0;
@@ -362,7 +362,7 @@ TEST(FlightFaults, ATipInsideTheWoodAfterALostContactRejoinsTheKerfOnBothEngines
     CutRun r;
     CsvLog& log = r.log;
     sim.setLogSink(&log);
-    FaultSpec f = afterContact(FaultType::ContactLoss, 1.0);
+    FaultSpec f = afterContact("contact_loss", 1.0);
     f.duration = 0.1;
     sim.setFaults({f});
     const RunMetrics m = sim.run();
@@ -383,7 +383,7 @@ TEST(FlightFaults, ATipInsideTheWoodAfterALostContactRejoinsTheKerfOnBothEngines
 
 TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
   const CutRun h = flyCut({});
-  FaultSpec f = afterContact(FaultType::DroppedStep, 1.0);
+  FaultSpec f = afterContact("dropped_step", 1.0);
   f.steps = 20;
   const CutRun r = flyCut({f}, true);
   EXPECT_EQ(h.updates, h.m.control_steps);
@@ -404,7 +404,7 @@ TEST(FlightFaults, DroppedStepsHoldThePreviousCommand) {
 TEST(EstimatorFaults, DelayDelaysByTheStatedTime) {
   Plant plant(quiet());
   FaultSpec f;
-  f.type = FaultType::EstimateDelay;
+  f.type = "estimate_delay";
   f.start = 0.05;
   f.delay = 0.02;
   PerfectEstimator perfect;
@@ -428,13 +428,13 @@ TEST(EstimatorFaults, DelayDelaysByTheStatedTime) {
 TEST(EstimatorFaults, BiasAndNoiseActOnlyWhileOn) {
   Plant plant(quiet());
   FaultSpec b;
-  b.type = FaultType::SensorBias;
+  b.type = "sensor_bias";
   b.start = 0.01;
   b.duration = 0.02;
   b.bias_position = Vec3(0.0, 0.05, 0.0);
   b.bias_rate = Vec3(0.0, 0.0, 0.1);
   FaultSpec n;
-  n.type = FaultType::SensorNoise;
+  n.type = "sensor_noise";
   n.start = 0.05;
   n.noise_position = 0.01;
   PerfectEstimator perfect;
@@ -468,7 +468,7 @@ TEST(EstimatorFaults, TheRunSeedVariesTheSensorNoiseFault) {
   amfce::Setup s;
   ASSERT_TRUE(resolveSetup(req, s).empty());
   FaultSpec f;
-  f.type = FaultType::SensorNoise;
+  f.type = "sensor_noise";
   f.noise_position = 0.003;
   f.start = 6.0;
   auto fly = [&](long seed) {
@@ -488,7 +488,7 @@ TEST(EstimatorFaults, TheRunSeedVariesTheSensorNoiseFault) {
 TEST(EstimatorFaults, GustFollowsTheOneMinusCosineFromItsStart) {
   Plant plant(quiet());
   FaultSpec g;
-  g.type = FaultType::Gust;
+  g.type = "gust";
   g.start = 1.0;
   g.speed = 5.0;
   g.duration = 2.0;
@@ -616,8 +616,8 @@ TEST(FaultSurvival, RealWorldCutOnMujocoSurvivesEveryLostContactAndTheEstimateDe
   for (const FaultCase& c : faultCatalogue(true, 0.0)) {
     if (c.specs.empty()) continue;
     const FaultSpec& f = c.specs[0];
-    if (f.type == FaultType::ContactLoss || (f.type == FaultType::EstimateDelay && f.delay > 0.009) ||
-        (f.type == FaultType::Gust && f.speed > 8.0))
+    if (f.type == "contact_loss" || (f.type == "estimate_delay" && f.delay > 0.009) ||
+        (f.type == "gust" && f.speed > 8.0))
       cases.push_back(c);
   }
   ASSERT_EQ(cases.size(), 5u);
@@ -711,7 +711,7 @@ TEST(EndConditions, EachEndsTheRunWithItsStatusAndReason) {
   EXPECT_EQ(impact.status, RunStatus::Crashed);
   EXPECT_NE(impact.reason.find("ground impact"), std::string::npos) << impact.reason;
   FaultSpec stop;  // rotor 1 stopped in the hover: it rolls over
-  stop.type = FaultType::RotorStuck;
+  stop.type = "rotor_stuck";
   stop.rotor = 1;
   stop.start = 10.0;
   const RunMetrics tilt = flyHover({}, {stop});
@@ -732,11 +732,11 @@ TEST(EndConditions, MissionEndingAwayFromItsEndPointFails) {
     MissionSpec m = s.scenario.mission;
     m.segments.clear();
     Segment up;
-    up.type = SegmentType::Takeoff;
+    up.type = "takeoff";
     up.altitude = 30.0;
     up.duration = 15.0;
     Segment down;
-    down.type = SegmentType::Land;
+    down.type = "land";
     down.duration = land_duration;
     m.segments = {up, down};
     auto ctl = makeController("ndo_nftsm", s.config);
@@ -820,12 +820,12 @@ TEST(Soak, HourOfHoverInGustyWindStaysBounded) {
   ASSERT_TRUE(resolveSetup(req, s).empty());
   MissionSpec mission;
   mission.segments.resize(3);
-  mission.segments[0].type = SegmentType::Takeoff;
+  mission.segments[0].type = "takeoff";
   mission.segments[0].altitude = 2.0;
   mission.segments[0].duration = 5.0;
-  mission.segments[1].type = SegmentType::Hold;
+  mission.segments[1].type = "hold";
   mission.segments[1].duration = hold;
-  mission.segments[2].type = SegmentType::Land;
+  mission.segments[2].type = "land";
   mission.segments[2].duration = 5.0;
   auto ctl = makeController("ndo_nftsm", s.config);
   const PlantParams truth = s.config.truth();

@@ -263,9 +263,10 @@ TEST(NoAlloc, FaultInjectionSteps) {
   Plant plant(cfg.truth());
   plant.reset(startState(sc.mission), RotorVec::Constant(plant.hoverSpeed()));
   std::vector<FaultSpec> faults;
-  for (int t = 0; t < kFaultTypes; ++t) {
+  const std::vector<std::string> types = faultTypeNames();
+  for (int t = 0; t < static_cast<int>(types.size()); ++t) {
     FaultSpec f;
-    f.type = static_cast<FaultType>(t);
+    f.type = types[static_cast<std::size_t>(t)];
     f.start = 0.01 * t;
     f.duration = 0.05;
     f.noise_position = 0.01;

@@ -42,8 +42,8 @@ std::string problemsText(const std::vector<Problem>& ps) {
 // Every field of Segment, compared exactly (the files give yaw in degrees; deg / kDegPerRad
 // must give the bit-identical radians of the built-ins).
 void expectSameSegment(const Segment& file, const Segment& builtin, const std::string& where) {
-  SCOPED_TRACE(where + " (" + amfce::segmentTypeName(builtin.type) + ")");
-  EXPECT_EQ(amfce::segmentTypeName(file.type), std::string(amfce::segmentTypeName(builtin.type)));
+  SCOPED_TRACE(where + " (" + builtin.type + ")");
+  EXPECT_EQ(file.type, builtin.type);
   EXPECT_EQ(file.duration, builtin.duration);
   EXPECT_EQ(file.altitude, builtin.altitude);
   EXPECT_EQ(vecText(file.position), vecText(builtin.position));

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <variant>
 
 #include "amfce/io/param_io.hpp"
 
@@ -12,7 +14,7 @@ namespace {
 
 using param_io_detail::readLeaf;
 
-constexpr double kMaxDuration = 1e5;  // s, longest segment and longest whole mission (a day and more is a typo)
+constexpr double kMaxDuration = kMaxScenarioTime;  // s, longest whole mission and latest fault start
 constexpr const char* kMissing = "(missing)";  // the value shown for a required key that is absent
 
 struct Ctx {
@@ -73,15 +75,60 @@ void readVec(const YAML::Node& map, const char* name, const std::string& prefix,
   if (n) readLeaf(n, prefix + name, FieldInfo{b, "", ""}, out, c.problems);
 }
 
-bool segmentType(const std::string& s, SegmentType& t) {
-  for (SegmentType x : {SegmentType::Takeoff, SegmentType::Hold, SegmentType::Goto, SegmentType::Step,
-                        SegmentType::Circle, SegmentType::Saw, SegmentType::Cut, SegmentType::Land}) {
-    if (s == segmentTypeName(x)) { t = x; return true; }
+/// Reads each of a type's fields that `map` gives (sim/spec_field.hpp), reporting a required one
+/// that is missing; every rule is the field's own.
+template <class Spec>
+void readFields(const YAML::Node& map, const std::string& prefix, const std::vector<SpecField<Spec>>& fields, Spec& spec,
+                Ctx& c) {
+  for (const SpecField<Spec>& f : fields) {
+    const YAML::Node n = map[f.key];
+    const std::string key = prefix + f.key;
+    if (!n && !f.required.empty()) c.add(key, kMissing, f.required);
+    const FieldInfo info{f.bound, f.unit, ""};
+    std::visit(
+        [&](const auto& target) {
+          using T = std::decay_t<decltype(target)>;
+          if constexpr (std::is_same_v<T, SpecChoice<Spec>>) {
+            if (!n) return;
+            const std::string v = n.IsScalar() ? n.Scalar() : param_io_detail::nodeText(n);
+            for (std::size_t i = 0; i < target.names.size(); ++i)
+              if (v == target.names[i]) {
+                target.set(spec, static_cast<int>(i));
+                return;
+              }
+            c.add(key, v, "must be one of: " + joined(target.names));
+          } else if constexpr (std::is_same_v<T, std::uint64_t Spec::*>) {
+            int x = static_cast<int>(spec.*target);
+            if (!n) return;
+            readLeaf(n, key, info, x, c.problems);
+            spec.*target = static_cast<std::uint64_t>(x);
+          } else if constexpr (std::is_same_v<T, double Spec::*> || std::is_same_v<T, Vec3 Spec::*>) {
+            if (!f.degrees) {
+              if (n) readLeaf(n, key, info, spec.*target, c.problems);
+              return;
+            }
+            // Degrees in the file, radians in the spec (the default round-trips too).
+            using Value = std::decay_t<decltype(spec.*target)>;
+            Value deg = spec.*target * kDegPerRad;
+            if (n) readLeaf(n, key, info, deg, c.problems);
+            spec.*target = deg / kDegPerRad;
+          } else {
+            if (n) readLeaf(n, key, info, spec.*target, c.problems);
+          }
+        },
+        f.target);
   }
-  return false;
+}
+
+/// The allowed keys of a map entry with a `type`: the common ones, then the type's fields.
+template <class Spec>
+std::vector<std::string> allowedKeys(std::vector<std::string> common, const std::vector<SpecField<Spec>>& fields) {
+  for (const SpecField<Spec>& f : fields) common.push_back(f.key);
+  return common;
 }
 
 void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ctx& c) {
+  const std::vector<std::string> types = segmentKindNames();
   if (!n.IsMap()) {
     c.add(prefix.substr(0, prefix.size() - 1), param_io_detail::nodeText(n),
           "each mission entry must be a map with a 'type'");
@@ -89,95 +136,23 @@ void parseSegment(const YAML::Node& n, const std::string& prefix, Segment& s, Ct
   }
   const YAML::Node tn = n["type"];
   if (!tn) {
-    c.add(prefix + "type", kMissing, "required; one of: takeoff, hold, goto, step, circle, saw, cut, land");
+    c.add(prefix + "type", kMissing, "required; one of: " + joined(types));
     return;
   }
   if (!tn.IsScalar()) {
-    c.add(prefix + "type", param_io_detail::nodeText(tn),
-          "expected a segment type name: takeoff, hold, goto, step, circle, saw, cut, land");
+    c.add(prefix + "type", param_io_detail::nodeText(tn), "expected a segment type name: " + joined(types));
     return;
   }
-  const std::vector<std::string> types{"takeoff", "hold", "goto", "step", "circle", "saw", "cut", "land"};
-  if (!segmentType(tn.Scalar(), s.type)) {
+  const SegmentKind* kind = findSegmentKind(tn.Scalar());
+  if (kind == nullptr) {
     const std::string near = closest(tn.Scalar(), types);
     c.add(prefix + "type", tn.Scalar(),
           near.empty() ? "must be one of: " + joined(types) : "unknown segment type; did you mean '" + near + "'?");
     return;
   }
-  const Bound dur = closed(0.0, kMaxDuration), pos_dur{0.0, kMaxDuration, true, false};
-  double yaw_deg = s.yaw * kDegPerRad;
-  switch (s.type) {
-    case SegmentType::Takeoff:
-      checkKeys(n, prefix, {"type", "altitude", "duration"}, c);
-      readNumber(n, "altitude", prefix, open(0.0, 1000.0), s.altitude, c);
-      readNumber(n, "duration", prefix, pos_dur, s.duration, c);
-      break;
-    case SegmentType::Hold:
-      checkKeys(n, prefix, {"type", "duration"}, c);
-      readNumber(n, "duration", prefix, dur, s.duration, c);
-      break;
-    case SegmentType::Land:
-      checkKeys(n, prefix, {"type", "duration"}, c);
-      readNumber(n, "duration", prefix, pos_dur, s.duration, c);
-      break;
-    case SegmentType::Goto:
-      checkKeys(n, prefix, {"type", "position", "yaw_deg", "duration"}, c);
-      if (!n["position"]) c.add(prefix + "position", kMissing, "required; a goto needs [x, y, z] in m (NED)");
-      readVec(n, "position", prefix, closed(-1e4, 1e4), s.position, c);
-      readNumber(n, "yaw_deg", prefix, closed(-360.0, 360.0), yaw_deg, c);
-      readNumber(n, "duration", prefix, pos_dur, s.duration, c);
-      s.yaw = yaw_deg / kDegPerRad;
-      break;
-    case SegmentType::Step:
-      yaw_deg = 0.0;
-      checkKeys(n, prefix, {"type", "offset", "yaw_deg", "duration"}, c);
-      readVec(n, "offset", prefix, closed(-100.0, 100.0), s.offset, c);
-      readNumber(n, "yaw_deg", prefix, closed(-180.0, 180.0), yaw_deg, c);
-      readNumber(n, "duration", prefix, dur, s.duration, c);
-      s.yaw = yaw_deg / kDegPerRad;
-      break;
-    case SegmentType::Circle:
-      checkKeys(n, prefix, {"type", "center", "radius", "speed", "laps", "ramp"}, c);
-      readVec(n, "center", prefix, closed(-1e4, 1e4), s.center, c);
-      readNumber(n, "radius", prefix, open(0.0, 1000.0), s.radius, c);
-      readNumber(n, "speed", prefix, open(0.0, 20.0), s.speed, c);
-      readNumber(n, "laps", prefix, open(0.0, 100.0), s.laps, c);
-      readNumber(n, "ramp", prefix, open(0.0, 600.0), s.ramp, c);
-      s.duration = 0.0;  // not used: the circle's length follows from laps, radius, speed and ramp
-      break;
-    case SegmentType::Saw: {
-      checkKeys(n, prefix, {"type", "on"}, c);
-      const YAML::Node on = n["on"];
-      if (!on) c.add(prefix + "on", kMissing, "required; true or false");
-      else readLeaf(on, prefix + "on", FieldInfo{}, s.saw_on, c.problems);
-      s.duration = 0.0;
-      break;
-    }
-    case SegmentType::Cut:
-      checkKeys(n, prefix,
-                {"type", "approach", "approach_duration", "standoff", "creep_speed", "search_distance", "retries", "sweep_step",
-                 "backoff_distance", "feed_factor", "timeout", "stop_duration", "ramp"},
-                c);
-      readNumber(n, "approach_duration", prefix, open(0.0, 600.0), s.approach_duration, c);
-      readNumber(n, "standoff", prefix, closed(0.0, 2.0), s.standoff, c);
-      if (const YAML::Node a = n["approach"]) {
-        const std::string v = a.IsScalar() ? a.Scalar() : param_io_detail::nodeText(a);
-        if (v == "aim") s.approach = ApproachKind::Aim;
-        else if (v == "creep") s.approach = ApproachKind::Creep;
-        else c.add(prefix + "approach", v, "must be one of: aim, creep");
-      }
-      readNumber(n, "creep_speed", prefix, closed(0.001, 1.0), s.creep_speed, c);
-      readNumber(n, "search_distance", prefix, closed(0.01, 5.0), s.search_distance, c);
-      if (n["retries"]) readLeaf(n["retries"], prefix + "retries", FieldInfo{closed(0.0, 20.0), "", ""}, s.retries, c.problems);
-      readNumber(n, "backoff_distance", prefix, closed(0.0, 2.0), s.backoff_distance, c);
-      readNumber(n, "sweep_step", prefix, closed(0.0, 1.0), s.sweep_step, c);
-      readNumber(n, "feed_factor", prefix, closed(0.1, 2.0), s.feed_factor, c);
-      readNumber(n, "timeout", prefix, open(0.0, 3600.0), s.timeout, c);
-      readNumber(n, "stop_duration", prefix, open(0.0, 60.0), s.stop_duration, c);
-      readNumber(n, "ramp", prefix, open(0.0, 60.0), s.ramp, c);
-      s.duration = 0.0;  // not used: the cut ends on the release event (or its timeout)
-      break;
-  }
+  s = makeSegment(kind->name);
+  checkKeys(n, prefix, allowedKeys({"type"}, kind->fields), c);
+  readFields(n, prefix, kind->fields, s, c);
 }
 
 /// One entry of `faults:`. Time trigger `at` (s from the start) or `after_contact` (s after the
@@ -194,31 +169,16 @@ void parseFault(const YAML::Node& n, const std::string& prefix, bool mission_cut
     c.add(prefix + "type", kMissing, "required; one of: " + joined(types));
     return;
   }
-  if (!tn.IsScalar() || !faultTypeFromName(tn.Scalar(), f.type)) {
+  if (!tn.IsScalar() || findFaultKind(tn.Scalar()) == nullptr) {
     const std::string v = tn.IsScalar() ? tn.Scalar() : param_io_detail::nodeText(tn);
     const std::string near = tn.IsScalar() ? closest(v, types) : std::string();
     c.add(prefix + "type", v,
           near.empty() ? "must be one of: " + joined(types) : "unknown fault type; did you mean '" + near + "'?");
     return;
   }
-  std::vector<std::string> keys{"type", "at", "after_contact"};
-  auto allow = [&keys](std::initializer_list<const char*> more) {
-    for (const char* k : more) keys.push_back(k);
-  };
-  const Bound dur = closed(0.0, kMaxDuration), short_dur{0.0, 60.0, true, false};
-  switch (f.type) {
-    case FaultType::RotorLoss: allow({"rotor", "loss", "duration"}); break;
-    case FaultType::RotorStuck: allow({"rotor", "duration"}); break;
-    case FaultType::SawJam: allow({"scale", "duration"}); break;
-    case FaultType::BranchBreak: break;
-    case FaultType::ContactLoss: allow({"duration"}); break;
-    case FaultType::Gust: allow({"speed", "direction_deg", "duration"}); break;
-    case FaultType::SensorNoise: allow({"position", "attitude_deg", "rate", "seed", "duration"}); break;
-    case FaultType::SensorBias: allow({"position", "attitude_deg", "rate", "duration"}); break;
-    case FaultType::EstimateDelay: allow({"delay", "duration"}); break;
-    case FaultType::DroppedStep: allow({"steps"}); break;
-  }
-  checkKeys(n, prefix, keys, c);
+  f = makeFault(tn.Scalar());
+  const FaultKind& kind = *findFaultKind(f.type);
+  checkKeys(n, prefix, allowedKeys({"type", "at", "after_contact"}, kind.fields), c);
   // Trigger.
   const YAML::Node at = n["at"], ac = n["after_contact"];
   if (!at && !ac) {
@@ -227,7 +187,7 @@ void parseFault(const YAML::Node& n, const std::string& prefix, bool mission_cut
     c.add(prefix + "after_contact", param_io_detail::nodeText(ac),
           "give either at or after_contact, not both (at = " + param_io_detail::nodeText(at) + ")");
   } else if (at) {
-    readNumber(n, "at", prefix, dur, f.start, c);
+    readNumber(n, "at", prefix, closed(0.0, kMaxDuration), f.start, c);
   } else {
     f.after_contact = true;
     readNumber(n, "after_contact", prefix, closed(0.0, 3600.0), f.start, c);
@@ -235,75 +195,10 @@ void parseFault(const YAML::Node& n, const std::string& prefix, bool mission_cut
       c.add(prefix + "after_contact", param_io_detail::nodeText(ac),
             "needs a cut segment in the mission (the trigger counts from the saw's first contact)");
   }
-  if (faultActsOnCut(f.type) && !mission_cuts)
+  if (kind.acts_on_cut && !mission_cuts)
     c.add(prefix + "type", tn.Scalar(), "acts on the cut: needs a cut segment in the mission");
   // Severity.
-  auto readRotor = [&] {
-    if (!n["rotor"]) {
-      c.add(prefix + "rotor", kMissing, "required; 1..4 main rotors, 5..6 front ducts");
-      return;
-    }
-    readLeaf(n["rotor"], prefix + "rotor", FieldInfo{closed(1.0, 6.0), "", ""}, f.rotor, c.problems);
-  };
-  double deg = 0.0;
-  Vec3 vdeg = Vec3::Zero();
-  switch (f.type) {
-    case FaultType::RotorLoss:
-      readRotor();
-      if (!n["loss"]) c.add(prefix + "loss", kMissing, "required; share of thrust and drag torque lost, in (0, 1]");
-      readNumber(n, "loss", prefix, {0.0, 1.0, true, false}, f.loss, c);
-      readNumber(n, "duration", prefix, dur, f.duration, c);
-      break;
-    case FaultType::RotorStuck:
-      readRotor();
-      readNumber(n, "duration", prefix, dur, f.duration, c);
-      break;
-    case FaultType::SawJam:
-      f.duration = 0.2;
-      readNumber(n, "scale", prefix, {0.0, 1000.0, false, false}, f.scale, c);
-      readNumber(n, "duration", prefix, short_dur, f.duration, c);
-      break;
-    case FaultType::BranchBreak: break;
-    case FaultType::ContactLoss:
-      f.duration = 0.5;
-      readNumber(n, "duration", prefix, short_dur, f.duration, c);
-      break;
-    case FaultType::Gust:
-      f.duration = 1.0;
-      deg = f.direction * kDegPerRad;
-      readNumber(n, "speed", prefix, {0.0, 30.0, true, false}, f.speed, c);
-      readNumber(n, "direction_deg", prefix, closed(-360.0, 360.0), deg, c);
-      readNumber(n, "duration", prefix, short_dur, f.duration, c);
-      f.direction = deg / kDegPerRad;
-      break;
-    case FaultType::SensorNoise: {
-      deg = 0.0;
-      int seed = 1;
-      readNumber(n, "position", prefix, closed(0.0, 1.0), f.noise_position, c);
-      readNumber(n, "attitude_deg", prefix, closed(0.0, 10.0), deg, c);
-      readNumber(n, "rate", prefix, closed(0.0, 10.0), f.noise_rate, c);
-      if (n["seed"]) readLeaf(n["seed"], prefix + "seed", FieldInfo{closed(0.0, 2147483647.0), "", ""}, seed, c.problems);
-      readNumber(n, "duration", prefix, dur, f.duration, c);
-      f.noise_attitude = deg / kDegPerRad;
-      f.seed = static_cast<std::uint64_t>(seed);
-      break;
-    }
-    case FaultType::SensorBias:
-      readVec(n, "position", prefix, closed(-10.0, 10.0), f.bias_position, c);
-      readVec(n, "attitude_deg", prefix, closed(-30.0, 30.0), vdeg, c);
-      readVec(n, "rate", prefix, closed(-10.0, 10.0), f.bias_rate, c);
-      readNumber(n, "duration", prefix, dur, f.duration, c);
-      f.bias_attitude = vdeg / kDegPerRad;
-      break;
-    case FaultType::EstimateDelay:
-      if (!n["delay"]) c.add(prefix + "delay", kMissing, "required; the estimate's lag in s, in (0, 0.5]");
-      readNumber(n, "delay", prefix, {0.0, kMaxEstimateDelay, true, false}, f.delay, c);
-      readNumber(n, "duration", prefix, dur, f.duration, c);
-      break;
-    case FaultType::DroppedStep:
-      if (n["steps"]) readLeaf(n["steps"], prefix + "steps", FieldInfo{closed(1.0, 100000.0), "", ""}, f.steps, c.problems);
-      break;
-  }
+  readFields(n, prefix, kind.fields, f, c);
 }
 
 }  // namespace
@@ -364,8 +259,7 @@ void parseScenario(const YAML::Node& root, const std::string& source, ScenarioFi
   }
   out.scenario.faults.clear();
   if (const YAML::Node fl = root["faults"]) {
-    bool cuts = false;
-    for (const Segment& sg : out.scenario.mission.segments) cuts = cuts || sg.type == SegmentType::Cut;
+    const bool cuts = missionCuts(out.scenario.mission);
     if (fl.IsNull()) {
       // `faults:` with nothing under it: none
     } else if (!fl.IsSequence()) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "amfce/model/airframe.hpp"  // RotorVec, Wrench
 #include "amfce/model/state.hpp"
 
 namespace amfce {

@@ -11,18 +11,6 @@
 namespace amfce {
 namespace {
 
-FaultSpec base(FaultType t, bool cuts, double t_start) {
-  FaultSpec f;
-  f.type = t;
-  f.after_contact = cuts;
-  f.start = cuts ? 1.0 : t_start;
-  return f;
-}
-
-void add(std::vector<FaultCase>& v, const std::string& name, const FaultSpec& f) {
-  v.push_back({name, faultSeverityText(f), faultTriggerText(f), {f}, f.after_contact, f.start});
-}
-
 /// Keeps (t, position error, attitude error) of every airborne row.
 class ErrorSink final : public LogSink {
  public:
@@ -64,70 +52,19 @@ std::vector<FaultCase> faultCatalogue(bool cuts, double t_start) {
   std::vector<FaultCase> v;
   v.push_back({"none", "healthy", cuts ? "contact + " + formatNumber(1.0) + " s" : "t = " + formatNumber(t_start) + " s", {}, cuts,
                cuts ? 1.0 : t_start});
-  for (double loss : {0.15, 0.30, 0.50}) {
-    FaultSpec f = base(FaultType::RotorLoss, cuts, t_start);
-    f.rotor = 1;
-    f.loss = loss;
-    add(v, "rotor_loss", f);
-  }
-  for (double d : {0.2, 1.0, 0.0}) {
-    FaultSpec f = base(FaultType::RotorStuck, cuts, t_start);
-    f.rotor = 5;  // a front duct
-    f.duration = d;
-    add(v, "rotor_stuck", f);
-  }
-  if (cuts) {
-    for (double s : {20.0, 50.0, 100.0}) {
-      FaultSpec f = base(FaultType::SawJam, cuts, t_start);
-      f.scale = s;
-      f.duration = 0.2;
-      add(v, "saw_jam", f);
-    }
-    for (double at : {0.5, 1.5, 3.0}) {
-      FaultSpec f = base(FaultType::BranchBreak, cuts, t_start);
-      f.start = at;
-      add(v, "branch_break", f);
-      v.back().from = 1.0;  // errors counted from contact + 1 s like every other row
-    }
-    for (double d : {0.1, 0.3, 1.0}) {
-      FaultSpec f = base(FaultType::ContactLoss, cuts, t_start);
-      f.duration = d;
-      add(v, "contact_loss", f);
-    }
-  }
-  for (double u : {3.0, 6.0, 10.0}) {
-    FaultSpec f = base(FaultType::Gust, cuts, t_start);
-    f.speed = u;
-    f.duration = 1.0;
-    f.direction = 0.5 * kPi;  // towards East: across the approach of the built-in missions
-    add(v, "gust", f);
-  }
-  for (double k : {1.0, 2.0, 4.0}) {
-    FaultSpec f = base(FaultType::SensorNoise, cuts, t_start);
-    f.noise_position = 0.0025 * k;
-    f.noise_attitude = k * 0.1 / kDegPerRad;
-    f.noise_rate = 0.005 * k;
-    add(v, "sensor_noise", f);
-  }
-  for (double y : {0.005, 0.01, 0.02}) {
-    FaultSpec f = base(FaultType::SensorBias, cuts, t_start);
-    f.bias_position = Vec3(0.0, y, 0.0);
-    add(v, "sensor_bias (position)", f);
-  }
-  for (double deg : {0.5, 1.0, 2.0}) {
-    FaultSpec f = base(FaultType::SensorBias, cuts, t_start);
-    f.bias_attitude = Vec3(deg / kDegPerRad, 0.0, 0.0);
-    add(v, "sensor_bias (attitude)", f);
-  }
-  for (double d : {0.002, 0.005, 0.010}) {
-    FaultSpec f = base(FaultType::EstimateDelay, cuts, t_start);
-    f.delay = d;
-    add(v, "estimate_delay", f);
-  }
-  for (int n : {5, 20, 50}) {
-    FaultSpec f = base(FaultType::DroppedStep, cuts, t_start);
-    f.steps = n;
-    add(v, "dropped_step", f);
+  // Each type's own rows (FaultKind::catalogue), in registration order; the cut's only with a cut.
+  std::vector<FaultVariant> rows;
+  for (const std::string& name : faultTypeNames()) {
+    const FaultKind& kind = *findFaultKind(name);
+    if (!kind.catalogue || (kind.acts_on_cut && !cuts)) continue;
+    FaultSpec base = makeFault(name);
+    base.after_contact = cuts;
+    base.start = cuts ? 1.0 : t_start;
+    rows.clear();
+    kind.catalogue(base, rows);
+    for (const FaultVariant& r : rows)
+      v.push_back({r.label, faultSeverityText(r.spec), faultTriggerText(r.spec), {r.spec}, r.spec.after_contact,
+                   r.from >= 0.0 ? r.from : r.spec.start});
   }
   return v;
 }

@@ -20,8 +20,8 @@ namespace amfce {
 /// oldest one kept while fewer exist).
 class FaultEstimator final : public StateEstimator {
  public:
-  /// `noise` holds one entry per sensor_noise fault (its standard deviations and seed).
-  FaultEstimator(StateEstimator& inner, const std::vector<FaultSpec>& noise, double dt_ctrl);
+  /// `noise`: one stream per fault that adds one (FaultKind::noise; its deviations and seed).
+  FaultEstimator(StateEstimator& inner, const std::vector<NoiseStream>& noise, double dt_ctrl);
   void reset(const RigidBodyState& truth) override;
   const RigidBodyState& estimate(double t, const RigidBodyState& truth) override;
   const EstimatedState* sensed() const override { return inner_.sensed(); }
@@ -62,11 +62,13 @@ class FaultInjector {
   /// `truth`: the engine's parameters (for the gust's drag); `dt_ctrl` (s): the control period;
   /// `inner`: the estimator the faults act on; `other_wrench`: an external wrench kept besides the gusts;
   /// `run_seed`: the run's seed (Simulation::setSeed), added to each sensor_noise fault's own seed.
+  /// Each fault's type is looked up once here (std::invalid_argument: unknown, or more than
+  /// kMaxFaults faults); a step then calls its kind's start and apply (sim/fault_spec.hpp).
   FaultInjector(const std::vector<FaultSpec>& faults, const PlantParams& truth, double dt_ctrl, StateEstimator& inner,
                 const ExternalWrenchSource* other_wrench, std::uint64_t run_seed = 0);
 
-  /// Once per control step at time t (s), before the estimate: starts and ends faults and sets
-  /// the engine's faults when they change.
+  /// Once per control step at time t (s), before the estimate: starts and ends faults, gathers
+  /// their FaultEffects and sets the engine's faults when they change.
   void update(double t, Engine& engine);
   /// True if this control step is dropped (the previous command is held).
   bool dropThisStep() const { return drop_; }
@@ -77,14 +79,12 @@ class FaultInjector {
   double startTime(std::size_t i) const { return state_[i].t0; }
 
  private:
-  struct State {
-    bool started = false;
-    double t0 = -1.0;
-    int drops_left = 0;
-    std::size_t noise_index = 0;
-  };
+  void start(std::size_t i, double t, bool& break_branch);
+
   std::vector<FaultSpec> faults_;
-  std::vector<State> state_;
+  std::vector<const FaultKind*> kinds_;  // per fault
+  std::vector<FaultRun> state_;          // per fault
+  std::size_t noise_streams_ = 0;
   PlantParams truth_;
   double dt_ctrl_;
   FaultEstimator est_;

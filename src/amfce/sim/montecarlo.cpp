@@ -71,12 +71,11 @@ RunSample drawSample(const MonteCarloRanges& r, std::uint64_t seed, std::uint64_
 }
 
 double expectedMissionDuration(const Config& cfg, const MissionSpec& mission) {
-  const BranchParams& b = cfg.plant.branch;
-  const double t_cut =
-      b.wood_constant * cfg.plant.saw.kerf * kPi * 0.25 * b.diameter * b.diameter / cfg.plant.saw.cutting_power;
   double T = Mission(mission, cfg.plant).plannedDuration();
-  for (const Segment& s : mission.segments)
-    if (s.type == SegmentType::Cut) T -= 2.0 * s.timeout - t_cut;
+  for (const Segment& s : mission.segments) {
+    const SegmentKind* k = findSegmentKind(s.type);
+    if (k != nullptr && k->unused_wait) T -= k->unused_wait(s, cfg.plant);
+  }
   return T;
 }
 
@@ -173,10 +172,7 @@ const RigidBodyState& NoisyEstimator::estimate(double, const RigidBodyState& tru
 }
 
 bool missionCuts(const Config& cfg, const MissionSpec& mission) {
-  if (!cfg.plant.branch.present) return false;
-  for (const Segment& s : mission.segments)
-    if (s.type == SegmentType::Cut) return true;
-  return false;
+  return cfg.plant.branch.present && missionCuts(mission);
 }
 
 bool runSucceeded(const RunMetrics& m, bool cuts) {

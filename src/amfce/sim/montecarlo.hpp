@@ -1,7 +1,7 @@
 // Monte Carlo of a mission: a sampling model of what the controller does not know (vehicle
 // mass, inertia and CoM, the true branch, the wood and the saw, steady wind and a gust, sensor
-// noise), a parallel runner and the summary statistics. No I/O: the text of runs.csv and
-// summary.json is returned as strings.
+// noise), a parallel runner and the summary statistics. No I/O: rows and summaries are
+// returned; io/campaign_io.hpp writes them (runs.csv, summary.json).
 //
 // Every run is a function of (seed, run index) alone: its random stream is a std::mt19937_64
 // seeded with splitmix64(splitmix64(seed) + index), so results do not depend on the number of

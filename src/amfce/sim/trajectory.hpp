@@ -34,4 +34,10 @@ struct PoseQuintic {
               const Vec3& p1, double psi1, double T);
 };
 
+/// The smoothstep velocity ramp s(x) = 3x^2 - 2x^3 over x in [0, 1]: its integral from 0, its
+/// value and its derivative (a speed reached smoothly: continuous acceleration at both ends).
+inline double rampPos(double x) { return x * x * x - 0.5 * x * x * x * x; }
+inline double rampVel(double x) { return 3.0 * x * x - 2.0 * x * x * x; }
+inline double rampAcc(double x) { return 6.0 * x - 6.0 * x * x; }
+
 }  // namespace amfce

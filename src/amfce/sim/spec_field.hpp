@@ -1,0 +1,54 @@
+// A field of a segment type or a fault type, as data: the key a scenario file gives it, the
+// member of the spec that holds it, its rule and unit, and whether it is required. Each type
+// declares its own fields (sim/segments/*.cpp, sim/fault_kinds/*.cpp); the scenario loader
+// (io/scenario_io.cpp) reads every type's keys from that table with no code specific to a type.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "amfce/core/math.hpp"
+#include "amfce/core/reflect.hpp"
+
+namespace amfce {
+
+/// s, the longest segment, whole mission and fault start a scenario may give (a day and more is a typo).
+inline constexpr double kMaxScenarioTime = 1e5;
+
+/// A field that takes one of a few names (e.g. a cut's `approach: aim | creep`), kept in the
+/// spec as whatever `set` writes.
+template <class Spec>
+struct SpecChoice {
+  std::vector<std::string> names;
+  void (*set)(Spec&, int index) = nullptr;  // index into `names`
+};
+
+template <class Spec>
+struct SpecField {
+  using Target = std::variant<double Spec::*, int Spec::*, std::uint64_t Spec::*, bool Spec::*, Vec3 Spec::*,
+                              SpecChoice<Spec>>;
+  SpecField(std::string key_, Target target_, Bound bound_ = {}, const char* unit_ = "", bool degrees_ = false,
+            std::string required_ = {})
+      : key(std::move(key_)),
+        target(std::move(target_)),
+        bound(bound_),
+        unit(unit_),
+        degrees(degrees_),
+        required(std::move(required_)) {}
+
+  std::string key;      // as in a scenario file
+  Target target;        // where the value goes
+  Bound bound{};        // the rule (numbers, integers and each component of a vector; in the file's unit)
+  const char* unit = "";  // SI unit of the file's value ("deg" for the degree fields below)
+  /// The file gives degrees, the spec holds radians (a number or a vector). The value is always
+  /// converted, given or not (the spec's default round-trips through degrees).
+  bool degrees = false;
+  /// Empty: optional (the spec's value stays). Otherwise the rule the problem states when the key
+  /// is missing, e.g. "required; a goto needs [x, y, z] in m (NED)".
+  std::string required;
+};
+
+}  // namespace amfce

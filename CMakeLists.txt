@@ -36,7 +36,7 @@ endif()
 include(GNUInstallDirs)
 set(amfce_exported)
 function(amfce_layer name)
-  # A layer's units may sit in subfolders (sim/segments/, sim/faults/: one file per type).
+  # A layer's units may sit in subfolders (sim/segments/, sim/fault_kinds/: one file per type).
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/amfce/${name}/*.cpp)
   add_library(amfce_${name} STATIC ${srcs})
   target_include_directories(amfce_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>

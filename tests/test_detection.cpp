@@ -61,7 +61,9 @@ TEST(Detection, CreepingCutDetectedFromTheVehiclesOwnSignals) {
 // controllers see only the detector's decision.
 TEST(Detection, MissionAndControllersDoNotReadThePlantsContactState) {
   const std::filesystem::path root = std::filesystem::path(AMFCE_SOURCE_DIR) / "src" / "amfce";
-  std::vector<std::filesystem::path> files{root / "sim" / "mission.cpp", root / "sim" / "mission.hpp"};
+  std::vector<std::filesystem::path> files{root / "sim" / "mission.cpp", root / "sim" / "mission.hpp",
+                                          root / "sim" / "segment.hpp", root / "sim" / "segment_registry.cpp"};
+  for (const auto& e : std::filesystem::directory_iterator(root / "sim" / "segments")) files.push_back(e.path());
   for (const auto& e : std::filesystem::directory_iterator(root / "control")) files.push_back(e.path());
   for (const auto& f : files) {
     std::ifstream in(f);

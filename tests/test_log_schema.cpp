@@ -51,7 +51,7 @@ TEST(LogSchema, JsonNamesEveryColumnInOrderAndDecodesTheEnumerations) {
   EXPECT_EQ(values("phase")["6"].as<std::string>(), "done");
   EXPECT_EQ(values("saw_on")["0"].as<std::string>(), "off");
   EXPECT_FALSE(values("x").IsDefined());
-  // The phase names are the mission's own (sim/mission.hpp).
+  // The phase names are the mission's own (missionPhaseName, sim/mission.cpp).
   for (int p = 0; p <= static_cast<int>(MissionPhase::Done); ++p) {
     const std::string n = missionPhaseName(static_cast<MissionPhase>(p));
     EXPECT_EQ(values("phase")[std::to_string(p)].as<std::string>(), n) << p;

@@ -238,3 +238,27 @@ TEST(Registries, BadRegistrationsAreRefusedNamingTheRule) {
   PerfectEstimator perfect;
   EXPECT_THROW(FaultInjector({unknown}, PlantParams{}, 0.01, perfect, nullptr), std::invalid_argument);
 }
+
+// A schedule longer than a scenario file may give (the survival table adds its fault to the
+// scenario's own): every noise stream is its fault's.
+TEST(Registries, InjectorTakesMoreFaultsThanAFileAndKeepsEachNoiseStreamItsOwn) {
+  std::vector<FaultSpec> faults;
+  for (int i = 0; i < kMaxFaults + 6; ++i) {
+    FaultSpec f = makeFault(i % 2 == 0 ? "sensor_noise" : "rotor_loss");
+    f.start = 0.01 * i;
+    f.noise_position = 0.001;
+    faults.push_back(f);
+  }
+  PlantParams params;
+  RecordingEngine engine(params);
+  engine.reset(RigidBodyState{}, RotorVec::Zero(), 0.0);
+  PerfectEstimator perfect;
+  FaultInjector inj(faults, params, 0.01, perfect, nullptr);
+  inj.estimator().reset(engine.state().body);
+  // Before any noise fault starts the estimate is the truth; after the first it is not.
+  inj.update(0.0 - 1e-3, engine);
+  EXPECT_EQ(inj.estimator().estimate(0.0, engine.state().body).p_EB_E, engine.state().body.p_EB_E);
+  inj.update(1.0, engine);
+  EXPECT_NE(inj.estimator().estimate(1.0, engine.state().body).p_EB_E, engine.state().body.p_EB_E);
+  for (std::size_t i = 0; i < faults.size(); ++i) EXPECT_GE(inj.startTime(i), 0.0) << i;
+}

@@ -27,12 +27,12 @@ struct Bound {
   std::string describe() const;  // e.g. "must be finite and > 0"
 };
 
-inline Bound finite() { return {}; }
-inline Bound positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-inline Bound nonNegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
-inline Bound closed(double lo, double hi) { return {lo, hi, false, false}; }
-inline Bound open(double lo, double hi) { return {lo, hi, true, true}; }
-inline Bound atLeast(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
+constexpr Bound finite() { return {}; }
+constexpr Bound positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
+constexpr Bound nonNegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+constexpr Bound closed(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr Bound open(double lo, double hi) { return {lo, hi, true, true}; }
+constexpr Bound atLeast(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
 
 /// Metadata of one field: its rule, unit and where its value comes from.
 struct FieldInfo {

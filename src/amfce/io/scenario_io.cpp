@@ -98,6 +98,7 @@ void readFields(const YAML::Node& map, const std::string& prefix, const std::vec
               }
             c.add(key, v, "must be one of: " + joined(target.names));
           } else if constexpr (std::is_same_v<T, std::uint64_t Spec::*>) {
+            // Read as an int: the field's bound keeps it within [0, INT_MAX] (a seed).
             int x = static_cast<int>(spec.*target);
             if (!n) return;
             readLeaf(n, key, info, x, c.problems);

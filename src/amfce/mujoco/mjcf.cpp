@@ -31,13 +31,20 @@ std::string num(double v) {
 }
 std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
 
-}  // namespace
+/// What the parts of the scene share: the airframe, the contact parameters and the collision
+/// classes (built once by buildMjcf).
+struct Scene {
+  const PlantParams& p;
+  const MjcfOptions& o;
+  Airframe af;
+  std::string solref, solref_feed;        // across the feed (the tip's mass), along it (the vehicle's)
+  std::string veh_contact, static_contact;  // contype / conaffinity of the vehicle's and the static geoms
+};
 
-std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
-  const Airframe af = makeAirframe(p);
+Scene makeScene(const PlantParams& p, const MjcfOptions& o) {
+  Scene sc{p, o, makeAirframe(p), "", "", "", ""};
+  const Airframe& af = sc.af;
   const Mat3& J = af.inertia_B;
-  const BranchParams& br = p.branch;
-  const double rho = 0.5 * br.diameter;
   // Contact parameters from the native contact's stiffness k and damping c (mjcf.hpp): for the
   // mass m_eff a contact moves, omega = sqrt(k / m_eff) and zeta = c / (2 sqrt(k m_eff)); MuJoCo's
   // solref (tau, zeta) gives omega = 1 / (0.95 tau zeta) and damping 2 / (0.95 tau) per unit
@@ -50,14 +57,19 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   };
   // Across the feed (kerf walls) the tip's effective mass; along it (kerf bottom, and the bark,
   // whose normal is the approach direction) the vehicle's.
-  const std::string solref = solrefFor(1.0 / (1.0 / af.mass + r2 / J(2, 2)));
-  const std::string solref_feed = solrefFor(af.mass);
-  const std::string veh_contact = " contype=\"" + std::to_string(kBitVehicle) + "\" conaffinity=\"" +
-                                  std::to_string(kBitStatic) + "\"";
-  const std::string static_contact = " contype=\"" + std::to_string(kBitStatic) + "\" conaffinity=\"" +
-                                     std::to_string(kBitVehicle | kBitCrown) + "\"";
-  std::string x;
-  x.reserve(8192);
+  sc.solref = solrefFor(1.0 / (1.0 / af.mass + r2 / J(2, 2)));
+  sc.solref_feed = solrefFor(af.mass);
+  sc.veh_contact = " contype=\"" + std::to_string(kBitVehicle) + "\" conaffinity=\"" + std::to_string(kBitStatic) + "\"";
+  sc.static_contact =
+      " contype=\"" + std::to_string(kBitStatic) + "\" conaffinity=\"" + std::to_string(kBitVehicle | kBitCrown) + "\"";
+  return sc;
+}
+
+/// The header comment, options, assets, defaults, light and ground.
+void appendWorld(const Scene& sc, std::string& x) {
+  const PlantParams& p = sc.p;
+  const MjcfOptions& o = sc.o;
+  const std::string& static_contact = sc.static_contact;
   x += "<!-- AMFCE scene generated from the parameter tree by amfce export-mjcf; do not edit by hand.\n"
        "     World frame: x north, y west, z up (NED turned by pi about x). Vehicle body frame: FRD\n"
        "     (the paper's B), origin at the CoM. The amfce engine applies the rotor, duct and saw\n"
@@ -87,58 +99,70 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   x += "  <worldbody>\n";
   x += "    <light name=\"sun\" pos=\"0 0 30\" dir=\"0.3 0.2 -1\" directional=\"true\" castshadow=\"true\" diffuse=\"0.8 0.8 0.8\"/>\n";
   x += "    <geom name=\"ground\" type=\"plane\" size=\"60 60 0.1\" material=\"ground\"" + static_contact + "/>\n";
+}
 
-  if (br.present) {
-    const Vec3 base_W = toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
-    // The stem: static, full height until the cut is through, then the stump (the engine resizes it).
-    x += "    <geom name=\"" + std::string(kStemGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
-         num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\" solref=\"" +
-         solref_feed + "\" solmix=\"1e6\"" + static_contact + "/>\n";
-    // The kerf: a body the engine drives kinematically (pose and velocity set every step, its
-    // 1e6 kg not moved by the contact within a step, its weight cancelled) at the kerf bottom,
-    // x along the feed, z up. Unlike a mocap body its velocity, the cut's advance, is seen by
-    // the contact, which therefore does not damp the tip's following of the advancing bottom. Its
-    // boxes collide only with the saw tip and only while the blade is in the kerf: the bottom
-    // ahead of the tip (unilateral along the feed), the roof and floor of the slot and its two
-    // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf; the
-    // physical kerf's lateral friction is applied by the engine (MujocoEngine::applyKerfFriction).
-    {
-      const double r = 0.5 * p.saw.kerf, a = 0.005, L = o.kerf_slot_length;
-      const std::string kc = " contype=\"" + std::to_string(kBitKerf) + "\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
-      x += "    <body name=\"" + std::string(kKerfBody) + "\" pos=\"" + vec(base_W) + "\">\n";
-      x += "      <freejoint name=\"kerf_root\"/>\n";
-      x += "      <inertial pos=\"0 0 0\" mass=\"" + num(kKerfMass) + "\" diaginertia=\"" + num(kKerfMass) + " " +
-           num(kKerfMass) + " " + num(kKerfMass) + "\"/>\n";
-      const Vec3 pos[5] = {Vec3(r + a, 0, 0), Vec3(-0.5 * L, 0, r + a), Vec3(-0.5 * L, 0, -r - a),
-                           Vec3(-0.5 * L, r + a, 0), Vec3(-0.5 * L, -r - a, 0)};
-      const Vec3 size[5] = {Vec3(a, 0.05, 0.05), Vec3(0.5 * L + 2 * a, 0.05, a), Vec3(0.5 * L + 2 * a, 0.05, a),
-                            Vec3(0.5 * L + 2 * a, a, r), Vec3(0.5 * L + 2 * a, a, r)};
-      // The physical kerf (contact.kerf_model) has no sides: its two side boxes are kept, inert.
-      bool physical = false;
-      p.contact.kerfModelKind(physical);
-      const std::string inert = " contype=\"0\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
-      for (int k = 0; k < 5; ++k) {
-            // The bottom's solref wins the mix with the tip's (solmix), the walls take the tip's.
-        x += "      <geom name=\"" + std::string(kKerfGeoms[k]) + "\" type=\"box\" pos=\"" + vec(pos[k]) + "\" size=\"" +
-             vec(size[k]) + "\"" + (physical && k >= 3 ? inert : kc) + (k == 0 ? " solref=\"" + solref_feed + "\" solmix=\"1e6\"" : " solref=\"" + solref + "\"") +
-             "/>\n";
-      }
-      x += "    </body>\n";
+/// The branch: the stem, the kinematic kerf body and the parked crown.
+void appendBranch(const Scene& sc, std::string& x) {
+  const PlantParams& p = sc.p;
+  const MjcfOptions& o = sc.o;
+  const BranchParams& br = p.branch;
+  const double rho = 0.5 * br.diameter;
+  const std::string &solref = sc.solref, &solref_feed = sc.solref_feed, &static_contact = sc.static_contact;
+  const Vec3 base_W = toWorld(Vec3(br.base.x(), br.base.y(), 0.0));
+  // The stem: static, full height until the cut is through, then the stump (the engine resizes it).
+  x += "    <geom name=\"" + std::string(kStemGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
+       num(0.5 * br.height) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 0.5 * br.height)) + "\" material=\"bark\" solref=\"" +
+       solref_feed + "\" solmix=\"1e6\"" + static_contact + "/>\n";
+  // The kerf: a body the engine drives kinematically (pose and velocity set every step, its
+  // 1e6 kg not moved by the contact within a step, its weight cancelled) at the kerf bottom,
+  // x along the feed, z up. Unlike a mocap body its velocity, the cut's advance, is seen by
+  // the contact, which therefore does not damp the tip's following of the advancing bottom. Its
+  // boxes collide only with the saw tip and only while the blade is in the kerf: the bottom
+  // ahead of the tip (unilateral along the feed), the roof and floor of the slot and its two
+  // sides (which hold the tip across the feed). Frictionless (condim 1), as the native kerf; the
+  // physical kerf's lateral friction is applied by the engine (MujocoEngine::applyKerfFriction).
+  {
+    const double r = 0.5 * p.saw.kerf, a = 0.005, L = o.kerf_slot_length;
+    const std::string kc = " contype=\"" + std::to_string(kBitKerf) + "\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
+    x += "    <body name=\"" + std::string(kKerfBody) + "\" pos=\"" + vec(base_W) + "\">\n";
+    x += "      <freejoint name=\"kerf_root\"/>\n";
+    x += "      <inertial pos=\"0 0 0\" mass=\"" + num(kKerfMass) + "\" diaginertia=\"" + num(kKerfMass) + " " +
+         num(kKerfMass) + " " + num(kKerfMass) + "\"/>\n";
+    const Vec3 pos[5] = {Vec3(r + a, 0, 0), Vec3(-0.5 * L, 0, r + a), Vec3(-0.5 * L, 0, -r - a),
+                         Vec3(-0.5 * L, r + a, 0), Vec3(-0.5 * L, -r - a, 0)};
+    const Vec3 size[5] = {Vec3(a, 0.05, 0.05), Vec3(0.5 * L + 2 * a, 0.05, a), Vec3(0.5 * L + 2 * a, 0.05, a),
+                          Vec3(0.5 * L + 2 * a, a, r), Vec3(0.5 * L + 2 * a, a, r)};
+    // The physical kerf (contact.kerf_model) has no sides: its two side boxes are kept, inert.
+    bool physical = false;
+    p.contact.kerfModelKind(physical);
+    const std::string inert = " contype=\"0\" conaffinity=\"0\" condim=\"1\" rgba=\"0.9 0.2 0.2 0\"";
+    for (int k = 0; k < 5; ++k) {
+          // The bottom's solref wins the mix with the tip's (solmix), the walls take the tip's.
+      x += "      <geom name=\"" + std::string(kKerfGeoms[k]) + "\" type=\"box\" pos=\"" + vec(pos[k]) + "\" size=\"" +
+           vec(size[k]) + "\"" + (physical && k >= 3 ? inert : kc) + (k == 0 ? " solref=\"" + solref_feed + "\" solmix=\"1e6\"" : " solref=\"" + solref + "\"") +
+           "/>\n";
     }
-    // The crown: the part above the kerf, parked (welded, hidden, no contacts) until it is cut free.
-    const double L = 0.5 * br.height;
-    const double m_c = o.wood_density * kPi * rho * rho * L;
-    const double Jt = m_c * (3.0 * rho * rho + L * L) / 12.0, Ja = 0.5 * m_c * rho * rho;
-    x += "    <body name=\"" + std::string(kCrownBody) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 1.5 * L)) + "\">\n";
-    x += "      <freejoint name=\"crown_root\"/>\n";
-    x += "      <inertial pos=\"0 0 0\" mass=\"" + num(m_c) + "\" diaginertia=\"" + num(Jt) + " " + num(Jt) + " " +
-         num(Ja) + "\"/>\n";
-    x += "      <geom name=\"" + std::string(kCrownGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
-         num(0.5 * L) + "\" material=\"bark\" rgba=\"0.42 0.3 0.18 0\"/>\n";
     x += "    </body>\n";
   }
+  // The crown: the part above the kerf, parked (welded, hidden, no contacts) until it is cut free.
+  const double L = 0.5 * br.height;
+  const double m_c = o.wood_density * kPi * rho * rho * L;
+  const double Jt = m_c * (3.0 * rho * rho + L * L) / 12.0, Ja = 0.5 * m_c * rho * rho;
+  x += "    <body name=\"" + std::string(kCrownBody) + "\" pos=\"" + vec(base_W + Vec3(0, 0, 1.5 * L)) + "\">\n";
+  x += "      <freejoint name=\"crown_root\"/>\n";
+  x += "      <inertial pos=\"0 0 0\" mass=\"" + num(m_c) + "\" diaginertia=\"" + num(Jt) + " " + num(Jt) + " " +
+       num(Ja) + "\"/>\n";
+  x += "      <geom name=\"" + std::string(kCrownGeom) + "\" type=\"cylinder\" size=\"" + num(rho) + " " +
+       num(0.5 * L) + "\" material=\"bark\" rgba=\"0.42 0.3 0.18 0\"/>\n";
+  x += "    </body>\n";
+}
 
-  // The vehicle. Body frame = B (FRD), origin at the CoM.
+/// The vehicle's body: frame, arms, rotors, ducts, saw, landing gear (frame B, origin at the CoM).
+void appendVehicle(const Scene& sc, std::string& x) {
+  const PlantParams& p = sc.p;
+  const Airframe& af = sc.af;
+  const Mat3& J = af.inertia_B;
+  const std::string &solref = sc.solref, &veh_contact = sc.veh_contact;
   x += "    <body name=\"" + std::string(kVehicleBody) + "\" pos=\"0 0 1\" quat=\"0 1 0 0\">\n";
   x += "      <freejoint name=\"amfce_root\"/>\n";
   x += "      <inertial pos=\"0 0 0\" mass=\"" + num(af.mass) + "\" fullinertia=\"" + num(J(0, 0)) + " " +
@@ -182,7 +206,13 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
          vec(af.gear_B[k] - Vec3(0, 0, kGearRadius)) + "\" material=\"frame\"/>\n";
   }
   x += "    </body>\n";
-  x += "  </worldbody>\n";
+}
+
+/// The actuators for a plain viewer, the hover thrusts and the crown's weld.
+void appendActuators(const Scene& sc, std::string& x) {
+  const PlantParams& p = sc.p;
+  const Airframe& af = sc.af;
+  const BranchParams& br = p.branch;
   // Actuators for a plain viewer: at each rotor's site (its frame is B) the thrust along its axis
   // and the drag reaction -C_M s per C_T of thrust (airframe.cpp's effectiveness, per N); at the
   // saw's hub the reaction of its motor's torque. The amfce engine never sets their controls.
@@ -219,6 +249,20 @@ std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
   }
   x += "  </equality>\n";
   x += "</mujoco>\n";
+}
+
+}  // namespace
+
+std::string buildMjcf(const PlantParams& p, const MjcfOptions& o) {
+  const Scene sc = makeScene(p, o);
+  std::string x;
+  x.reserve(8192);
+  appendWorld(sc, x);
+  if (p.branch.present) appendBranch(sc, x);
+  // The vehicle. Body frame = B (FRD), origin at the CoM.
+  appendVehicle(sc, x);
+  x += "  </worldbody>\n";
+  appendActuators(sc, x);
   return x;
 }
 

@@ -6,13 +6,13 @@
 // A fault type is one FaultKind registered by name: its fields with their rules (read by the
 // scenario loader), its severity text, what it does when it starts and at each step while it is
 // in force, and its rows of the survival table (`amfce faults`). The built-in types
-// (sim/faults/*.cpp) register through the same call as a user's, registerFaultKind. Registration
+// (sim/fault_kinds/*.cpp) register through the same call as a user's, registerFaultKind. Registration
 // is meant for start-up; lookups are safe from any thread. No I/O.
 #pragma once
 
-#include <bitset>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -55,7 +55,9 @@ struct FaultRun {
   bool started = false;
   double t0 = -1.0;             // s, when it started
   int count = 0;                // a countdown the type may keep (dropped_step: steps left to drop)
-  std::size_t noise_index = 0;  // its stream in FaultEffects::noise_on (types with a noise stream)
+  /// Its stream in FaultEffects::noise_on (FaultKind::noise), kNoStream for a type without one.
+  std::size_t noise_index = kNoStream;
+  static constexpr std::size_t kNoStream = static_cast<std::size_t>(-1);
 };
 
 /// What a fault does the moment it starts.
@@ -76,7 +78,13 @@ struct FaultEffects {
   Vec3 bias_rate_B = Vec3::Zero();      // rad/s
   int delay_steps = 0;          // control steps the estimate lags (the longest in force)
   bool drop_step = false;       // this control step is skipped: the previous command is held
-  std::bitset<kMaxFaults> noise_on{};  // per noise stream (FaultRun::noise_index): in force
+  /// Per noise stream (FaultRun::noise_index): in force (1) or not; the injector owns the storage.
+  std::span<char> noise_on{};
+
+  /// Switches the fault's own noise stream; nothing for a fault whose type has none.
+  void setNoise(const FaultRun& run, bool on) {
+    if (run.noise_index < noise_on.size()) noise_on[run.noise_index] = on ? 1 : 0;
+  }
 };
 
 /// The white noise a fault adds to the estimate while in force (its own generator).

@@ -18,10 +18,8 @@ std::vector<NoiseStream> noiseStreams(const std::vector<const FaultKind*>& kinds
   return n;
 }
 
-/// The registered kind of each fault (throws std::invalid_argument on an unknown type or too many faults).
+/// The registered kind of each fault (throws std::invalid_argument on an unknown type).
 std::vector<const FaultKind*> kindsOf(const std::vector<FaultSpec>& faults) {
-  if (faults.size() > static_cast<std::size_t>(kMaxFaults))
-    throw std::invalid_argument(std::to_string(faults.size()) + " faults: at most " + std::to_string(kMaxFaults));
   std::vector<const FaultKind*> k;
   for (std::size_t i = 0; i < faults.size(); ++i) {
     k.push_back(findFaultKind(faults[i].type));
@@ -123,6 +121,7 @@ FaultInjector::FaultInjector(const std::vector<FaultSpec>& faults, const PlantPa
     if (kinds_[i]->noise) state_[i].noise_index = noise_streams_++;
     has_gust_ = has_gust_ || kinds_[i]->blows_gust;
   }
+  noise_on_.assign(noise_streams_, 0);
 }
 
 void FaultInjector::start(std::size_t i, double t, bool& break_branch) {
@@ -146,6 +145,8 @@ void FaultInjector::start(std::size_t i, double t, bool& break_branch) {
 void FaultInjector::update(double t, Engine& engine) {
   const CutState& cs = engine.state().cut;
   FaultEffects fx;
+  std::fill(noise_on_.begin(), noise_on_.end(), 0);
+  fx.noise_on = noise_on_;
   bool break_now = false;
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     const FaultSpec& f = faults_[i];
@@ -159,7 +160,7 @@ void FaultInjector::update(double t, Engine& engine) {
     const bool on = f.duration <= 0.0 || t < state_[i].t0 + f.duration - 1e-9;
     if (kinds_[i]->apply) kinds_[i]->apply(f, state_[i], on, dt_ctrl_, fx);
   }
-  for (std::size_t k = 0; k < noise_streams_; ++k) est_.setNoise(k, fx.noise_on[k]);
+  for (std::size_t k = 0; k < noise_streams_; ++k) est_.setNoise(k, noise_on_[k] != 0);
   est_.setBias(fx.bias_position_E, fx.bias_attitude, fx.bias_rate_B, fx.bias_on);
   est_.setDelaySteps(fx.delay_steps);
   drop_ = fx.drop_step;

@@ -62,8 +62,8 @@ class FaultInjector {
   /// `truth`: the engine's parameters (for the gust's drag); `dt_ctrl` (s): the control period;
   /// `inner`: the estimator the faults act on; `other_wrench`: an external wrench kept besides the gusts;
   /// `run_seed`: the run's seed (Simulation::setSeed), added to each sensor_noise fault's own seed.
-  /// Each fault's type is looked up once here (std::invalid_argument: unknown, or more than
-  /// kMaxFaults faults); a step then calls its kind's start and apply (sim/fault_spec.hpp).
+  /// Each fault's type is looked up once here (std::invalid_argument: unknown); a step then
+  /// calls its kind's start and apply (sim/fault_spec.hpp).
   FaultInjector(const std::vector<FaultSpec>& faults, const PlantParams& truth, double dt_ctrl, StateEstimator& inner,
                 const ExternalWrenchSource* other_wrench, std::uint64_t run_seed = 0);
 
@@ -85,6 +85,7 @@ class FaultInjector {
   std::vector<const FaultKind*> kinds_;  // per fault
   std::vector<FaultRun> state_;          // per fault
   std::size_t noise_streams_ = 0;
+  std::vector<char> noise_on_;           // per noise stream, this step (FaultEffects::noise_on)
   PlantParams truth_;
   double dt_ctrl_;
   FaultEstimator est_;

@@ -10,6 +10,19 @@ constexpr int kMaxSegmentsPerStep = 64;  // segments that may end within one con
 
 }  // namespace
 
+const char* missionPhaseName(MissionPhase p) {
+  switch (p) {
+    case MissionPhase::Takeoff: return "takeoff";
+    case MissionPhase::Flight: return "free_flight";
+    case MissionPhase::Approach: return "approach";
+    case MissionPhase::Cutting: return "cutting";
+    case MissionPhase::Recovery: return "recovery";
+    case MissionPhase::Landing: return "landing";
+    case MissionPhase::Done: return "done";
+  }
+  return "?";
+}
+
 Mission::Mission(const MissionSpec& spec, const PlantParams& nominal) : spec_(spec), nominal_(nominal) {
   for (std::size_t i = 0; i < spec_.segments.size(); ++i) {
     const Segment& s = spec_.segments[i];
@@ -131,7 +144,7 @@ MissionSpec cutMission() {
   // along the heading from 8 cm short of the nominal bark until the detector fires, with a search.
   MissionSpec m = cutIdealMission();
   for (Segment& g : m.segments)
-    if (g.type == "cut") {
+    if (findSegmentKind(g.type)->cuts) {
       g.approach = ApproachKind::Creep;
       g.approach_duration = 3.0;
     }

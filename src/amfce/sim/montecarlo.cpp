@@ -5,6 +5,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -315,6 +316,77 @@ MonteCarloResult runMonteCarlo(const Config& cfg, const Scenario& scenario, cons
                               progress, stop, engine);
 }
 
+namespace {
+
+struct PoolCounts {
+  int workers = 0;
+  long done = 0, succeeded = 0;
+};
+
+/// Runs fly(j) for j = 0 .. count - 1 on up to `threads` workers, each j once, until every j is
+/// done or *stop is set (then the runs in flight finish). fly returns whether the run succeeded.
+/// The calling thread waits and calls tick(done, succeeded) about every 100 ms while workers run.
+PoolCounts runPool(long count, int threads, const std::atomic<bool>* stop, const std::function<bool(long)>& fly,
+                   const std::function<void(long, long)>& tick) {
+  PoolCounts c;
+  std::atomic<long> next{0};
+  std::mutex mu;
+  std::condition_variable cv;
+  int active = 0;
+  std::atomic<bool> abort_pool{false};  // set if the pool cannot be started
+  auto worker = [&] {
+    for (;;) {
+      if (abort_pool.load(std::memory_order_relaxed)) break;
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
+      const long j = next.fetch_add(1, std::memory_order_relaxed);
+      if (j >= count) break;
+      const bool ok = fly(j);
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        ++c.done;
+        if (ok) ++c.succeeded;
+      }
+      cv.notify_one();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      --active;
+    }
+    cv.notify_one();
+  };
+
+  c.workers = static_cast<int>(std::max<long>(1, std::min<long>(threads, count)));
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(c.workers));
+  active = c.workers;
+  try {
+    for (int k = 0; k < c.workers; ++k) pool.emplace_back(worker);
+  } catch (...) {  // no thread left joinable when the exception leaves
+    abort_pool = true;
+    for (auto& t : pool) t.join();
+    throw;
+  }
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+    while (active > 0) {
+      cv.wait_for(lock, std::chrono::milliseconds(100));
+      const auto now = std::chrono::steady_clock::now();
+      if (tick && active > 0 && now - last >= std::chrono::milliseconds(100)) {
+        last = now;
+        const long done = c.done, succeeded = c.succeeded;
+        lock.unlock();
+        tick(done, succeeded);
+        lock.lock();
+      }
+    }
+  }
+  for (auto& t : pool) t.join();
+  return c;
+}
+
+}  // namespace
+
 MonteCarloResult runMonteCarloIndices(const Config& cfg, const Scenario& scenario, const std::string& controller,
                                       const ControllerFactory& make, const MonteCarloRanges& ranges, long runs,
                                       const std::vector<long>& indices, int threads, std::uint64_t seed,
@@ -327,91 +399,42 @@ MonteCarloResult runMonteCarloIndices(const Config& cfg, const Scenario& scenari
       throw std::invalid_argument("run indices must be ascending, distinct and in [0, runs)");
   if (!make || !make(controller, cfg)) throw std::invalid_argument("unknown controller '" + controller + "'");
   const auto wall0 = std::chrono::steady_clock::now();
-  const MissionSpec& mission = scenario.mission;
-  const double duration = expectedMissionDuration(cfg, mission);
-  const bool cuts = missionCuts(cfg, mission);
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
+  const double duration = expectedMissionDuration(cfg, scenario.mission);
+  const bool cuts = missionCuts(cfg, scenario.mission);
   const long count = static_cast<long>(indices.size());
 
   std::vector<RunRow> slots(indices.size());
-  std::vector<char> filled(indices.size(), 0);  // each slot written by one worker only
-  std::atomic<long> next{0};
-  std::mutex mu, record_mu;
-  std::condition_variable cv;
-  long done = 0, succeeded = 0;
-  int active = 0;
-
-  std::atomic<bool> abort_pool{false};  // set if the pool cannot be started
-  auto worker = [&] {
-    for (;;) {
-      if (abort_pool.load(std::memory_order_relaxed)) break;
-      if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
-      const long j = next.fetch_add(1, std::memory_order_relaxed);
-      if (j >= count) break;
-      RunRow row = flyRun(cfg, scenario, controller, make, ranges, seed, indices[static_cast<std::size_t>(j)], duration,
-                          cuts, engine, nullptr);
-      const bool ok = row.success;
-      if (on_row) {
-        std::lock_guard<std::mutex> lock(record_mu);
-        on_row(row);
-      }
-      slots[static_cast<std::size_t>(j)] = std::move(row);
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        filled[static_cast<std::size_t>(j)] = 1;
-        ++done;
-        if (ok) ++succeeded;
-      }
-      cv.notify_one();
+  std::vector<char> filled(indices.size(), 0);  // each slot written by the one worker that flew it
+  std::mutex record_mu;
+  auto fly = [&](long j) {
+    const auto k = static_cast<std::size_t>(j);
+    RunRow row = flyRun(cfg, scenario, controller, make, ranges, seed, indices[k], duration, cuts, engine, nullptr);
+    const bool ok = row.success;
+    if (on_row) {
+      std::lock_guard<std::mutex> lock(record_mu);
+      on_row(row);
     }
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      --active;
-    }
-    cv.notify_one();
+    slots[k] = std::move(row);
+    filled[k] = 1;
+    return ok;
   };
-
-  const int n_workers = static_cast<int>(std::max<long>(1, std::min<long>(threads, count)));
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<std::size_t>(n_workers));
-  active = n_workers;
-  try {
-    for (int k = 0; k < n_workers; ++k) pool.emplace_back(worker);
-  } catch (...) {  // no thread left joinable when the exception leaves
-    abort_pool = true;
-    for (auto& t : pool) t.join();
-    throw;
-  }
-
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
-  {
-    std::unique_lock<std::mutex> lock(mu);
-    auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-    while (active > 0) {
-      cv.wait_for(lock, std::chrono::milliseconds(100));
-      const auto now = std::chrono::steady_clock::now();
-      if (progress && active > 0 && now - last >= std::chrono::milliseconds(100)) {
-        last = now;
-        const MonteCarloProgress p{done, count, succeeded, elapsed()};
-        lock.unlock();
-        progress(p);
-        lock.lock();
-      }
-    }
-  }
-  for (auto& t : pool) t.join();
+  std::function<void(long, long)> tick;
+  if (progress) tick = [&](long done, long succeeded) { progress({done, count, succeeded, elapsed()}); };
+  const PoolCounts pc = runPool(count, threads, stop, fly, tick);
 
   MonteCarloResult R;
   R.scenario = scenario.name;
   R.controller = controller;
   R.seed = seed;
-  R.threads = n_workers;
-  R.rows.reserve(static_cast<std::size_t>(done));
+  R.threads = pc.workers;
+  R.rows.reserve(static_cast<std::size_t>(pc.done));
   for (std::size_t j = 0; j < indices.size(); ++j)
     if (filled[j]) R.rows.push_back(std::move(slots[j]));
   const bool interrupted = static_cast<long>(R.rows.size()) < count;
   R.summary = summarize(R.rows, count, cuts, interrupted);
   R.wall_time_s = elapsed();
-  if (progress) progress({done, count, succeeded, R.wall_time_s});
+  if (progress) progress({pc.done, count, pc.succeeded, R.wall_time_s});
   return R;
 }
 

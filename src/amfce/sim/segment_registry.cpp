@@ -7,19 +7,6 @@
 
 namespace amfce {
 
-const char* missionPhaseName(MissionPhase p) {
-  switch (p) {
-    case MissionPhase::Takeoff: return "takeoff";
-    case MissionPhase::Flight: return "free_flight";
-    case MissionPhase::Approach: return "approach";
-    case MissionPhase::Cutting: return "cutting";
-    case MissionPhase::Recovery: return "recovery";
-    case MissionPhase::Landing: return "landing";
-    case MissionPhase::Done: return "done";
-  }
-  return "?";
-}
-
 void MissionState::setQuintic(double t, const Vec3& p1_E, double psi1, double T) {
   const Reference& r = out.ref;
   q = PoseQuintic(t, r.p_E, r.v_E, r.a_E, r.psi, r.psi_dot, p1_E, psi1, T);

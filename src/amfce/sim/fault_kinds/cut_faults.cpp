@@ -7,7 +7,7 @@
 namespace amfce::fault_kinds {
 namespace {
 
-const Bound kShortDuration{0.0, 60.0, true, false};  // s
+constexpr Bound kShortDuration{0.0, 60.0, true, false};  // s
 
 }  // namespace
 

@@ -8,7 +8,9 @@
 namespace amfce::fault_kinds {
 namespace {
 
-const SpecField<FaultSpec> kDuration{"duration", &FaultSpec::duration, closed(0.0, kMaxScenarioTime), "s"};
+// Built when a kind is (not at static initialisation: a registration from another file's static
+// initialiser may come first).
+SpecField<FaultSpec> durationField() { return {"duration", &FaultSpec::duration, closed(0.0, kMaxScenarioTime), "s"}; }
 
 /// A number with 4 decimals at most.
 std::string fourDecimals(double x) { return formatNumber(std::round(1e4 * x) / 1e4); }
@@ -23,7 +25,7 @@ FaultKind sensorNoise() {
               {"attitude_deg", &FaultSpec::noise_attitude, closed(0.0, 10.0), "deg", true},
               {"rate", &FaultSpec::noise_rate, closed(0.0, 10.0), "rad/s"},
               {"seed", &FaultSpec::seed, closed(0.0, 2147483647.0), "-"},
-              kDuration};
+              durationField()};
   k.severity = [](const FaultSpec& f) {
     return "std " + formatNumber(1000.0 * f.noise_position) + " mm, " +
            formatNumber(std::round(1e4 * f.noise_attitude * kDegPerRad) / 1e4) + " deg, " + formatNumber(f.noise_rate) +
@@ -34,7 +36,7 @@ FaultKind sensorNoise() {
   k.noise = [](const FaultSpec& f, std::uint64_t run_seed) {
     return NoiseStream{f.noise_position, f.noise_attitude, f.noise_rate, f.seed + run_seed};
   };
-  k.apply = [](const FaultSpec&, FaultRun& run, bool on, double, FaultEffects& fx) { fx.noise_on[run.noise_index] = on; };
+  k.apply = [](const FaultSpec&, FaultRun& run, bool on, double, FaultEffects& fx) { fx.setNoise(run, on); };
   k.catalogue = [](const FaultSpec& base, std::vector<FaultVariant>& rows) {
     for (double s : {1.0, 2.0, 4.0}) {
       FaultSpec f = base;
@@ -54,7 +56,7 @@ FaultKind sensorBias() {
   k.fields = {{"position", &FaultSpec::bias_position, closed(-10.0, 10.0), "m"},
               {"attitude_deg", &FaultSpec::bias_attitude, closed(-30.0, 30.0), "deg", true},
               {"rate", &FaultSpec::bias_rate, closed(-10.0, 10.0), "rad/s"},
-              kDuration};
+              durationField()};
   k.severity = [](const FaultSpec& f) {
     const Vec3 a = f.bias_attitude * kDegPerRad;
     return "position (" + formatNumber(f.bias_position.x()) + ", " + formatNumber(f.bias_position.y()) + ", " +
@@ -89,7 +91,7 @@ FaultKind estimateDelay() {
   k.summary = "the estimate lags the truth by `delay`";
   k.fields = {{"delay", &FaultSpec::delay, {0.0, kMaxEstimateDelay, true, false}, "s", false,
                "required; the estimate's lag in s, in (0, 0.5]"},
-              kDuration};
+              durationField()};
   k.severity = [](const FaultSpec& f) { return formatNumber(1000.0 * f.delay) + " ms" + faultDurationText(f); };
   k.apply = [](const FaultSpec& f, FaultRun&, bool on, double dt_ctrl, FaultEffects& fx) {
     if (on) fx.delay_steps = std::max(fx.delay_steps, static_cast<int>(std::lround(f.delay / dt_ctrl)));

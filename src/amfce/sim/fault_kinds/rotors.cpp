@@ -7,9 +7,12 @@
 namespace amfce::fault_kinds {
 namespace {
 
-const SpecField<FaultSpec> kRotor{"rotor", &FaultSpec::rotor, closed(1.0, 6.0), "-", false,
-                                  "required; 1..4 main rotors, 5..6 front ducts"};
-const SpecField<FaultSpec> kDuration{"duration", &FaultSpec::duration, closed(0.0, kMaxScenarioTime), "s"};
+// Built when a kind is (not at static initialisation: a registration from another file's static
+// initialiser may come first).
+SpecField<FaultSpec> rotorField() {
+  return {"rotor", &FaultSpec::rotor, closed(1.0, 6.0), "-", false, "required; 1..4 main rotors, 5..6 front ducts"};
+}
+SpecField<FaultSpec> durationField() { return {"duration", &FaultSpec::duration, closed(0.0, kMaxScenarioTime), "s"}; }
 
 std::string pct(double x) { return formatNumber(std::round(1000.0 * x) / 10.0) + " %"; }
 
@@ -19,10 +22,10 @@ FaultKind rotorLoss() {
   FaultKind k;
   k.name = "rotor_loss";
   k.summary = "one rotor loses a share of its thrust and drag torque";
-  k.fields = {kRotor,
+  k.fields = {rotorField(),
               {"loss", &FaultSpec::loss, {0.0, 1.0, true, false}, "-", false,
                "required; share of thrust and drag torque lost, in (0, 1]"},
-              kDuration};
+              durationField()};
   k.severity = [](const FaultSpec& f) {
     return "rotor " + std::to_string(f.rotor) + " loses " + pct(f.loss) + faultDurationText(f);
   };
@@ -44,7 +47,7 @@ FaultKind rotorStuck() {
   FaultKind k;
   k.name = "rotor_stuck";
   k.summary = "one rotor's speed forced to 0 (motor stopped)";
-  k.fields = {kRotor, kDuration};
+  k.fields = {rotorField(), durationField()};
   k.severity = [](const FaultSpec& f) {
     const std::string dur = faultDurationText(f);
     return "rotor " + std::to_string(f.rotor) + " stopped" + (dur.empty() ? " for good" : dur);

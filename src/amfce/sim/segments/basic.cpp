@@ -15,8 +15,8 @@ constexpr double kSettleMax = 10.0;
 constexpr double kLandSink = 0.05;  // m, the landing reference ends below the resting height
 constexpr double kLandSettle = 1.0;  // s after the landing quintic before the segment ends
 
-const Bound kDuration = closed(0.0, kMaxScenarioTime);
-const Bound kPositiveDuration{0.0, kMaxScenarioTime, true, false};
+constexpr Bound kDuration = closed(0.0, kMaxScenarioTime);
+constexpr Bound kPositiveDuration{0.0, kMaxScenarioTime, true, false};
 
 /// Follows the quintic its begin() set, in one phase, for `duration`.
 class QuinticRunner : public SegmentRunner {

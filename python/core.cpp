@@ -27,7 +27,9 @@
 #include "amfce/io/param_io.hpp"
 #include "amfce/io/results.hpp"
 #include "amfce/io/setup.hpp"
+#include "amfce/sim/fault_spec.hpp"
 #include "amfce/sim/montecarlo.hpp"
+#include "amfce/sim/segment.hpp"
 #include "amfce/sim/scenario.hpp"
 #include "amfce/sim/simulation.hpp"
 
@@ -612,6 +614,31 @@ py::list logColumnList() {
   return out;
 }
 
+/// Each registered type of a scenario file's `mission:` (or `faults:`) list: name, one line and
+/// its keys with unit, rule and whether they are required.
+template <class Kind>
+py::list typeList(const std::vector<std::string>& names, const Kind* (*find)(std::string_view)) {
+  py::list out;
+  for (const std::string& n : names) {
+    const Kind& k = *find(n);
+    py::list keys;
+    for (const auto& f : k.fields) {
+      py::dict d;
+      d["key"] = f.key;
+      d["unit"] = std::string(f.unit);
+      d["rule"] = f.bound.describe();
+      d["required"] = !f.required.empty();
+      keys.append(d);
+    }
+    py::dict d;
+    d["name"] = k.name;
+    d["summary"] = k.summary;
+    d["keys"] = keys;
+    out.append(d);
+  }
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -624,6 +651,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("presets", [] { return presetNames(); });
   m.def("engines", [] { return engineNames(); });
   m.def("log_columns", &logColumnList);
+  m.def("segment_types", [] { return typeList<SegmentKind>(segmentKindNames(), &findSegmentKind); });
+  m.def("fault_types", [] { return typeList<FaultKind>(faultTypeNames(), &findFaultKind); });
   m.def("log_schema_json", [] { return logSchemaJson(); });
 
   py::class_<PyParams>(m, "Params")

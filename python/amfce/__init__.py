@@ -25,7 +25,7 @@ from ._core import InputError, Reference, State
 __all__ = [
     "InputError", "State", "Reference", "Params", "Result", "MonteCarloResult", "Simulation", "Controller",
     "load_params", "run", "montecarlo", "controllers", "scenarios", "presets", "engines", "log_columns",
-    "version",
+    "segment_types", "fault_types", "version",
 ]
 
 
@@ -52,6 +52,18 @@ def presets():
 def engines():
     """Names of the physics engines of this build: "native", and "mujoco" if built with it."""
     return _core.engines()
+
+
+def segment_types():
+    """The segment types a scenario's `mission:` list takes (registered order): dicts of name,
+    summary and keys (each: key, unit, rule, required)."""
+    return _core.segment_types()
+
+
+def fault_types():
+    """The fault types a scenario's `faults:` list takes, as segment_types() (besides each
+    fault's type, at and after_contact)."""
+    return _core.fault_types()
 
 
 def log_columns():

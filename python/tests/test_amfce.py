@@ -382,3 +382,16 @@ def test_environment_episodes_draw_new_noise_unless_seeded():
     c = env.step(np.zeros(5))[0]
     assert not np.array_equal(a, c)  # no seed: new noise
     assert first.shape == (14,)
+
+
+def test_segment_and_fault_types_name_their_keys():
+    segs = {t["name"]: t for t in amfce.segment_types()}
+    assert list(segs)[:8] == ["takeoff", "hold", "goto", "step", "circle", "saw", "cut", "land"]
+    goto = {k["key"]: k for k in segs["goto"]["keys"]}
+    assert list(goto) == ["position", "yaw_deg", "duration"]
+    assert goto["position"]["required"] and not goto["duration"]["required"]
+    assert goto["position"]["unit"] == "m" and goto["yaw_deg"]["unit"] == "deg"
+    assert "must be" in goto["duration"]["rule"]
+    faults = {t["name"]: t for t in amfce.fault_types()}
+    assert "rotor_loss" in faults and "dropped_step" in faults
+    assert [k["key"] for k in faults["rotor_loss"]["keys"]] == ["rotor", "loss", "duration"]

@@ -51,12 +51,22 @@ expect_in("fly_cut --set" "${step_err}" "controller.example_pd.kp_pos")
 # The command line with the controller registered: listed, flown by name, refused when mistyped.
 step("amfce_pd list" 0 ${example_build}/amfce_pd list)
 expect_in("amfce_pd list" "${step_out}" "example_pd")
+expect_in("amfce_pd list" "${step_out}" "pirouette  turn in place by `yaw_deg` in `duration` [yaw_deg, duration]")
 step("amfce_pd run" 0 ${example_build}/amfce_pd run cut --controller example_pd --out ${WORK_DIR}/run --quiet)
 file(READ ${WORK_DIR}/run/metrics.json metrics)
 expect_in("amfce_pd run" "${metrics}" "\"controller\": \"example_pd\"")
 expect_in("amfce_pd run" "${metrics}" "\"completed\": true")
 file(READ ${WORK_DIR}/run/config.yaml config)
 expect_in("amfce_pd run" "${config}" "example_pd:")
+# A segment type of its own (pirouette.cpp): read from a scenario file with its rules, flown.
+file(WRITE ${WORK_DIR}/bad_pirouette.yaml "mission:\n  - {type: pirouette, yaw_deg: 900}\n")
+step("amfce_pd run pirouette.yaml" 0 ${example_build}/amfce_pd run ${SOURCE_DIR}/examples/custom_controller/pirouette.yaml
+     --out ${WORK_DIR}/pirouette --quiet)
+file(READ ${WORK_DIR}/pirouette/metrics.json metrics)
+expect_in("amfce_pd run pirouette.yaml" "${metrics}" "\"status\": \"completed\"")
+step("amfce_pd run pirouette.yaml, a bad key" 2 ${example_build}/amfce_pd run ${WORK_DIR}/bad_pirouette.yaml
+     --out ${WORK_DIR}/bad_pirouette --quiet)
+expect_in("amfce_pd run pirouette.yaml, a bad key" "${step_err}" "mission[0].yaw_deg")
 step("amfce_pd run --controller example_dp" 2 ${example_build}/amfce_pd run cut --controller example_dp --out ${WORK_DIR}/bad)
 if(EXISTS ${WORK_DIR}/bad)
   message(FATAL_ERROR "a refused run left ${WORK_DIR}/bad behind")

@@ -11,5 +11,6 @@ find_package(amfce 0.1 REQUIRED)
 add_executable(fly_cut fly_cut.cpp pd_controller.cpp)
 target_link_libraries(fly_cut PRIVATE amfce::amfce)
 
-add_executable(amfce_pd amfce_pd.cpp pd_controller.cpp)
+# The command line with example_pd and the `pirouette` segment type (pirouette.cpp) registered.
+add_executable(amfce_pd amfce_pd.cpp pd_controller.cpp pirouette.cpp)
 target_link_libraries(amfce_pd PRIVATE amfce::cli)

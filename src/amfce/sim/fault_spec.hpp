@@ -6,7 +6,8 @@
 // A fault type is one FaultKind registered by name: its fields with their rules (read by the
 // scenario loader), its severity text, what it does when it starts and at each step while it is
 // in force, and its rows of the survival table (`amfce faults`). The built-in types
-// (sim/fault_kinds/*.cpp) register through the same call as a user's, registerFaultKind. Registration
+// (sim/fault_kinds/*.cpp) register through the same call as a user's, registerFaultKind (or
+// AMFCE_REGISTER_FAULT from a file of its own at start-up). Registration
 // is meant for start-up; lookups are safe from any thread. No I/O.
 #pragma once
 
@@ -15,6 +16,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "amfce/core/math.hpp"
@@ -136,6 +138,11 @@ const FaultKind* findFaultKind(std::string_view name);
 /// Names in registration order: the built-ins (rotor_loss, rotor_stuck, saw_jam, branch_break,
 /// contact_loss, gust, sensor_noise, sensor_bias, estimate_delay, dropped_step), then the others.
 std::vector<std::string> faultTypeNames();
+/// Registers at static initialisation (AMFCE_REGISTER_FAULT).
+struct FaultRegistrar {
+  explicit FaultRegistrar(FaultKind kind) { registerFaultKind(std::move(kind)); }
+};
+
 /// A fault of `type` with its type's defaults (throws std::invalid_argument on an unknown type).
 FaultSpec makeFault(const std::string& type);
 /// True for the faults that act on the cut (they need a cut segment in the mission); false for
@@ -150,3 +157,7 @@ std::string faultDurationText(const FaultSpec& f);
 std::string faultTriggerText(const FaultSpec& f);
 
 }  // namespace amfce
+
+/// Registers a fault type when the translation unit is loaded (as AMFCE_REGISTER_SEGMENT).
+#define AMFCE_REGISTER_FAULT(id, kind) \
+  static const ::amfce::FaultRegistrar amfce_fault_registrar_##id { kind }

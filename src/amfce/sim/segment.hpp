@@ -7,8 +7,10 @@
 //       [](const amfce::Segment& s) { return s.duration; }, {}, false,
 //       [] { return std::make_unique<SpiralRunner>(); }});
 //
-// after which `type: spiral` works in every scenario file, the mission flies it and Monte Carlo
-// plans with it. Registration is meant for start-up; lookups are safe from any thread. No I/O.
+// or from a file of its own at start-up, AMFCE_REGISTER_SEGMENT(spiral, spiralKind()), after
+// which `type: spiral` works in every scenario file, the mission flies it, Monte Carlo plans with
+// it and `amfce list` names it (examples/custom_controller/pirouette.cpp). Registration is meant
+// for start-up; lookups are safe from any thread. No I/O.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +18,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "amfce/control/controller.hpp"
@@ -169,9 +172,20 @@ const SegmentKind* findSegmentKind(std::string_view name);
 /// land), then the others.
 std::vector<std::string> segmentKindNames();
 
+/// Registers at static initialisation (AMFCE_REGISTER_SEGMENT).
+struct SegmentRegistrar {
+  explicit SegmentRegistrar(SegmentKind kind) { registerSegmentKind(std::move(kind)); }
+};
+
 /// A segment of `type` with its type's defaults (throws std::invalid_argument on an unknown type).
 Segment makeSegment(const std::string& type);
 /// The mission has a segment that cuts.
 bool missionCuts(const MissionSpec& mission);
 
 }  // namespace amfce
+
+/// Registers a segment type when the translation unit is loaded; `id` names the registrar object.
+/// As for controllers (control/controller_registry.hpp), a registering object file in a static
+/// library that nothing references is not linked: compile it into the executable.
+#define AMFCE_REGISTER_SEGMENT(id, kind) \
+  static const ::amfce::SegmentRegistrar amfce_segment_registrar_##id { kind }

@@ -217,7 +217,12 @@ TEST(Registries, BadRegistrationsAreRefusedNamingTheRule) {
   SegmentKind bad_key = dup;
   bad_key.name = "rise2";
   bad_key.fields = {{"type", &Segment::duration}};
-  EXPECT_THROW(registerSegmentKind(bad_key), std::invalid_argument);
+  try {
+    registerSegmentKind(bad_key);
+    FAIL() << "a field named 'type' was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "segment type 'rise2', field 'type': a key must be of [a-z0-9_] and not one of: type");
+  }
   SegmentKind no_runner = dup;
   no_runner.name = "rise3";
   no_runner.make = nullptr;

@@ -1,12 +1,11 @@
 #include "amfce/control/controller_registry.hpp"
 
-#include <deque>
-#include <mutex>
 #include <stdexcept>
 
 #include "amfce/control/linear_smc.hpp"
 #include "amfce/control/ndo_nftsm.hpp"
 #include "amfce/control/pid_cascade.hpp"
+#include "amfce/core/named_registry.hpp"
 
 namespace amfce {
 
@@ -30,68 +29,47 @@ struct TopLevelNames {
 // that construction must not ask the registry for its defaults (it is the registry being built).
 thread_local int g_building = 0;
 
-bool validName(const std::string& name) {
-  if (name.empty()) return false;
-  for (const char c : name)
-    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  return true;
-}
-
 class Registry {
  public:
   Registry() { registerBuiltins(); }
 
   void add(ControllerEntry e, bool builtin = false) {
-    const std::lock_guard<std::mutex> lock(mutex_);
     const std::string what = "controller '" + e.name + "'";
-    if (!validName(e.name)) throw std::invalid_argument(what + ": a name must be non-empty and of [a-z0-9_] only");
-    for (const ControllerEntry& x : entries_)
-      if (x.name == e.name) throw std::invalid_argument(what + ": already registered");
-    if (!e.make) throw std::invalid_argument(what + ": the factory is empty");
-    ++g_building;
-    ControllerParams bare;  // without `own`: its groups are what is being built
-    --g_building;
-    TopLevelNames top;
-    bare.visit(top);
-    // The built-in baselines' groups are the typed `pid` and `smc` groups of their own names.
-    for (const std::string& n : top.names)
-      if (!builtin && n == e.name) throw std::invalid_argument(what + ": the name is a key of the controller group");
-    for (std::size_t i = 0; i < e.params.size(); ++i) {
-      const ControllerParamSpec& p = e.params[i];
-      const std::string key = "controller." + e.name + "." + p.key;
-      if (!validName(p.key)) throw std::invalid_argument(key + ": a parameter name must be non-empty and of [a-z0-9_] only");
-      for (std::size_t j = 0; j < i; ++j)
-        if (e.params[j].key == p.key) throw std::invalid_argument(key + ": declared twice");
-      if (!p.bound.admits(p.value))
-        throw std::invalid_argument(key + " = " + formatNumber(p.value) + ": the default " + p.bound.describe());
-    }
-    entries_.push_back(std::move(e));
+    entries_.add(std::move(e), what, [&what, builtin](const ControllerEntry& c) {
+      if (!c.make) throw std::invalid_argument(what + ": the factory is empty");
+      ++g_building;
+      ControllerParams bare;  // without `own`: its groups are what is being built
+      --g_building;
+      TopLevelNames top;
+      bare.visit(top);
+      // The built-in baselines' groups are the typed `pid` and `smc` groups of their own names.
+      for (const std::string& n : top.names)
+        if (!builtin && n == c.name) throw std::invalid_argument(what + ": the name is a key of the controller group");
+      for (std::size_t i = 0; i < c.params.size(); ++i) {
+        const ControllerParamSpec& p = c.params[i];
+        const std::string key = "controller." + c.name + "." + p.key;
+        if (!isRegistrableName(p.key))
+          throw std::invalid_argument(key + ": a parameter name must be non-empty and of [a-z0-9_] only");
+        for (std::size_t j = 0; j < i; ++j)
+          if (c.params[j].key == p.key) throw std::invalid_argument(key + ": declared twice");
+        if (!p.bound.admits(p.value))
+          throw std::invalid_argument(key + " = " + formatNumber(p.value) + ": the default " + p.bound.describe());
+      }
+    });
   }
 
-  const ControllerEntry* find(std::string_view name) const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    for (const ControllerEntry& x : entries_)
-      if (x.name == name) return &x;
-    return nullptr;
-  }
-
-  std::vector<std::string> names() const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::string> out;
-    for (const ControllerEntry& x : entries_) out.push_back(x.name);
-    return out;
-  }
+  const ControllerEntry* find(std::string_view name) const { return entries_.find(name); }
+  std::vector<std::string> names() const { return entries_.names(); }
 
   ControllerOwnParams defaults() const {
-    const std::lock_guard<std::mutex> lock(mutex_);
     ControllerOwnParams own;
-    for (const ControllerEntry& x : entries_) {
-      if (x.params.empty()) continue;
+    entries_.forEach([&own](const ControllerEntry& x) {
+      if (x.params.empty()) return;
       ControllerParamTable t;
       for (const ControllerParamSpec& p : x.params)
         t.entries.push_back({p.key, p.value, FieldInfo{p.bound, p.unit.c_str(), p.source.c_str()}});
       own.groups.emplace_back(x.name, std::move(t));
-    }
+    });
     return own;
   }
 
@@ -99,8 +77,7 @@ class Registry {
   // The built-ins, through the same checks as any other registration (the mutex is not held).
   void registerBuiltins();
 
-  mutable std::mutex mutex_;
-  std::deque<ControllerEntry> entries_;  // a deque: entries (and the strings tables point to) never move
+  NamedRegistry<ControllerEntry> entries_;  // entries (and the strings tables point to) never move
 };
 
 Registry& registry() {

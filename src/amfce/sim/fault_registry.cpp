@@ -1,7 +1,6 @@
-#include <deque>
-#include <mutex>
 #include <stdexcept>
 
+#include "amfce/core/named_registry.hpp"
 #include "amfce/core/reflect.hpp"
 #include "amfce/sim/fault_kinds/builtin.hpp"
 #include "amfce/sim/fault_spec.hpp"
@@ -9,13 +8,7 @@
 namespace amfce {
 namespace {
 
-bool validName(const std::string& name) {
-  if (name.empty()) return false;
-  for (const char c : name)
-    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  return true;
-}
-
+/// The built-ins, then the types registered by a user.
 class Registry {
  public:
   Registry() {
@@ -26,39 +19,17 @@ class Registry {
   }
 
   void add(FaultKind k) {
-    const std::lock_guard<std::mutex> lock(mutex_);
     const std::string what = "fault type '" + k.name + "'";
-    if (!validName(k.name)) throw std::invalid_argument(what + ": a name must be non-empty and of [a-z0-9_] only");
-    for (const FaultKind& x : kinds_)
-      if (x.name == k.name) throw std::invalid_argument(what + ": already registered");
-    if (!k.severity) throw std::invalid_argument(what + ": the severity text is empty");
-    for (std::size_t i = 0; i < k.fields.size(); ++i) {
-      const std::string& key = k.fields[i].key;
-      if (key == "type" || key == "at" || key == "after_contact" || !validName(key))
-        throw std::invalid_argument(what + ", field '" + key + "': a key must be of [a-z0-9_] and not type, at or after_contact");
-      for (std::size_t j = 0; j < i; ++j)
-        if (k.fields[j].key == key) throw std::invalid_argument(what + ", field '" + key + "': declared twice");
-    }
-    kinds_.push_back(std::move(k));
+    kinds_.add(std::move(k), what, [&what](const FaultKind& e) {
+      if (!e.severity) throw std::invalid_argument(what + ": the severity text is empty");
+      checkSpecFields(what, e.fields, {"type", "at", "after_contact"});
+    });
   }
 
-  const FaultKind* find(std::string_view name) const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    for (const FaultKind& k : kinds_)
-      if (k.name == name) return &k;
-    return nullptr;
-  }
-
-  std::vector<std::string> names() const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::string> v;
-    for (const FaultKind& k : kinds_) v.push_back(k.name);
-    return v;
-  }
+  const NamedRegistry<FaultKind>& kinds() const { return kinds_; }
 
  private:
-  mutable std::mutex mutex_;
-  std::deque<FaultKind> kinds_;  // a deque: entries never move (findFaultKind's pointers)
+  NamedRegistry<FaultKind> kinds_;
 };
 
 Registry& registry() {
@@ -69,8 +40,8 @@ Registry& registry() {
 }  // namespace
 
 void registerFaultKind(FaultKind kind) { registry().add(std::move(kind)); }
-const FaultKind* findFaultKind(std::string_view name) { return registry().find(name); }
-std::vector<std::string> faultTypeNames() { return registry().names(); }
+const FaultKind* findFaultKind(std::string_view name) { return registry().kinds().find(name); }
+std::vector<std::string> faultTypeNames() { return registry().kinds().names(); }
 
 FaultSpec makeFault(const std::string& type) {
   const FaultKind* k = findFaultKind(type);

@@ -1,7 +1,6 @@
-#include <deque>
-#include <mutex>
 #include <stdexcept>
 
+#include "amfce/core/named_registry.hpp"
 #include "amfce/sim/segment.hpp"
 #include "amfce/sim/segments/builtin.hpp"
 
@@ -32,13 +31,7 @@ void MissionState::fail(const char* reason) {
 
 namespace {
 
-bool validName(const std::string& name) {
-  if (name.empty()) return false;
-  for (const char c : name)
-    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  return true;
-}
-
+/// The built-ins, then the types registered by a user.
 class Registry {
  public:
   Registry() {
@@ -48,40 +41,18 @@ class Registry {
   }
 
   void add(SegmentKind k) {
-    const std::lock_guard<std::mutex> lock(mutex_);
     const std::string what = "segment type '" + k.name + "'";
-    if (!validName(k.name)) throw std::invalid_argument(what + ": a name must be non-empty and of [a-z0-9_] only");
-    for (const SegmentKind& x : kinds_)
-      if (x.name == k.name) throw std::invalid_argument(what + ": already registered");
-    if (!k.planned_duration) throw std::invalid_argument(what + ": planned_duration is empty");
-    if (!k.make) throw std::invalid_argument(what + ": the runner factory is empty");
-    for (std::size_t i = 0; i < k.fields.size(); ++i) {
-      const std::string& key = k.fields[i].key;
-      if (key == "type" || !validName(key))
-        throw std::invalid_argument(what + ", field '" + key + "': a key must be of [a-z0-9_] and not 'type'");
-      for (std::size_t j = 0; j < i; ++j)
-        if (k.fields[j].key == key) throw std::invalid_argument(what + ", field '" + key + "': declared twice");
-    }
-    kinds_.push_back(std::move(k));
+    kinds_.add(std::move(k), what, [&what](const SegmentKind& e) {
+      if (!e.planned_duration) throw std::invalid_argument(what + ": planned_duration is empty");
+      if (!e.make) throw std::invalid_argument(what + ": the runner factory is empty");
+      checkSpecFields(what, e.fields, {"type"});
+    });
   }
 
-  const SegmentKind* find(std::string_view name) const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    for (const SegmentKind& k : kinds_)
-      if (k.name == name) return &k;
-    return nullptr;
-  }
-
-  std::vector<std::string> names() const {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::string> v;
-    for (const SegmentKind& k : kinds_) v.push_back(k.name);
-    return v;
-  }
+  const NamedRegistry<SegmentKind>& kinds() const { return kinds_; }
 
  private:
-  mutable std::mutex mutex_;
-  std::deque<SegmentKind> kinds_;  // a deque: entries never move (findSegmentKind's pointers)
+  NamedRegistry<SegmentKind> kinds_;
 };
 
 Registry& registry() {
@@ -92,8 +63,8 @@ Registry& registry() {
 }  // namespace
 
 void registerSegmentKind(SegmentKind kind) { registry().add(std::move(kind)); }
-const SegmentKind* findSegmentKind(std::string_view name) { return registry().find(name); }
-std::vector<std::string> segmentKindNames() { return registry().names(); }
+const SegmentKind* findSegmentKind(std::string_view name) { return registry().kinds().find(name); }
+std::vector<std::string> segmentKindNames() { return registry().kinds().names(); }
 
 Segment makeSegment(const std::string& type) {
   const SegmentKind* k = findSegmentKind(type);

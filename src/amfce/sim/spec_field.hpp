@@ -5,12 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <variant>
 #include <vector>
 
 #include "amfce/core/math.hpp"
+#include "amfce/core/named_registry.hpp"
 #include "amfce/core/reflect.hpp"
 
 namespace amfce {
@@ -50,5 +52,24 @@ struct SpecField {
   /// is missing, e.g. "required; a goto needs [x, y, z] in m (NED)".
   std::string required;
 };
+
+/// Throws std::invalid_argument ("<what>, field '<key>': <rule>") when a field's key is not
+/// registrable ([a-z0-9_]+), is one of the `reserved` keys every entry has, or is given twice.
+template <class Spec>
+void checkSpecFields(const std::string& what, const std::vector<SpecField<Spec>>& fields,
+                     const std::vector<std::string>& reserved) {
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const std::string& key = fields[i].key;
+    bool taken = !isRegistrableName(key);
+    for (const std::string& r : reserved) taken = taken || key == r;
+    if (taken) {
+      std::string list;
+      for (const std::string& r : reserved) list += (list.empty() ? "" : ", ") + r;
+      throw std::invalid_argument(what + ", field '" + key + "': a key must be of [a-z0-9_] and not one of: " + list);
+    }
+    for (std::size_t j = 0; j < i; ++j)
+      if (fields[j].key == key) throw std::invalid_argument(what + ", field '" + key + "': declared twice");
+  }
+}
 
 }  // namespace amfce

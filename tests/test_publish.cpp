@@ -21,10 +21,12 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "amfce/io/results.hpp"
 #include "cli_support.hpp"
 
 namespace {
@@ -286,3 +288,26 @@ TEST_F(Publish, RunPeakMemoryDoesNotGrowWithTheMission) {
 }
 
 }  // namespace
+
+// writeFileAtomic: the whole new text replaces the old, no temporary is left behind, and a
+// directory that does not exist is an error naming the file.
+TEST(WriteFileAtomic, ReplacesWholeLeavesNoTemporaryAndNamesAFailure) {
+  const fs::path dir = fs::temp_directory_path() / ("amfce_atomic_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path f = dir / "out.txt";
+  ASSERT_EQ(amfce::writeFileAtomic(f.string(), "first\n"), "");
+  // A temporary a crashed process with this pid left is replaced, not in the way.
+  { std::ofstream(f.string() + ".tmp." + std::to_string(::getpid())) << "stale"; }
+  ASSERT_EQ(amfce::writeFileAtomic(f.string(), "second, longer\n"), "");
+  std::ifstream in(f);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), "second, longer\n");
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"out.txt"});
+  const std::string e = amfce::writeFileAtomic((dir / "missing" / "x.txt").string(), "x");
+  EXPECT_NE(e.find("missing"), std::string::npos) << e;
+  fs::remove_all(dir);
+}

@@ -142,27 +142,6 @@ std::string metricsJson(const RunInfo& info, const RunMetrics& m) {
   return s;
 }
 
-std::string writeFileAtomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return "cannot create " + tmp + ": " + std::strerror(errno);
-    f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    f.flush();
-    if (!f) {
-      std::remove(tmp.c_str());
-      return "cannot write " + tmp;
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    return "cannot rename into " + path + ": " + ec.message();
-  }
-  return "";
-}
-
 std::string firstMissingDir(const std::string& dir) {
   namespace fs = std::filesystem;
   fs::path created;
@@ -509,6 +488,26 @@ std::string prepareOutputDir(const std::string& dir, bool force, OutputLock* loc
                   osError("cannot create", (parent / ("." + leaf + ".new.XXXXXX")).string(), errno));
   ::rmdir(probe.c_str());
   return "";
+}
+
+std::string writeFileAtomic(const std::string& path, const std::string& text) {
+  // Written and synced under a temporary name, renamed, and the directory synced: after a crash
+  // (or a power loss) the path holds the old text or the whole new one.
+  const fs::path target(path);
+  const fs::path tmp = path + ".tmp." + std::to_string(::getpid());
+  std::remove(tmp.c_str());  // a leftover of a crashed process that had this pid
+  if (std::string e = writeSynced(tmp, text); !e.empty()) {
+    std::remove(tmp.c_str());
+    return e;
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    return "cannot rename into " + path + ": " + ec.message();
+  }
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  return syncDir(dir);
 }
 
 }  // namespace amfce

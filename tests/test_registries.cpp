@@ -22,33 +22,35 @@ using namespace amfce;
 
 namespace {
 
-/// `rise`: climbs by `offset` (m, NED: negative z is up) on a quintic of `duration`, then ends.
+/// `rise`: climbs by `offset` (m, NED: negative z is up) and turns by `turn_deg` (a number of
+/// its own, in slot 1) on a quintic of `duration`, then ends.
 class RiseRunner final : public SegmentRunner {
  public:
   void begin(MissionState& m, const Segment& s, double t) override {
-    m.setQuintic(t, m.out.ref.p_E + s.offset, m.out.ref.psi, s.duration);
+    m.setQuintic(t, m.out.ref.p_E + s.offset, m.out.ref.psi + s.extra[1], s.duration);
   }
   double end(const MissionState& m, const Segment& s) const override { return m.t_seg + s.duration; }
   void update(MissionState& m, const Segment&, double t, const MissionSensors&) override { m.evalQuintic(t); }
 };
 
-/// `thrust_sag`: every main rotor loses `loss` of its effectiveness while in force.
+/// `thrust_sag`: every main rotor loses `sag` (a number of its own, in slot 0) of its
+/// effectiveness while in force.
 FaultKind thrustSag() {
   FaultKind k;
   k.name = "thrust_sag";
   k.summary = "every main rotor loses a share of its thrust";
-  k.fields = {{"loss", &FaultSpec::loss, {0.0, 0.5, true, false}, "-", false, "required; in (0, 0.5]"},
+  k.fields = {{"sag", SpecSlot{0}, {0.0, 0.5, true, false}, "-", false, "required; in (0, 0.5]"},
               {"duration", &FaultSpec::duration, closed(0.0, 100.0), "s"}};
   k.defaults = [](FaultSpec& f) { f.duration = 2.0; };
-  k.severity = [](const FaultSpec& f) { return "main rotors lose " + formatNumber(f.loss) + faultDurationText(f); };
+  k.severity = [](const FaultSpec& f) { return "main rotors lose " + formatNumber(f.extra[0]) + faultDurationText(f); };
   k.apply = [](const FaultSpec& f, FaultRun&, bool on, double, FaultEffects& fx) {
     if (!on) return;
-    for (int i = 0; i < 4; ++i) fx.plant.effectiveness[i] *= 1.0 - f.loss;
+    for (int i = 0; i < 4; ++i) fx.plant.effectiveness[i] *= 1.0 - f.extra[0];
   };
   k.catalogue = [](const FaultSpec& base, std::vector<FaultVariant>& rows) {
-    for (double loss : {0.1, 0.2}) {
+    for (double sag : {0.1, 0.2}) {
       FaultSpec f = base;
-      f.loss = loss;
+      f.extra[0] = sag;
       rows.push_back({base.type, f});
     }
   };
@@ -60,6 +62,7 @@ void registerOnce() {
     registerSegmentKind({"rise",
                          "climb by `offset` in `duration`",
                          {{"offset", &Segment::offset, closed(-10.0, 10.0), "m", false, "required; [x, y, z] in m (NED)"},
+                          {"turn_deg", SpecSlot{1}, closed(-180.0, 180.0), "deg", true},
                           {"duration", &Segment::duration, {0.0, 100.0, true, false}, "s"}},
                          [](Segment& s) { s.duration = 3.0; },
                          [](const Segment& s) { return s.duration; },
@@ -107,10 +110,10 @@ class RecordingEngine final : public Engine {
 const char* kScenario =
     "mission:\n"
     "  - {type: takeoff, altitude: 2, duration: 4}\n"
-    "  - {type: rise, offset: [0, 0, -1.5], duration: 5}\n"
+    "  - {type: rise, offset: [0, 0, -1.5], turn_deg: 90, duration: 5}\n"
     "  - {type: land, duration: 4}\n"
     "faults:\n"
-    "  - {type: thrust_sag, loss: 0.25, at: 1}\n";
+    "  - {type: thrust_sag, sag: 0.25, at: 1}\n";
 
 }  // namespace
 
@@ -123,6 +126,7 @@ TEST(Registries, OwnSegmentTypeIsLoadedFlownAndPlanned) {
   ASSERT_EQ(spec.segments.size(), 3u);
   EXPECT_EQ(spec.segments[1].type, "rise");
   EXPECT_EQ(spec.segments[1].offset.z(), -1.5);
+  EXPECT_DOUBLE_EQ(spec.segments[1].extra[1], 0.5 * kPi);  // 90 deg, held in radians
   EXPECT_FALSE(missionCuts(spec));
 
   PlantParams nominal;
@@ -137,6 +141,7 @@ TEST(Registries, OwnSegmentTypeIsLoadedFlownAndPlanned) {
   // From the take-off's last reference (t = 3.99 s, 0.3 um short of its 2 m), 1.5 m up.
   EXPECT_NEAR(o.ref.p_E.z(), -3.5, 1e-6);
   EXPECT_LT(o.ref.v_E.norm(), 1e-9);
+  EXPECT_NEAR(o.ref.psi, 0.5 * kPi, 1e-9);
   EXPECT_EQ(o.phase, MissionPhase::Flight);
   EXPECT_EQ(m.update(9.5, MissionSensors{}).phase, MissionPhase::Landing);
 }
@@ -155,6 +160,10 @@ TEST(Registries, OwnSegmentTypesKeysKeepTheirRules) {
   p = parse("mission:\n  - {type: rise, offset: [0, 0, -20]}\n", sf);
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0].key, "mission[0].offset");
+  p = parse("mission:\n  - {type: rise, offset: [0, 0, -1], turn_deg: 200}\n", sf);  // its own number's rule
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_EQ(p[0].key, "mission[0].turn_deg");
+  EXPECT_EQ(p[0].value, "200");
   p = parse("mission:\n  - {type: rize, offset: [0, 0, -1]}\n", sf);
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0].rule, "unknown segment type; did you mean 'rise'?");
@@ -171,7 +180,7 @@ TEST(Registries, OwnFaultTypeIsLoadedInjectedAndTabled) {
   ASSERT_EQ(sf.scenario.faults.size(), 1u);
   const FaultSpec& f = sf.scenario.faults[0];
   EXPECT_EQ(f.type, "thrust_sag");
-  EXPECT_EQ(f.loss, 0.25);
+  EXPECT_EQ(f.extra[0], 0.25);
   EXPECT_EQ(f.duration, 2.0);  // its own default
   EXPECT_EQ(faultSeverityText(f), "main rotors lose 0.25 for 2.0 s");
 
@@ -231,6 +240,17 @@ TEST(Registries, BadRegistrationsAreRefusedNamingTheRule) {
   f.name = "thrust_sag2";
   f.fields.push_back({"at", &FaultSpec::start});
   EXPECT_THROW(registerFaultKind(f), std::invalid_argument);
+  // A slot past the end, or one two fields share.
+  f.fields.pop_back();
+  f.fields.push_back({"more", SpecSlot{kSpecSlots}});
+  EXPECT_THROW(registerFaultKind(f), std::invalid_argument);
+  f.fields.back() = {"more", SpecSlot{0}};
+  try {
+    registerFaultKind(f);
+    FAIL() << "two fields in slot 0 were taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "fault type 'thrust_sag2', field 'more': slot 0 is field 'sag''s already");
+  }
   EXPECT_EQ(findSegmentKind("rise2"), nullptr);
   EXPECT_EQ(findFaultKind("thrust_sag2"), nullptr);
   // A spec of a type nobody registered is refused where it is flown.

@@ -97,6 +97,12 @@ void readFields(const YAML::Node& map, const std::string& prefix, const std::vec
                 return;
               }
             c.add(key, v, "must be one of: " + joined(target.names));
+          } else if constexpr (std::is_same_v<T, SpecSlot>) {
+            double& v = spec.extra[target.index];
+            double value = f.degrees ? v * kDegPerRad : v;
+            if (!n) return;
+            readLeaf(n, key, info, value, c.problems);
+            v = f.degrees ? value / kDegPerRad : value;
           } else if constexpr (std::is_same_v<T, std::uint64_t Spec::*>) {
             // Read as an int: the field's bound keeps it within [0, INT_MAX] (a seed).
             int x = static_cast<int>(spec.*target);

@@ -30,7 +30,8 @@ inline constexpr double kMaxEstimateDelay = 0.5;
 inline constexpr int kMaxFaults = 64;
 
 /// One scheduled fault: its type's name, its trigger and the severity fields of every built-in
-/// type (each type reads only its own, listed by its FaultKind).
+/// type (each type reads only its own, listed by its FaultKind); a type of one's own whose numbers
+/// none of these carry declares them in `extra` (SpecSlot, sim/spec_field.hpp).
 struct FaultSpec {
   std::string type = "rotor_loss";  // a registered FaultKind's name
   bool after_contact = false;  // trigger: `start` counts from the saw's first contact, else from t = 0
@@ -50,6 +51,7 @@ struct FaultSpec {
   Vec3 bias_rate = Vec3::Zero();      // rad/s, B, sensor_bias
   double delay = 0.02;                // s, estimate_delay
   int steps = 1;                      // dropped_step: consecutive control steps skipped
+  std::array<double, kSpecSlots> extra{};  // a registered type's own numbers (SpecSlot), in its fields' units
 };
 
 /// One fault while a run flies it (FaultInjector).

@@ -35,7 +35,7 @@ enum class ApproachKind : std::uint8_t { Aim, Creep };
 
 /// One mission segment: its type's name and the parameters of every built-in type (each type
 /// reads only its own fields, listed by its SegmentKind; docs/scenarios.md). A type of one's own
-/// with parameters none of these carry keeps them in its runner.
+/// whose numbers none of these carry declares them in `extra` (SpecSlot, sim/spec_field.hpp).
 struct Segment {
   std::string type = "hold";        // a registered SegmentKind's name
   double duration = 1.0;            // s: takeoff, hold, goto, land, step (hold after the step)
@@ -60,6 +60,7 @@ struct Segment {
   double feed_factor = 0.8;         // -: cut, planned feed time / expected cut time (< 1 keeps contact)
   double timeout = 20.0;            // s: cut, give up if the release does not come this long after contact
   double stop_duration = 0.5;       // s: cut, smooth stop at contact and after release
+  std::array<double, kSpecSlots> extra{};  // a registered type's own numbers (SpecSlot), in its fields' units
 };
 
 struct MissionSpec {

@@ -4,6 +4,8 @@
 // (io/scenario_io.cpp) reads every type's keys from that table with no code specific to a type.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -20,6 +22,15 @@ namespace amfce {
 /// s, the longest segment, whole mission and fault start a scenario may give (a day and more is a typo).
 inline constexpr double kMaxScenarioTime = 1e5;
 
+/// Numbers of a type of one's own that no member of the spec carries: each spec has
+/// `std::array<double, kSpecSlots> extra`, a field with target SpecSlot{i} reads its number into
+/// extra[i] (in the field's unit, radians for a degrees field), and the type's runner or effect
+/// reads it there. The built-in types use none.
+inline constexpr std::size_t kSpecSlots = 8;
+struct SpecSlot {
+  std::size_t index = 0;  // < kSpecSlots
+};
+
 /// A field that takes one of a few names (e.g. a cut's `approach: aim | creep`), kept in the
 /// spec as whatever `set` writes.
 template <class Spec>
@@ -31,7 +42,7 @@ struct SpecChoice {
 template <class Spec>
 struct SpecField {
   using Target = std::variant<double Spec::*, int Spec::*, std::uint64_t Spec::*, bool Spec::*, Vec3 Spec::*,
-                              SpecChoice<Spec>>;
+                              SpecChoice<Spec>, SpecSlot>;
   SpecField(std::string key_, Target target_, Bound bound_ = {}, const char* unit_ = "", bool degrees_ = false,
             std::string required_ = {})
       : key(std::move(key_)),
@@ -69,6 +80,15 @@ void checkSpecFields(const std::string& what, const std::vector<SpecField<Spec>>
     }
     for (std::size_t j = 0; j < i; ++j)
       if (fields[j].key == key) throw std::invalid_argument(what + ", field '" + key + "': declared twice");
+    if (const SpecSlot* slot = std::get_if<SpecSlot>(&fields[i].target)) {
+      if (slot->index >= kSpecSlots)
+        throw std::invalid_argument(what + ", field '" + key + "': slot " + std::to_string(slot->index) +
+                                    " is not below " + std::to_string(kSpecSlots));
+      for (std::size_t j = 0; j < i; ++j)
+        if (const SpecSlot* other = std::get_if<SpecSlot>(&fields[j].target); other && other->index == slot->index)
+          throw std::invalid_argument(what + ", field '" + key + "': slot " + std::to_string(slot->index) +
+                                      " is field '" + fields[j].key + "''s already");
+    }
   }
 }
 
